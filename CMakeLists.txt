@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(biscale VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BISCALE_NATIVE "Optimize for the building machine's CPU (-march=native)" OFF)
+option(BISCALE_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+add_compile_options(-Wall -Wextra)
+if(BISCALE_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenEXR 3 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+find_package(TBB REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(cli)
+
+if(BISCALE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,7 @@
+add_executable(biscale
+  src/main.cpp
+  src/cli_util.cpp
+  src/brdf_commands.cpp
+  src/svbrdf_commands.cpp
+)
+target_link_libraries(biscale PRIVATE biscale_core CLI11::CLI11 TBB::tbb)

@@ -1,0 +1,43 @@
+#pragma once
+// Shared pieces of the biscale command line.
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "biscale/core/geometry.hpp"
+
+namespace biscale::cli {
+
+/// Options every command shares.
+struct GlobalOptions {
+  int threads = 0;  ///< 0: all cores
+  bool quiet = false;
+};
+
+/// A malformed option value: the CLI reports it like a parse error (exit 2).
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Parses "a,b,..." into exactly `count` numbers; `option` names the option.
+std::vector<double> parse_numbers(const std::string& text, std::size_t count, const std::string& option);
+/// The direction of (theta, phi), in radians unless `degrees`; theta must be
+/// in the upper hemisphere.
+Vec3 direction_from_angles(double theta, double phi, bool degrees, const std::string& option);
+/// Parses "THETA,PHI" into a direction.
+Vec3 parse_direction(const std::string& text, bool degrees, const std::string& option);
+/// Parses "WxH".
+std::pair<int, int> parse_size(const std::string& text, const std::string& option);
+
+/// Informational output (suppressed by --quiet); results go to std::cout.
+void info(const GlobalOptions& g, const std::string& line);
+/// Warnings always go to stderr.
+void warn(const std::string& line);
+
+void add_brdf_commands(CLI::App& app, const GlobalOptions& g);
+void add_svbrdf_commands(CLI::App& app, const GlobalOptions& g);
+
+}  // namespace biscale::cli

@@ -1,0 +1,21 @@
+add_library(biscale_core
+  src/angular_domain.cpp
+  src/atomic_file.cpp
+  src/brdf.cpp
+  src/brdf_error.cpp
+  src/brdf_models.cpp
+  src/brdf_slice.cpp
+  src/geometry.cpp
+  src/image_io.cpp
+  src/json_util.cpp
+  src/merl_brdf.cpp
+  src/pbr_import.cpp
+  src/rgl_brdf.cpp
+  src/svbrdf.cpp
+  src/tabulated_brdf.cpp
+)
+target_include_directories(biscale_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(biscale_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE OpenEXR::OpenEXR opencv_core opencv_imgproc opencv_imgcodecs TBB::tbb)
+target_compile_definitions(biscale_core PUBLIC BISCALE_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,139 @@
+#pragma once
+// Analytic BRDF models. Each is a small value type that evaluates linear RGB
+// reflectance rho(wi, wo) [1/sr] in its local frame (+Z the normal, both
+// directions pointing away from the surface); either direction below the
+// horizon gives zero. The cosine factor is never included.
+//
+// Each model also describes its parameters (ModelInfo) so that JSON specs and
+// SVBRDF parameter maps handle every model the same way.
+#include <array>
+#include <span>
+#include <string_view>
+
+#include "biscale/core/geometry.hpp"
+#include "biscale/core/microfacet.hpp"
+
+namespace biscale {
+
+struct ParamInfo {
+  std::string_view name;
+  int channels;  ///< 1 (scalar) or 3 (RGB)
+  double min;    ///< inclusive valid range
+  double max;
+  std::string_view meaning;
+};
+
+struct ModelInfo {
+  std::string_view name;  ///< as written in JSON specs and SVBRDF manifests
+  std::span<const ParamInfo> params;
+  bool isotropic;
+  /// Total number of scalar values (RGB parameters count three).
+  int value_count() const;
+};
+
+/// rho = albedo / pi.
+struct Lambertian {
+  Rgb albedo = Rgb::Constant(0.5);
+
+  static const ModelInfo& info();
+  static Lambertian from_values(std::span<const double> v);
+  void to_values(std::span<double> v) const;
+
+  Rgb eval(const Vec3& wi, const Vec3& wo) const {
+    if (wi.z() <= 0.0 || wo.z() <= 0.0) return Rgb::Zero();
+    return albedo * kInvPi;
+  }
+};
+
+/// The isotropic Cook-Torrance model of the ink basis (paper Sec. 3):
+///   rho = kd / pi + ks * D(h) F(wi.h) G(wi, wo) / (4 cos(theta_i) cos(theta_o))
+/// with D the normalized isotropic Beckmann distribution of RMS slope alpha,
+/// F Schlick's Fresnel with normal-incidence reflectance f0, and G the
+/// Cook-Torrance V-groove term min(1, 2(n.h)(n.wo)/(wo.h), 2(n.h)(n.wi)/(wo.h)).
+/// With this normalization ks * f0 is the specular albedo of a smooth surface
+/// at normal incidence.
+struct CookTorrance {
+  Rgb kd = Rgb::Constant(0.1);
+  Rgb ks = Rgb::Constant(0.5);
+  double alpha = 0.2;
+  double f0 = 0.9;
+
+  static const ModelInfo& info();
+  static CookTorrance from_values(std::span<const double> v);
+  void to_values(std::span<double> v) const;
+
+  Rgb eval(const Vec3& wi, const Vec3& wo) const {
+    const double ci = wi.z(), co = wo.z();
+    if (ci <= 0.0 || co <= 0.0) return Rgb::Zero();
+    const Vec3 h = (wi + wo).normalized();
+    const double nh = h.z(), oh = wo.dot(h);
+    const double g = std::min({1.0, 2.0 * nh * co / oh, 2.0 * nh * ci / oh});
+    const double spec =
+        BeckmannDistribution(alpha).D(h) * schlick_fresnel(f0, oh) * g / (4.0 * ci * co);
+    return kd * kInvPi + ks * spec;
+  }
+};
+
+/// Anisotropic microfacet model with a Lambertian diffuse term:
+///   rho = kd / pi + D(h) F(wi.h) G2(wi, wo) / (4 cos(theta_i) cos(theta_o))
+/// D is Beckmann ("anisotropic Gaussian NDF", paper Fig. 10) or GGX with
+/// roughness alpha_x along the tangent and alpha_y along the bitangent; F is
+/// Schlick's Fresnel with RGB f0; G2 is Smith's height-correlated masking-
+/// shadowing 1 / (1 + Lambda(wi) + Lambda(wo)).
+template <typename Distribution>
+struct Microfacet {
+  Rgb kd = Rgb::Constant(0.1);
+  Rgb f0 = Rgb::Constant(0.9);
+  double alpha_x = 0.2;
+  double alpha_y = 0.2;
+
+  static const ModelInfo& info();
+  static Microfacet from_values(std::span<const double> v);
+  void to_values(std::span<double> v) const;
+
+  Rgb eval(const Vec3& wi, const Vec3& wo) const {
+    const double ci = wi.z(), co = wo.z();
+    if (ci <= 0.0 || co <= 0.0) return Rgb::Zero();
+    const Vec3 h = (wi + wo).normalized();
+    const Distribution d(alpha_x, alpha_y);
+    const double g2 = 1.0 / (1.0 + d.lambda(wi) + d.lambda(wo));
+    const double spec = d.D(h) * g2 / (4.0 * ci * co);
+    return kd * kInvPi + schlick_fresnel(f0, wo.dot(h)) * spec;
+  }
+};
+
+template <>
+const ModelInfo& Microfacet<BeckmannDistribution>::info();
+template <>
+const ModelInfo& Microfacet<GgxDistribution>::info();
+extern template struct Microfacet<BeckmannDistribution>;
+extern template struct Microfacet<GgxDistribution>;
+
+using BeckmannMicrofacet = Microfacet<BeckmannDistribution>;
+using GgxMicrofacet = Microfacet<GgxDistribution>;
+
+/// Ward's anisotropic model (Ward 1992, as used by Ngan et al. 2005):
+///   rho = kd / pi + ks exp(-tan^2(theta_h) (cos^2(phi_h)/ax^2 + sin^2(phi_h)/ay^2))
+///                   / (4 pi ax ay sqrt(cos(theta_i) cos(theta_o))).
+struct Ward {
+  Rgb kd = Rgb::Constant(0.1);
+  Rgb ks = Rgb::Constant(0.1);
+  double alpha_x = 0.2;
+  double alpha_y = 0.2;
+
+  static const ModelInfo& info();
+  static Ward from_values(std::span<const double> v);
+  void to_values(std::span<double> v) const;
+
+  Rgb eval(const Vec3& wi, const Vec3& wo) const {
+    const double ci = wi.z(), co = wo.z();
+    if (ci <= 0.0 || co <= 0.0) return Rgb::Zero();
+    const Vec3 h = wi + wo;  // unnormalized: the exponent is scale-free
+    const double e =
+        (h.x() * h.x() / (alpha_x * alpha_x) + h.y() * h.y() / (alpha_y * alpha_y)) / (h.z() * h.z());
+    const double spec = std::exp(-e) / (4.0 * kPi * alpha_x * alpha_y * std::sqrt(ci * co));
+    return kd * kInvPi + ks * spec;
+  }
+};
+
+}  // namespace biscale

@@ -1,0 +1,27 @@
+#pragma once
+// 2D slices of a BRDF for looking at: a fixed view direction and every light
+// direction of the hemisphere, as in paper Figs. 3 and 9.
+#include <functional>
+
+#include "biscale/core/geometry.hpp"
+#include "biscale/core/image_io.hpp"
+
+namespace biscale {
+
+/// f(wi, wo): a BRDF times the cosine of wi in its own frame.
+using CosineWeightedFunction = std::function<Rgb(const Vec3& wi, const Vec3& wo)>;
+
+/// A size x size RGB image of f(wi, wo) for fixed `wo` over all wi, with wi
+/// laid out by orthographic projection of the hemisphere onto the disk:
+/// pixel (x, y) shows wi = (u, v, sqrt(1 - u^2 - v^2)) with
+/// u = (2x + 1) / size - 1 (+X to the right) and v = 1 - (2y + 1) / size
+/// (+Y up). Pixels outside the disk are zero. Rows are evaluated in parallel
+/// (TBB); the result does not depend on the thread count.
+ImageF render_slice(const CosineWeightedFunction& f, const Vec3& wo, int size);
+
+/// The exposure that maps the 99th percentile of an image's non-zero values
+/// to 1, for writing PNGs that show both diffuse and specular parts (1 when
+/// the image is black).
+double auto_exposure(const ImageF& image);
+
+}  // namespace biscale

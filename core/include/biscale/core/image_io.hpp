@@ -1,0 +1,68 @@
+#pragma once
+// Images and their files: OpenEXR for linear data (float and uint channels,
+// with string attributes), 8-bit PNG/JPEG through OpenCV for pictures.
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "biscale/core/geometry.hpp"
+
+namespace biscale {
+
+/// A row-major image with interleaved channels; pixel (x, y), x to the right,
+/// y downwards, as in every image file.
+template <typename T>
+struct Image {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  std::vector<T> data;
+
+  Image() = default;
+  Image(int w, int h, int c, T fill = T{})
+      : width(w), height(h), channels(c), data(std::size_t(w) * h * c, fill) {}
+
+  T& at(int x, int y, int c = 0) { return data[(std::size_t(y) * width + x) * channels + c]; }
+  const T& at(int x, int y, int c = 0) const {
+    return data[(std::size_t(y) * width + x) * channels + c];
+  }
+  bool operator==(const Image&) const = default;
+};
+
+using ImageF = Image<float>;
+using ImageU32 = Image<std::uint32_t>;
+using ExrAttributes = std::map<std::string, std::string>;
+
+/// Writes an OpenEXR file (ZIP compression, lossless) atomically with the
+/// given channel names (as many as image.channels) and string attributes.
+void write_exr(const std::filesystem::path& path, const ImageF& image,
+               const std::vector<std::string>& channel_names, const ExrAttributes& attributes = {});
+void write_exr(const std::filesystem::path& path, const ImageU32& image,
+               const std::vector<std::string>& channel_names, const ExrAttributes& attributes = {});
+
+/// Reads the named channels of an OpenEXR file (float or uint channels
+/// respectively); throws biscale::Error naming the file and the missing or
+/// mistyped channel. String attributes are returned in `attributes`.
+ImageF read_exr_float(const std::filesystem::path& path, const std::vector<std::string>& channel_names,
+                      ExrAttributes* attributes = nullptr);
+ImageU32 read_exr_uint(const std::filesystem::path& path, const std::vector<std::string>& channel_names,
+                       ExrAttributes* attributes = nullptr);
+
+/// Reads an 8- or 16-bit picture (PNG, JPEG, TIFF, ...) as values in [0, 1]
+/// without any colour transform; RGB order; grey images have one channel.
+ImageF read_picture(const std::filesystem::path& path);
+
+/// Resamples with area averaging (downscaling) or bilinear (upscaling).
+ImageF resize_image(const ImageF& image, int width, int height);
+
+/// sRGB transfer functions (IEC 61966-2-1).
+double srgb_to_linear(double v);
+double linear_to_srgb(double v);
+
+/// Writes linear RGB (or grey) as an 8-bit sRGB PNG after multiplying by
+/// `exposure`; values are clamped to [0, 1]. Written atomically.
+void write_png(const std::filesystem::path& path, const ImageF& linear, double exposure = 1.0);
+
+}  // namespace biscale

@@ -1,0 +1,39 @@
+#include "biscale/core/brdf_slice.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "biscale/core/error.hpp"
+
+namespace biscale {
+
+ImageF render_slice(const CosineWeightedFunction& f, const Vec3& wo, int size) {
+  if (size < 2 || size > 8192) throw Error("slice size " + std::to_string(size) + " must be in 2..8192");
+  ImageF image(size, size, 3);
+  tbb::parallel_for(0, size, [&](int y) {
+    const double v = 1.0 - (2.0 * y + 1.0) / size;
+    for (int x = 0; x < size; ++x) {
+      const double u = (2.0 * x + 1.0) / size - 1.0;
+      const double r2 = u * u + v * v;
+      if (r2 >= 1.0) continue;
+      const Rgb value = f(Vec3(u, v, std::sqrt(1.0 - r2)), wo);
+      for (int c = 0; c < 3; ++c) image.at(x, y, c) = float(value[c]);
+    }
+  });
+  return image;
+}
+
+double auto_exposure(const ImageF& image) {
+  std::vector<float> values;
+  values.reserve(image.data.size());
+  for (float v : image.data)
+    if (v > 0.0f && std::isfinite(v)) values.push_back(v);
+  if (values.empty()) return 1.0;
+  const std::size_t k = std::min(values.size() - 1, std::size_t(0.99 * double(values.size())));
+  std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(k), values.end());
+  return 1.0 / double(values[k]);
+}
+
+}  // namespace biscale

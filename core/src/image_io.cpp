@@ -1,0 +1,184 @@
+#include "biscale/core/image_io.hpp"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "biscale/core/atomic_file.hpp"
+#include "biscale/core/error.hpp"
+
+namespace fs = std::filesystem;
+
+namespace biscale {
+namespace {
+
+template <typename T>
+constexpr Imf::PixelType pixel_type() {
+  if constexpr (std::is_same_v<T, float>) return Imf::FLOAT;
+  else return Imf::UINT;
+}
+
+template <typename T>
+void write_exr_impl(const fs::path& path, const Image<T>& image,
+                    const std::vector<std::string>& names, const ExrAttributes& attributes) {
+  if (int(names.size()) != image.channels || image.width <= 0 || image.height <= 0)
+    throw Error(path.string() + ": internal error: image and channel names do not agree");
+  write_file_atomically(path, [&](const fs::path& tmp) {
+    try {
+      Imf::Header header(image.width, image.height);
+      header.compression() = Imf::ZIP_COMPRESSION;
+      for (const auto& name : names) header.channels().insert(name, Imf::Channel(pixel_type<T>()));
+      for (const auto& [key, value] : attributes) header.insert(key, Imf::StringAttribute(value));
+      Imf::FrameBuffer fb;
+      const std::size_t xs = sizeof(T) * image.channels;
+      for (int c = 0; c < image.channels; ++c) {
+        char* base = reinterpret_cast<char*>(const_cast<T*>(image.data.data()) + c);
+        fb.insert(names[c], Imf::Slice(pixel_type<T>(), base, xs, xs * image.width));
+      }
+      Imf::OutputFile file(tmp.c_str(), header);
+      file.setFrameBuffer(fb);
+      file.writePixels(image.height);
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error(path.string() + ": cannot write OpenEXR file: " + e.what());
+    }
+  });
+}
+
+template <typename T>
+Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& names,
+                       ExrAttributes* attributes) {
+  if (!fs::exists(path)) throw Error(path.string() + ": file not found");
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& header = file.header();
+    const Imath::Box2i dw = header.dataWindow();
+    const int w = dw.max.x - dw.min.x + 1;
+    const int h = dw.max.y - dw.min.y + 1;
+    Image<T> image(w, h, int(names.size()));
+    Imf::FrameBuffer fb;
+    const std::size_t xs = sizeof(T) * image.channels;
+    for (int c = 0; c < image.channels; ++c) {
+      const Imf::Channel* ch = header.channels().findChannel(names[c]);
+      if (!ch) throw Error(path.string() + ": missing channel '" + names[c] + "'");
+      if (ch->type != pixel_type<T>())
+        throw Error(path.string() + ": channel '" + names[c] + "' has type " +
+                    (ch->type == Imf::UINT ? "uint" : ch->type == Imf::HALF ? "half" : "float") +
+                    ", expected " + (pixel_type<T>() == Imf::UINT ? "uint" : "float"));
+      // OpenEXR addresses pixels by absolute data-window coordinates.
+      char* base = reinterpret_cast<char*>(image.data.data() + c) -
+                   (std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(dw.min.y) * w) * std::ptrdiff_t(xs);
+      fb.insert(names[c], Imf::Slice(pixel_type<T>(), base, xs, xs * w));
+    }
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    if (attributes) {
+      attributes->clear();
+      for (auto it = header.begin(); it != header.end(); ++it)
+        if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute()))
+          (*attributes)[it.name()] = s->value();
+    }
+    return image;
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(path.string() + ": not a readable OpenEXR file (" + e.what() + ")");
+  }
+}
+
+}  // namespace
+
+void write_exr(const fs::path& path, const ImageF& image, const std::vector<std::string>& names,
+               const ExrAttributes& attributes) {
+  write_exr_impl(path, image, names, attributes);
+}
+void write_exr(const fs::path& path, const ImageU32& image, const std::vector<std::string>& names,
+               const ExrAttributes& attributes) {
+  write_exr_impl(path, image, names, attributes);
+}
+ImageF read_exr_float(const fs::path& path, const std::vector<std::string>& names, ExrAttributes* a) {
+  return read_exr_impl<float>(path, names, a);
+}
+ImageU32 read_exr_uint(const fs::path& path, const std::vector<std::string>& names, ExrAttributes* a) {
+  return read_exr_impl<std::uint32_t>(path, names, a);
+}
+
+ImageF read_picture(const fs::path& path) {
+  if (!fs::exists(path)) throw Error(path.string() + ": file not found");
+  const cv::Mat m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  if (m.empty()) throw Error(path.string() + ": not a readable image (PNG, JPEG, TIFF, ...)");
+  double scale;
+  switch (m.depth()) {
+    case CV_8U: scale = 1.0 / 255.0; break;
+    case CV_16U: scale = 1.0 / 65535.0; break;
+    default: throw Error(path.string() + ": expected an 8- or 16-bit image");
+  }
+  cv::Mat rgb;
+  switch (m.channels()) {
+    case 1: rgb = m; break;
+    case 3: cv::cvtColor(m, rgb, cv::COLOR_BGR2RGB); break;
+    case 4: cv::cvtColor(m, rgb, cv::COLOR_BGRA2RGB); break;
+    default: throw Error(path.string() + ": unsupported channel count " + std::to_string(m.channels()));
+  }
+  cv::Mat f;
+  rgb.convertTo(f, CV_32F, scale);
+  ImageF image(f.cols, f.rows, f.channels());
+  for (int y = 0; y < f.rows; ++y)
+    std::copy_n(f.ptr<float>(y), std::size_t(f.cols) * f.channels(), &image.at(0, y));
+  return image;
+}
+
+ImageF resize_image(const ImageF& image, int width, int height) {
+  if (width <= 0 || height <= 0) throw Error("resize: target size must be positive");
+  const cv::Mat src(image.height, image.width, CV_32FC(image.channels), const_cast<float*>(image.data.data()));
+  cv::Mat dst;
+  const bool shrink = width < image.width || height < image.height;
+  cv::resize(src, dst, cv::Size(width, height), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  ImageF out(width, height, image.channels);
+  for (int y = 0; y < height; ++y)
+    std::copy_n(dst.ptr<float>(y), std::size_t(width) * image.channels, &out.at(0, y));
+  return out;
+}
+
+double srgb_to_linear(double v) {
+  return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+}
+double linear_to_srgb(double v) {
+  return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
+}
+
+void write_png(const fs::path& path, const ImageF& linear, double exposure) {
+  if (linear.channels != 1 && linear.channels != 3)
+    throw Error(path.string() + ": internal error: PNG needs 1 or 3 channels");
+  cv::Mat m(linear.height, linear.width, linear.channels == 3 ? CV_8UC3 : CV_8UC1);
+  for (int y = 0; y < linear.height; ++y) {
+    auto* row = m.ptr<unsigned char>(y);
+    for (int x = 0; x < linear.width; ++x)
+      for (int c = 0; c < linear.channels; ++c) {
+        // OpenCV stores BGR.
+        const int dst = linear.channels == 3 ? 2 - c : 0;
+        const double v = std::clamp(double(linear.at(x, y, c)) * exposure, 0.0, 1.0);
+        row[x * linear.channels + dst] = static_cast<unsigned char>(std::lround(linear_to_srgb(v) * 255.0));
+      }
+  }
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", m, bytes)) throw Error(path.string() + ": PNG encoding failed");
+  write_file_atomically(path, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    out.close();
+    if (!out) throw Error(path.string() + ": write failed");
+  });
+}
+
+}  // namespace biscale
