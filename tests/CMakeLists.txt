@@ -1,1 +1,18 @@
+include(GoogleTest)
 
+add_executable(core_tests
+  core/test_geometry.cpp
+  core/test_microfacet.cpp
+  core/test_brdf_models.cpp
+  core/test_tabulated_brdf.cpp
+  core/test_brdf_error.cpp
+  core/test_measured_brdf.cpp
+  core/test_svbrdf.cpp
+  core/test_pbr_import.cpp
+)
+target_link_libraries(core_tests PRIVATE biscale_core GTest::gtest_main opencv_core opencv_imgcodecs)
+target_compile_definitions(core_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli.commands
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)

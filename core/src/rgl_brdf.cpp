@@ -317,7 +317,9 @@ Rgb RglBrdf::eval(const Vec3& wi, const Vec3& wo) const {
     value[c] = d.rgb.eval(sample, p);
   }
   if (d.jacobian) value *= d.ndf.eval(u_m, {}) / (4.0 * d.sigma.eval(u_wi, {}));
-  return value.max(0.0);
+  // The tables hold the BRDF times the cosine of the second direction (the
+  // renderer's convention of the format's reference implementation).
+  return (value / wo.z()).max(0.0);
 }
 
 }  // namespace biscale

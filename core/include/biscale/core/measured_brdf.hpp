@@ -13,7 +13,10 @@ namespace biscale {
 /// in its "tensor_file" .bsdf format. The reflectance is stored in the warped
 /// parameterization of visible-normal sampling, so evaluation maps (wi, wo)
 /// through the inverse of that warp before interpolating the RGB table and
-/// multiplies by NDF / (4 sigma) when the file's `jacobian` flag is set.
+/// multiplies by NDF / (4 sigma) when the file's `jacobian` flag is set. The
+/// tables hold rho cos(theta_o) (the reference renderer's cosine-weighted
+/// convention), which eval() divides out. wi plays the role of the
+/// measurement's illumination direction (the format's theta_i).
 class RglBrdf {
  public:
   /// Throws biscale::Error naming the file and the field that is wrong

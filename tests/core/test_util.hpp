@@ -1,0 +1,51 @@
+#pragma once
+// Helpers shared by the core tests.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "biscale/core/geometry.hpp"
+
+namespace biscale::test {
+
+inline std::filesystem::path samples_dir() { return BISCALE_SAMPLES_DIR; }
+
+/// A fresh empty directory under the system temp dir, removed at scope exit.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = std::filesystem::temp_directory_path() /
+            ("biscale_test_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
+             std::to_string(::getpid()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// A uniformly random direction in the upper hemisphere with z >= min_z.
+inline Vec3 random_upper(std::mt19937& rng, double min_z = 0.02) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double z = min_z + (1.0 - min_z) * u(rng);
+  const double phi = 2.0 * kPi * u(rng);
+  const double r = std::sqrt(1.0 - z * z);
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+/// Relative difference of two RGB values, against the larger's magnitude.
+inline double rel_diff(const Rgb& a, const Rgb& b) {
+  const double scale = std::max(a.abs().maxCoeff(), b.abs().maxCoeff());
+  return scale == 0.0 ? 0.0 : (a - b).abs().maxCoeff() / scale;
+}
+
+}  // namespace biscale::test
