@@ -26,14 +26,17 @@ ImageF render_slice(const CosineWeightedFunction& f, const Vec3& wo, int size) {
 }
 
 double auto_exposure(const ImageF& image) {
+  // Per-pixel maximum over channels, so that clipping does not bleach colours.
   std::vector<float> values;
-  values.reserve(image.data.size());
-  for (float v : image.data)
+  values.reserve(std::size_t(image.width) * image.height);
+  for (std::size_t p = 0; p + image.channels <= image.data.size(); p += image.channels) {
+    const float v = *std::max_element(image.data.begin() + std::ptrdiff_t(p),
+                                      image.data.begin() + std::ptrdiff_t(p + image.channels));
     if (v > 0.0f && std::isfinite(v)) values.push_back(v);
+  }
   if (values.empty()) return 1.0;
   const std::size_t k = std::min(values.size() - 1, std::size_t(0.99 * double(values.size())));
   std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(k), values.end());
   return 1.0 / double(values[k]);
 }
-
 }  // namespace biscale

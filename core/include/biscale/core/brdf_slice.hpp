@@ -19,9 +19,9 @@ using CosineWeightedFunction = std::function<Rgb(const Vec3& wi, const Vec3& wo)
 /// (TBB); the result does not depend on the thread count.
 ImageF render_slice(const CosineWeightedFunction& f, const Vec3& wo, int size);
 
-/// The exposure that maps the 99th percentile of an image's non-zero values
-/// to 1, for writing PNGs that show both diffuse and specular parts (1 when
-/// the image is black).
+/// The exposure that maps the 99th percentile of the non-zero pixels'
+/// largest channel to 1, for PNGs that show diffuse parts unclipped and in
+/// colour while the brightest 1% (specular peaks) saturate; 1 for a black image.
 double auto_exposure(const ImageF& image);
 
 }  // namespace biscale

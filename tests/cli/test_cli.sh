@@ -1,0 +1,113 @@
+#!/usr/bin/env bash
+# End-to-end checks of the biscale program: exit codes (0 ok, 1 failure,
+# 2 usage), one-line errors, and the files each command writes.
+# Usage: test_cli.sh BISCALE SAMPLES_DIR
+set -uo pipefail
+BISCALE=$1
+SAMPLES=$2
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+passed=0
+failed=0
+
+# expect CODE DESCRIPTION -- COMMAND...: runs COMMAND, checks its exit code,
+# keeps stdout in $WORK/out and stderr in $WORK/err.
+expect() {
+  local code=$1 what=$2
+  shift 3
+  "$@" >"$WORK/out" 2>"$WORK/err"
+  local got=$?
+  if [[ $got -eq $code ]]; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1))
+    echo "FAIL: $what: exit $got, expected $code"
+    sed 's/^/  stderr: /' "$WORK/err" | head -5
+  fi
+}
+# check DESCRIPTION CONDITION...: a test condition on the last outputs.
+check() {
+  local what=$1
+  shift
+  if "$@"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: $what"; fi
+}
+one_line_stderr() { [[ $(wc -l <"$WORK/err") -eq 1 ]]; }
+stderr_has() { grep -q -- "$1" "$WORK/err"; }
+stdout_has() { grep -q -- "$1" "$WORK/out"; }
+
+CT='{"model":"cook-torrance","kd":[0.1,0.2,0.3],"ks":0.5,"alpha":0.2,"f0":0.9}'
+
+expect 0 "version" -- "$BISCALE" version
+check "version prints the version" stdout_has "biscale 0.1.0"
+for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
+  "svbrdf import-pbr" "svbrdf slices"; do
+  # shellcheck disable=SC2086
+  expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
+  check "help of '$cmd' prints usage" stdout_has "Usage:"
+done
+
+# Usage errors: exit 2, one line naming the problem.
+expect 2 "no command" -- "$BISCALE"
+check "no command: one line" one_line_stderr
+expect 2 "unknown option" -- "$BISCALE" brdf eval --brdf "$CT" --at 0,0,0,0 --bogus
+check "unknown option: one line" one_line_stderr
+check "unknown option: points at help" stderr_has "biscale brdf eval --help"
+expect 2 "malformed --at" -- "$BISCALE" brdf eval --brdf "$CT" --at 0,0,0
+check "malformed --at: says what is expected" stderr_has "expected 4 comma-separated numbers"
+expect 2 "theta below the horizon" -- "$BISCALE" brdf eval --brdf "$CT" --at 100,0,0,0 --degrees
+check "theta below the horizon: explained" stderr_has "outside the upper hemisphere"
+
+# Failures: exit 1, one line naming the file or field.
+expect 1 "missing BRDF file" -- "$BISCALE" brdf eval --brdf "$WORK/none.bsdf" --at 0,0,0,0
+check "missing BRDF file: one line" one_line_stderr
+check "missing BRDF file: names it" stderr_has "none.bsdf: cannot open file"
+expect 1 "bad model parameter" -- "$BISCALE" brdf eval --brdf '{"model":"lambertian","albedo":2}' --at 0,0,0,0
+check "bad model parameter: names it" stderr_has "albedo\[R\] = 2 is outside \[0, 1\]"
+
+# brdf eval: the Cook-Torrance value at normal incidence and view, by hand:
+# kd/pi + ks D F G / 4 with D = 1/(pi 0.04), F = 0.9, G = 1.
+expect 0 "brdf eval" -- "$BISCALE" brdf eval --brdf "$CT" --at 0,0,0,0
+expected=$(awk 'BEGIN { pi = 3.14159265358979; printf "%.5g", 0.1 / pi + 0.5 * 0.9 / (4 * pi * 0.04) }')
+check "brdf eval value ($expected)" bash -c "awk 'NR==3 { printf \"%.5g\", \$5 }' '$WORK/out' | grep -qx '$expected'"
+
+expect 0 "brdf eval of an RGL file" -- "$BISCALE" brdf eval --brdf "$SAMPLES/rgl/paper_blue_rgb.bsdf" --at 30,0,30,180 --degrees
+check "RGL value row" bash -c "[[ \$(wc -l <'$WORK/out') -eq 3 ]]"
+
+# brdf slice, bake and error.
+expect 0 "brdf slice" -- "$BISCALE" --quiet brdf slice --brdf "$CT" --view 30,0 --degrees --size 64 --out "$WORK/slice"
+check "slice files" test -s "$WORK/slice/slice.png" -a -s "$WORK/slice/slice.exr"
+check "--quiet prints nothing" test ! -s "$WORK/out"
+expect 0 "brdf bake" -- "$BISCALE" brdf bake --brdf "$CT" --grid 8x32 --out "$WORK/ct.exr"
+expect 0 "brdf error baked vs source" -- "$BISCALE" brdf error --target "$CT" --approx "$WORK/ct.exr" --grid 8x32
+check "baked table is exact on its own grid" stdout_has "relative error: 0.0000%"
+expect 2 "bake needs .exr" -- "$BISCALE" brdf bake --brdf "$CT" --out "$WORK/ct.txt"
+
+# SVBRDF: import, validate, info, slices.
+expect 0 "import-pbr" -- "$BISCALE" svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --size 32x32 --out "$WORK/metal"
+check "import-pbr manifest" test -s "$WORK/metal/svbrdf.json"
+expect 1 "import-pbr refuses to overwrite" -- "$BISCALE" svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --out "$WORK/metal"
+check "overwrite: explained" stderr_has "already exists"
+expect 0 "validate" -- "$BISCALE" svbrdf validate "$WORK/metal"
+check "validate says ok" stdout_has "ok: "
+expect 0 "validate the bundled SVBRDF" -- "$BISCALE" svbrdf validate "$SAMPLES/svbrdf/bricks102"
+expect 0 "info" -- "$BISCALE" svbrdf info "$SAMPLES/svbrdf/bricks102"
+check "info names the model" stdout_has "microfacet-ggx"
+expect 0 "slices" -- "$BISCALE" svbrdf slices "$SAMPLES/svbrdf/bricks102" --grid 2 --size 32 --out "$WORK/sheet"
+check "slices files" test -s "$WORK/sheet/sheet.png" -a -s "$WORK/sheet/sheet.json" -a -s "$WORK/sheet/sheet.exr"
+expect 2 "slices pixel outside" -- "$BISCALE" svbrdf slices "$SAMPLES/svbrdf/bricks102" --pixel 64,0 --out "$WORK/x"
+
+# A broken SVBRDF is reported with the file and pixel.
+cp -r "$WORK/metal" "$WORK/broken"
+sed -i 's/"width": 32/"width": 31/' "$WORK/broken/svbrdf.json"
+expect 1 "validate broken" -- "$BISCALE" svbrdf validate "$WORK/broken"
+check "broken: one line" one_line_stderr
+check "broken: names the map and the sizes" stderr_has "image is 32 x 32, but svbrdf.json says 31 x 32"
+expect 1 "validate missing folder" -- "$BISCALE" svbrdf validate "$WORK/nothing"
+
+# --threads gives the same pixels.
+expect 0 "slice 1 thread" -- "$BISCALE" --threads 1 brdf slice --brdf "$CT" --size 48 --out "$WORK/t1"
+expect 0 "slice 2 threads" -- "$BISCALE" --threads 2 brdf slice --brdf "$CT" --size 48 --out "$WORK/t2"
+check "thread count does not change the output" cmp -s "$WORK/t1/slice.png" "$WORK/t2/slice.png"
+
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]
