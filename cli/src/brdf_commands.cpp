@@ -74,15 +74,16 @@ void add_slice(CLI::App& brdf, const GlobalOptions& g) {
   cmd->callback([args, &g] {
     const Vec3 wo = parse_direction(args->view, args->degrees, "--view");
     const Brdf b = load_brdf(args->brdf);
-    const ImageF image = render_slice([&](const Vec3& wi, const Vec3& o) { return b.eval_cosine(wi, o); }, wo, args->size);
+    const ImageF image =
+        render_slice([&](const Vec3& wi, const Vec3& o) { return b.eval_cosine(wi, o); }, wo, args->size);
     const fs::path out(args->out);
-    write_exr(out / "slice.exr", image, {"R", "G", "B"},
-              {{"biscale.content", "rho(wi, wo) cos(theta_i), orthographic hemisphere of wi"},
-               {"biscale.brdf", args->brdf}});
+    write_exr(
+        out / "slice.exr", image, {"R", "G", "B"},
+        {{"biscale.content", "rho(wi, wo) cos(theta_i), orthographic hemisphere of wi"}, {"biscale.brdf", args->brdf}});
     const double exposure = args->exposure > 0 ? args->exposure : auto_exposure(image);
     write_png(out / "slice.png", image, exposure);
-    info(g, "wrote " + (out / "slice.exr").string() + " and " + (out / "slice.png").string() +
-                " (exposure " + std::to_string(exposure) + ")");
+    info(g, "wrote " + (out / "slice.exr").string() + " and " + (out / "slice.png").string() + " (exposure " +
+                std::to_string(exposure) + ")");
   });
 }
 

@@ -44,8 +44,7 @@ Vec3 parse_direction(const std::string& text, bool degrees, const std::string& o
 std::pair<int, int> parse_size(const std::string& text, const std::string& option) {
   const std::size_t x = text.find('x');
   int w = 0, h = 0;
-  const bool ok = x != std::string::npos &&
-                  std::from_chars(text.data(), text.data() + x, w).ptr == text.data() + x &&
+  const bool ok = x != std::string::npos && std::from_chars(text.data(), text.data() + x, w).ptr == text.data() + x &&
                   std::from_chars(text.data() + x + 1, text.data() + text.size(), h).ptr == text.data() + text.size();
   if (!ok || w <= 0 || h <= 0) throw UsageError(option + ": expected WIDTHxHEIGHT (e.g. 128x128), got '" + text + "'");
   return {w, h};

@@ -25,7 +25,9 @@ int main(int argc, char** argv) {
                                                       std::size_t(global.threads));
   });
 
-  app.add_subcommand("version", "print the version")->callback([] { std::cout << "biscale " << BISCALE_VERSION << '\n'; });
+  app.add_subcommand("version", "print the version")->callback([] {
+    std::cout << "biscale " << BISCALE_VERSION << '\n';
+  });
   add_brdf_commands(app, global);
   add_svbrdf_commands(app, global);
 

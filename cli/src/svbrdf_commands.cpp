@@ -97,7 +97,8 @@ void add_import_pbr(CLI::App& svbrdf, const GlobalOptions& g) {
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = svbrdf.add_subcommand("import-pbr", "import a metallic-roughness PBR texture set");
-  auto* set = cmd->add_option("--set", a->dir, "folder of an ambientCG-style set (*_Color, *_Roughness, *_NormalGL, ...)");
+  auto* set =
+      cmd->add_option("--set", a->dir, "folder of an ambientCG-style set (*_Color, *_Roughness, *_NormalGL, ...)");
   auto* color = cmd->add_option("--color", a->color, "base colour map (sRGB)");
   cmd->add_option("--roughness", a->roughness, "roughness map (linear)");
   cmd->add_option("--normal", a->normal, "tangent-space normal map");
@@ -196,11 +197,12 @@ void add_slices(CLI::App& svbrdf, const GlobalOptions& g) {
               {{"biscale.content", "rho(n, t, wi, wo) (n.wi) per pixel; see sheet.json"}});
     const double exposure = auto_exposure(sheet);
     write_png(out / "sheet.png", sheet, exposure);
-    json_util::write_file(out / "sheet.json", {{"svbrdf", a->dir},
-                                               {"view", {{"theta", std::acos(wo.z())}, {"phi", std::atan2(wo.y(), wo.x())}}},
-                                               {"slice_size", a->size},
-                                               {"png_exposure", exposure},
-                                               {"tiles", tiles}});
+    json_util::write_file(out / "sheet.json",
+                          {{"svbrdf", a->dir},
+                           {"view", {{"theta", std::acos(wo.z())}, {"phi", std::atan2(wo.y(), wo.x())}}},
+                           {"slice_size", a->size},
+                           {"png_exposure", exposure},
+                           {"tiles", tiles}});
     info(g, "wrote " + std::to_string(pixels.size()) + " slices to " + (out / "sheet.png").string());
   });
 }

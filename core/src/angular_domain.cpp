@@ -16,9 +16,8 @@ double ThetaPhiGrid::solid_angle(int it) const {
 void ThetaPhiGrid::validate(const char* what) const {
   constexpr int kMax = 4096;
   if (n_theta < 1 || n_phi < 1 || n_theta > kMax || n_phi > kMax)
-    throw Error(std::string(what) + ": angular grid " + std::to_string(n_theta) + " x " +
-                std::to_string(n_phi) + " is invalid; expected 1.." + std::to_string(kMax) +
-                " theta and phi samples");
+    throw Error(std::string(what) + ": angular grid " + std::to_string(n_theta) + " x " + std::to_string(n_phi) +
+                " is invalid; expected 1.." + std::to_string(kMax) + " theta and phi samples");
 }
 
 DirectionSet DirectionSet::from_grid(const ThetaPhiGrid& grid) {

@@ -67,10 +67,8 @@ void write_directory_atomically(const fs::path& dir, bool overwrite,
                                 const std::function<void(const fs::path&)>& write) {
   std::error_code ec;
   const bool exists = fs::exists(dir, ec);
-  if (exists && !overwrite)
-    throw Error(dir.string() + ": already exists; choose another output or pass --overwrite");
-  if (exists && !fs::is_directory(dir))
-    throw Error(dir.string() + ": exists and is not a directory");
+  if (exists && !overwrite) throw Error(dir.string() + ": already exists; choose another output or pass --overwrite");
+  if (exists && !fs::is_directory(dir)) throw Error(dir.string() + ": exists and is not a directory");
   create_parent(dir);
   const fs::path tmp = temporary_sibling(dir);
   fs::create_directory(tmp, ec);

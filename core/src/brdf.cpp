@@ -13,8 +13,7 @@ namespace {
 
 const std::array<const ModelInfo*, 5>& model_table() {
   static const std::array<const ModelInfo*, 5> t{&Lambertian::info(), &CookTorrance::info(),
-                                                 &BeckmannMicrofacet::info(), &GgxMicrofacet::info(),
-                                                 &Ward::info()};
+                                                 &BeckmannMicrofacet::info(), &GgxMicrofacet::info(), &Ward::info()};
   return t;
 }
 
@@ -36,10 +35,14 @@ std::string Brdf::kind() const {
   return std::visit(
       [](const auto& m) -> std::string {
         using M = std::decay_t<decltype(m)>;
-        if constexpr (std::is_same_v<M, TabulatedBrdf>) return "tabulated";
-        else if constexpr (std::is_same_v<M, RglBrdf>) return "rgl";
-        else if constexpr (std::is_same_v<M, MerlBrdf>) return "merl";
-        else return std::string(M::info().name);
+        if constexpr (std::is_same_v<M, TabulatedBrdf>)
+          return "tabulated";
+        else if constexpr (std::is_same_v<M, RglBrdf>)
+          return "rgl";
+        else if constexpr (std::is_same_v<M, MerlBrdf>)
+          return "merl";
+        else
+          return std::string(M::info().name);
       },
       model_);
 }
@@ -48,9 +51,12 @@ bool Brdf::isotropic() const {
   return std::visit(
       [](const auto& m) {
         using M = std::decay_t<decltype(m)>;
-        if constexpr (std::is_same_v<M, TabulatedBrdf>) return false;
-        else if constexpr (std::is_same_v<M, RglBrdf> || std::is_same_v<M, MerlBrdf>) return true;
-        else return M::info().isotropic;
+        if constexpr (std::is_same_v<M, TabulatedBrdf>)
+          return false;
+        else if constexpr (std::is_same_v<M, RglBrdf> || std::is_same_v<M, MerlBrdf>)
+          return true;
+        else
+          return M::info().isotropic;
       },
       model_);
 }
@@ -125,8 +131,7 @@ Brdf brdf_from_json(const nlohmann::json& spec, const fs::path& base_dir, const 
     if (std::none_of(info.params.begin(), info.params.end(), [&](const ParamInfo& p) { return p.name == key; }))
       throw Error(where + ": unknown field '" + key + "' for model '" + model + "'");
   }
-  if (const auto bad = check_values(info, values))
-    throw Error(where + ": model '" + model + "': " + bad->message);
+  if (const auto bad = check_values(info, values)) throw Error(where + ": model '" + model + "': " + bad->message);
   return make_analytic(info, values);
 }
 
@@ -139,7 +144,8 @@ Brdf load_brdf(const std::string& spec_or_path) {
   if (ext == ".bsdf") return RglBrdf::read(path);
   if (ext == ".binary") return MerlBrdf::read(path);
   if (ext == ".exr") return TabulatedBrdf::read(path);
-  throw Error(spec_or_path + ": cannot tell the BRDF format; expected inline JSON ('{...}') or a file ending in "
+  throw Error(spec_or_path +
+              ": cannot tell the BRDF format; expected inline JSON ('{...}') or a file ending in "
               ".json, .bsdf (RGL), .binary (MERL) or .exr (tabulated)");
 }
 

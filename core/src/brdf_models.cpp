@@ -44,8 +44,7 @@ void put_rgb(std::span<double> v, int k, const Rgb& c) {
 }  // namespace
 
 int ModelInfo::value_count() const {
-  return std::accumulate(params.begin(), params.end(), 0,
-                         [](int n, const ParamInfo& p) { return n + p.channels; });
+  return std::accumulate(params.begin(), params.end(), 0, [](int n, const ParamInfo& p) { return n + p.channels; });
 }
 
 const ModelInfo& Lambertian::info() {

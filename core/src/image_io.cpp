@@ -23,13 +23,15 @@ namespace {
 
 template <typename T>
 constexpr Imf::PixelType pixel_type() {
-  if constexpr (std::is_same_v<T, float>) return Imf::FLOAT;
-  else return Imf::UINT;
+  if constexpr (std::is_same_v<T, float>)
+    return Imf::FLOAT;
+  else
+    return Imf::UINT;
 }
 
 template <typename T>
-void write_exr_impl(const fs::path& path, const Image<T>& image,
-                    const std::vector<std::string>& names, const ExrAttributes& attributes) {
+void write_exr_impl(const fs::path& path, const Image<T>& image, const std::vector<std::string>& names,
+                    const ExrAttributes& attributes) {
   if (int(names.size()) != image.channels || image.width <= 0 || image.height <= 0)
     throw Error(path.string() + ": internal error: image and channel names do not agree");
   write_file_atomically(path, [&](const fs::path& tmp) {
@@ -56,8 +58,7 @@ void write_exr_impl(const fs::path& path, const Image<T>& image,
 }
 
 template <typename T>
-Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& names,
-                       ExrAttributes* attributes) {
+Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& names, ExrAttributes* attributes) {
   if (!fs::exists(path)) throw Error(path.string() + ": file not found");
   try {
     Imf::InputFile file(path.c_str());
@@ -73,7 +74,9 @@ Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& nam
       if (!ch) throw Error(path.string() + ": missing channel '" + names[c] + "'");
       if (ch->type != pixel_type<T>())
         throw Error(path.string() + ": channel '" + names[c] + "' has type " +
-                    (ch->type == Imf::UINT ? "uint" : ch->type == Imf::HALF ? "half" : "float") +
+                    (ch->type == Imf::UINT   ? "uint"
+                     : ch->type == Imf::HALF ? "half"
+                                             : "float") +
                     ", expected " + (pixel_type<T>() == Imf::UINT ? "uint" : "float"));
       // OpenEXR addresses pixels by absolute data-window coordinates.
       char* base = reinterpret_cast<char*>(image.data.data() + c) -
@@ -119,22 +122,33 @@ ImageF read_picture(const fs::path& path) {
   if (m.empty()) throw Error(path.string() + ": not a readable image (PNG, JPEG, TIFF, ...)");
   double scale;
   switch (m.depth()) {
-    case CV_8U: scale = 1.0 / 255.0; break;
-    case CV_16U: scale = 1.0 / 65535.0; break;
-    default: throw Error(path.string() + ": expected an 8- or 16-bit image");
+    case CV_8U:
+      scale = 1.0 / 255.0;
+      break;
+    case CV_16U:
+      scale = 1.0 / 65535.0;
+      break;
+    default:
+      throw Error(path.string() + ": expected an 8- or 16-bit image");
   }
   cv::Mat rgb;
   switch (m.channels()) {
-    case 1: rgb = m; break;
-    case 3: cv::cvtColor(m, rgb, cv::COLOR_BGR2RGB); break;
-    case 4: cv::cvtColor(m, rgb, cv::COLOR_BGRA2RGB); break;
-    default: throw Error(path.string() + ": unsupported channel count " + std::to_string(m.channels()));
+    case 1:
+      rgb = m;
+      break;
+    case 3:
+      cv::cvtColor(m, rgb, cv::COLOR_BGR2RGB);
+      break;
+    case 4:
+      cv::cvtColor(m, rgb, cv::COLOR_BGRA2RGB);
+      break;
+    default:
+      throw Error(path.string() + ": unsupported channel count " + std::to_string(m.channels()));
   }
   cv::Mat f;
   rgb.convertTo(f, CV_32F, scale);
   ImageF image(f.cols, f.rows, f.channels());
-  for (int y = 0; y < f.rows; ++y)
-    std::copy_n(f.ptr<float>(y), std::size_t(f.cols) * f.channels(), &image.at(0, y));
+  for (int y = 0; y < f.rows; ++y) std::copy_n(f.ptr<float>(y), std::size_t(f.cols) * f.channels(), &image.at(0, y));
   return image;
 }
 
@@ -145,17 +159,12 @@ ImageF resize_image(const ImageF& image, int width, int height) {
   const bool shrink = width < image.width || height < image.height;
   cv::resize(src, dst, cv::Size(width, height), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
   ImageF out(width, height, image.channels);
-  for (int y = 0; y < height; ++y)
-    std::copy_n(dst.ptr<float>(y), std::size_t(width) * image.channels, &out.at(0, y));
+  for (int y = 0; y < height; ++y) std::copy_n(dst.ptr<float>(y), std::size_t(width) * image.channels, &out.at(0, y));
   return out;
 }
 
-double srgb_to_linear(double v) {
-  return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
-}
-double linear_to_srgb(double v) {
-  return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
-}
+double srgb_to_linear(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
+double linear_to_srgb(double v) { return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055; }
 
 void write_png(const fs::path& path, const ImageF& linear, double exposure) {
   if (linear.channels != 1 && linear.channels != 3)

@@ -50,14 +50,13 @@ double get_number(const json& obj, const std::string& key, const std::string& wh
   return d;
 }
 
-long long get_integer(const json& obj, const std::string& key, const std::string& where, long long min,
-                      long long max) {
+long long get_integer(const json& obj, const std::string& key, const std::string& where, long long min, long long max) {
   const json& v = require(obj, key, where);
   if (!v.is_number_integer()) throw Error(where + ": field '" + key + "' must be an integer");
   const long long i = v.get<long long>();
   if (i < min || i > max)
-    throw Error(where + ": field '" + key + "' = " + std::to_string(i) + " is outside [" + std::to_string(min) +
-                ", " + std::to_string(max) + "]");
+    throw Error(where + ": field '" + key + "' = " + std::to_string(i) + " is outside [" + std::to_string(min) + ", " +
+                std::to_string(max) + "]");
   return i;
 }
 

@@ -17,8 +17,8 @@ MerlBrdf MerlBrdf::read(const std::filesystem::path& path) {
   std::int32_t dims[3];
   std::memcpy(dims, bytes.data(), sizeof dims);
   if (dims[0] != kThetaHalf || dims[1] != kThetaDiff || dims[2] != kPhiDiff)
-    throw Error(where + ": MERL header dimensions are " + std::to_string(dims[0]) + " x " +
-                std::to_string(dims[1]) + " x " + std::to_string(dims[2]) + ", expected 90 x 90 x 180");
+    throw Error(where + ": MERL header dimensions are " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) +
+                " x " + std::to_string(dims[2]) + ", expected 90 x 90 x 180");
   if (bytes.size() != 12 + 3 * n * sizeof(double))
     throw Error(where + ": file is " + std::to_string(bytes.size()) + " bytes, expected " +
                 std::to_string(12 + 3 * n * sizeof(double)) + " for a MERL BRDF (truncated?)");

@@ -149,8 +149,9 @@ Svbrdf import_pbr(const PbrTextureSet& set, const PbrImportOptions& options, Svb
       ++tilted;
     }
     s.normals[k] = nv;
-    Eigen::Vector3f t = tangent ? Eigen::Vector3f(tangent->data[3 * k], tangent->data[3 * k + 1], tangent->data[3 * k + 2])
-                                : Eigen::Vector3f::UnitX();
+    Eigen::Vector3f t = tangent
+                            ? Eigen::Vector3f(tangent->data[3 * k], tangent->data[3 * k + 1], tangent->data[3 * k + 2])
+                            : Eigen::Vector3f::UnitX();
     t -= t.dot(nv) * nv;
     if (t.norm() < 1e-3f) {
       t = Eigen::Vector3f::UnitX() - nv.x() * nv;

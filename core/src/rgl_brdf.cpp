@@ -129,9 +129,7 @@ class WarpTable {
   double eval(Eigen::Vector2d u, std::span<const double> param) const {
     const Slices sl = slices(param);
     const Patch p = patch(u);
-    const std::size_t n = std::size_t(sx_) * sy_;
-    const double v00 = lookup(data_, sl, n, p.index), v10 = lookup(data_, sl, n, p.index + 1);
-    const double v01 = lookup(data_, sl, n, p.index + sx_), v11 = lookup(data_, sl, n, p.index + sx_ + 1);
+    const auto [v00, v10, v01, v11] = corners(sl, p);
     const double wx = p.frac.x(), wy = p.frac.y();
     return (1 - wy) * ((1 - wx) * v00 + wx * v10) + wy * ((1 - wx) * v01 + wx * v11);
   }
@@ -142,8 +140,7 @@ class WarpTable {
     const Slices sl = slices(param);
     const Patch p = patch(u);
     const std::size_t n = std::size_t(sx_) * sy_;
-    const double v00 = lookup(data_, sl, n, p.index), v10 = lookup(data_, sl, n, p.index + 1);
-    const double v01 = lookup(data_, sl, n, p.index + sx_), v11 = lookup(data_, sl, n, p.index + sx_ + 1);
+    const auto [v00, v10, v01, v11] = corners(sl, p);
     const double wx = p.frac.x(), wy = p.frac.y();
     // Density along x at this y, linear within the patch: c0 + t (c1 - c0).
     const double c0 = (1 - wy) * v00 + wy * v01, c1 = (1 - wy) * v10 + wy * v11;
@@ -208,6 +205,13 @@ class WarpTable {
     return s;
   }
 
+  // The data at the patch's corners (x0,y0), (x1,y0), (x0,y1), (x1,y1).
+  std::array<double, 4> corners(const Slices& sl, const Patch& p) const {
+    const std::size_t n = std::size_t(sx_) * sy_;
+    return {lookup(data_, sl, n, p.index), lookup(data_, sl, n, p.index + 1), lookup(data_, sl, n, p.index + sx_),
+            lookup(data_, sl, n, p.index + sx_ + 1)};
+  }
+
   static double lookup(const std::vector<float>& table, const Slices& s, std::size_t slice_size, std::size_t i) {
     double v = 0.0;
     for (int c = 0; c < s.count; ++c) v += s.weight[c] * table[s.index[c] * slice_size + i];
@@ -270,11 +274,11 @@ RglBrdf RglBrdf::read(const std::filesystem::path& path) {
   const TensorField& jacobian = field("jacobian", kUInt8, 1);
 
   if (phi_i.shape[0] > 2)
-    throw Error(where + ": anisotropic RGL BRDFs are not supported (phi_i has " +
-                std::to_string(phi_i.shape[0]) + " samples)");
+    throw Error(where + ": anisotropic RGL BRDFs are not supported (phi_i has " + std::to_string(phi_i.shape[0]) +
+                " samples)");
   const std::uint64_t np = phi_i.shape[0], nt = theta_i.shape[0];
-  if (vndf.shape[0] != np || vndf.shape[1] != nt || rgb.shape[0] != np || rgb.shape[1] != nt ||
-      rgb.shape[2] != 3 || jacobian.shape[0] != 1)
+  if (vndf.shape[0] != np || vndf.shape[1] != nt || rgb.shape[0] != np || rgb.shape[1] != nt || rgb.shape[2] != 3 ||
+      jacobian.shape[0] != 1)
     throw Error(where + ": the shapes of 'vndf', 'rgb', 'theta_i' and 'phi_i' do not agree");
   for (const TensorField* f : {&ndf, &sigma, &vndf, &rgb})
     if (f->shape[f->shape.size() - 1] < 2 || f->shape[f->shape.size() - 2] < 2)

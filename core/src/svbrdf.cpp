@@ -93,8 +93,8 @@ void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, Svbrdf
       throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal has length " + num(nv.norm()) +
                   ", expected unit length");
     if (!(nv.z() > 0.0f))
-      throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal (" + num(nv.x()) + ", " +
-                  num(nv.y()) + ", " + num(nv.z()) + ") is not in the upper hemisphere (z must be > 0)");
+      throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal (" + num(nv.x()) + ", " + num(nv.y()) +
+                  ", " + num(nv.z()) + ") is not in the upper hemisphere (z must be > 0)");
   }
   std::size_t repaired = 0, worst_k = 0;
   double worst = 0.0;
@@ -108,8 +108,9 @@ void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, Svbrdf
     const double d = std::abs(double(t.dot(nv.normalized())));
     if (d <= kOrthoExact) continue;
     if (d > kOrthoRepairable)
-      throw Error(file(names.tangent) + ": " + pixel_text(k, s.width) + ": tangent is not orthogonal to the normal (|t.n| = " +
-                  num(d) + ", at most " + num(kOrthoRepairable) + " can be repaired)");
+      throw Error(file(names.tangent) + ": " + pixel_text(k, s.width) +
+                  ": tangent is not orthogonal to the normal (|t.n| = " + num(d) + ", at most " +
+                  num(kOrthoRepairable) + " can be repaired)");
     const Eigen::Vector3f nn = nv.normalized();
     t = (t - t.dot(nn) * nn).normalized();
     ++repaired;
@@ -117,8 +118,8 @@ void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, Svbrdf
   }
   if (repaired && report)
     report->warnings.push_back(file(names.tangent) + ": " + std::to_string(repaired) +
-                               " tangents were not orthogonal to their normals (worst |t.n| = " + num(worst) +
-                               " at " + pixel_text(worst_k, s.width) + "); re-orthogonalized");
+                               " tangents were not orthogonal to their normals (worst |t.n| = " + num(worst) + " at " +
+                               pixel_text(worst_k, s.width) + "); re-orthogonalized");
 }
 
 ImageF read_map(const fs::path& path, const std::vector<std::string>& channels, const Svbrdf& s) {
@@ -231,7 +232,8 @@ Svbrdf read_svbrdf(const fs::path& dir, SvbrdfReport* report) {
       const std::string ewhere = rwhere + ": palette[" + std::to_string(e) + "]";
       json spec = entries[e];
       pal.brdfs.push_back(brdf_from_json(spec, dir, ewhere));
-      if (spec.contains("file")) spec["file"] = fs::absolute(dir / spec["file"].get<std::string>()).lexically_normal().string();
+      if (spec.contains("file"))
+        spec["file"] = fs::absolute(dir / spec["file"].get<std::string>()).lexically_normal().string();
       pal.specs.push_back(std::move(spec));
     }
     names.index = relative_name(refl, nullptr, "index_map", rwhere);
@@ -262,7 +264,8 @@ Svbrdf read_svbrdf(const fs::path& dir, SvbrdfReport* report) {
     for (std::size_t k = 0; k < s.pixel_count(); ++k) {
       const Eigen::Vector3f& nv = s.normals[k];
       const Eigen::Vector3f t = Eigen::Vector3f::UnitX() - nv.x() * nv;
-      s.tangents[k] = t.norm() > 1e-3f ? t.normalized() : Eigen::Vector3f(nv.cross(Eigen::Vector3f::UnitY()).normalized());
+      s.tangents[k] =
+          t.norm() > 1e-3f ? t.normalized() : Eigen::Vector3f(nv.cross(Eigen::Vector3f::UnitY()).normalized());
     }
   } else {
     s.tangents.assign(s.pixel_count(), Eigen::Vector3f::UnitX());

@@ -35,9 +35,7 @@ Lerp1 phi_lerp(double phi, const ThetaPhiGrid& g) {
   return {i0, (i0 + 1) % g.n_phi, p - i0};
 }
 
-std::string grid_text(const ThetaPhiGrid& g) {
-  return std::to_string(g.n_theta) + "x" + std::to_string(g.n_phi);
-}
+std::string grid_text(const ThetaPhiGrid& g) { return std::to_string(g.n_theta) + "x" + std::to_string(g.n_phi); }
 
 ThetaPhiGrid parse_grid(const std::string& text, const std::string& where) {
   ThetaPhiGrid g;
@@ -49,8 +47,7 @@ ThetaPhiGrid parse_grid(const std::string& text, const std::string& where) {
 
 }  // namespace
 
-TabulatedBrdf::TabulatedBrdf(ThetaPhiGrid incident, ThetaPhiGrid outgoing,
-                             std::vector<Eigen::Array3f> values) {
+TabulatedBrdf::TabulatedBrdf(ThetaPhiGrid incident, ThetaPhiGrid outgoing, std::vector<Eigen::Array3f> values) {
   incident.validate("tabulated BRDF incident grid");
   outgoing.validate("tabulated BRDF outgoing grid");
   if (values.size() != std::size_t(incident.size()) * outgoing.size())
@@ -62,8 +59,8 @@ TabulatedBrdf::TabulatedBrdf(ThetaPhiGrid incident, ThetaPhiGrid outgoing,
   table_ = std::make_shared<const Table>(Table{incident, outgoing, std::move(values)});
 }
 
-TabulatedBrdf TabulatedBrdf::bake(const std::function<Rgb(const Vec3&, const Vec3&)>& rho,
-                                  ThetaPhiGrid incident, ThetaPhiGrid outgoing) {
+TabulatedBrdf TabulatedBrdf::bake(const std::function<Rgb(const Vec3&, const Vec3&)>& rho, ThetaPhiGrid incident,
+                                  ThetaPhiGrid outgoing) {
   incident.validate("tabulated BRDF incident grid");
   outgoing.validate("tabulated BRDF outgoing grid");
   std::vector<Eigen::Array3f> values(std::size_t(incident.size()) * outgoing.size());
@@ -109,8 +106,8 @@ TabulatedBrdf TabulatedBrdf::read(const std::filesystem::path& path) {
   const ImageF image = read_exr_float(path, {"R", "G", "B"}, &attrs);
   const std::string where = path.string();
   if (attrs["biscale.format"] != kFormat)
-    throw Error(where + ": not a biscale tabulated BRDF (attribute biscale.format is '" +
-                attrs["biscale.format"] + "', expected '" + kFormat + "')");
+    throw Error(where + ": not a biscale tabulated BRDF (attribute biscale.format is '" + attrs["biscale.format"] +
+                "', expected '" + kFormat + "')");
   if (attrs["biscale.version"] != std::to_string(kVersion))
     throw Error(where + ": tabulated BRDF version '" + attrs["biscale.version"] +
                 "' is not supported; this build reads version " + std::to_string(kVersion));
@@ -118,8 +115,7 @@ TabulatedBrdf TabulatedBrdf::read(const std::filesystem::path& path) {
   const ThetaPhiGrid go = parse_grid(attrs["biscale.outgoing_grid"], where + ": biscale.outgoing_grid");
   if (image.width != gi.size() || image.height != go.size())
     throw Error(where + ": image is " + std::to_string(image.width) + " x " + std::to_string(image.height) +
-                ", expected " + std::to_string(gi.size()) + " x " + std::to_string(go.size()) +
-                " for its grids");
+                ", expected " + std::to_string(gi.size()) + " x " + std::to_string(go.size()) + " for its grids");
   std::vector<Eigen::Array3f> values(image.data.size() / 3);
   for (std::size_t k = 0; k < values.size(); ++k)
     values[k] = {image.data[3 * k], image.data[3 * k + 1], image.data[3 * k + 2]};

@@ -17,7 +17,8 @@ TEST(BrdfError, IsZeroForIdenticalBrdfs) {
 TEST(BrdfError, ScaleBehaviourIsAsDocumented) {
   const AngularDomain d = AngularDomain::from_grid({6, 24});
   const BrdfSamples a = sample_brdf(Brdf(kGlossy), d), b = sample_brdf(Brdf(kRough), d);
-  for (double s : {0.0, 0.5, 0.9, 1.3, 3.0}) EXPECT_NEAR(relative_brdf_error(a, BrdfSamples(s * a), d), std::abs(1 - s), 1e-12);
+  for (double s : {0.0, 0.5, 0.9, 1.3, 3.0})
+    EXPECT_NEAR(relative_brdf_error(a, BrdfSamples(s * a), d), std::abs(1 - s), 1e-12);
   const double e = relative_brdf_error(a, b, d);
   EXPECT_NEAR(relative_brdf_error(BrdfSamples(2.5 * a), BrdfSamples(2.5 * b), d), e, 1e-12);
   EXPECT_NE(relative_brdf_error(b, a, d), e);  // relative to the target

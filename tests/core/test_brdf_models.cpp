@@ -22,18 +22,6 @@ std::vector<Brdf> analytic_examples() {
   };
 }
 
-// Directional albedo int rho(wi, wo) cos(theta_i) dwi with a fine midpoint rule.
-Rgb albedo(const Brdf& b, const Vec3& wo, int nt = 400, int np = 800) {
-  Rgb sum = Rgb::Zero();
-  const double dt = 0.5 * kPi / nt, dp = 2.0 * kPi / np;
-  for (int it = 0; it < nt; ++it) {
-    const double t = (it + 0.5) * dt;
-    for (int ip = 0; ip < np; ++ip)
-      sum += b.eval(from_spherical(t, (ip + 0.5) * dp), wo) * std::cos(t) * std::sin(t) * dt * dp;
-  }
-  return sum;
-}
-
 TEST(BrdfModels, AreReciprocal) {
   std::mt19937 rng(5);
   for (const Brdf& b : analytic_examples())
@@ -57,12 +45,12 @@ TEST(BrdfModels, AreNonNegativeAndZeroBelowTheHorizon) {
 TEST(BrdfModels, DirectionalAlbedoAtMostOne) {
   for (const Brdf& b : analytic_examples())
     for (double theta_o : {0.0, 0.6, 1.1, 1.4}) {
-      const Rgb a = albedo(b, from_spherical(theta_o, 0.3));
+      const Rgb a = test::directional_albedo(b, from_spherical(theta_o, 0.3), 400, 800);
       EXPECT_LE(a.maxCoeff(), 1.0) << b.kind() << " theta_o " << theta_o << " albedo " << a.transpose();
       EXPECT_GT(a.minCoeff(), 0.0) << b.kind();
     }
   // Lambertian albedo is its parameter.
-  const Rgb a = albedo(Lambertian{Rgb(0.8, 0.5, 0.2)}, Vec3::UnitZ());
+  const Rgb a = test::directional_albedo(Lambertian{Rgb(0.8, 0.5, 0.2)}, Vec3::UnitZ(), 400, 800);
   EXPECT_NEAR(a[0], 0.8, 1e-4);
   EXPECT_NEAR(a[2], 0.2, 1e-4);
 }
@@ -71,9 +59,9 @@ TEST(BrdfModels, IsotropicModelsIgnoreACommonAzimuthRotation) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> uphi(0.0, 2 * kPi);
   for (const Brdf& b : analytic_examples()) {
-    const bool iso = b.isotropic() ||
-                     (std::holds_alternative<GgxMicrofacet>(b.model()) &&
-                      std::get<GgxMicrofacet>(b.model()).alpha_x == std::get<GgxMicrofacet>(b.model()).alpha_y);
+    const bool iso =
+        b.isotropic() || (std::holds_alternative<GgxMicrofacet>(b.model()) &&
+                          std::get<GgxMicrofacet>(b.model()).alpha_x == std::get<GgxMicrofacet>(b.model()).alpha_y);
     if (!iso) continue;
     for (int k = 0; k < 500; ++k) {
       const Vec3 wi = test::random_upper(rng), wo = test::random_upper(rng);
@@ -114,7 +102,8 @@ TEST(RotatedBrdf, EqualsTheUnrotatedBrdfInTheRotatedFrame) {
   std::mt19937 rng(9);
   for (const Brdf& b : analytic_examples())
     for (int k = 0; k < 200; ++k) {
-      const ShadingFrame f = ShadingFrame::from_normal_tangent(test::random_upper(rng, 0.5), test::random_upper(rng, -1));
+      const ShadingFrame f =
+          ShadingFrame::from_normal_tangent(test::random_upper(rng, 0.5), test::random_upper(rng, -1));
       const RotatedBrdf rb(b, f);
       const Vec3 wi = test::random_upper(rng), wo = test::random_upper(rng);
       // Directions given in the local frame, mapped to the world by the frame.
@@ -134,14 +123,7 @@ TEST(BrdfSpec, ParsesEveryAnalyticModelAndRejectsBadFields) {
     for (const ParamInfo& p : m->params) spec[std::string(p.name)] = 0.5 * (p.min + std::min(p.max, 1.0));
     EXPECT_EQ(brdf_from_json(spec, ".", "test").kind(), m->name);
   }
-  auto message = [](const std::string& spec) {
-    try {
-      load_brdf(spec);
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  auto message = [](const std::string& spec) { return test::error_of([&] { load_brdf(spec); }); };
   EXPECT_NE(message(R"({"model":"phong"})").find("unknown BRDF model 'phong'"), std::string::npos);
   EXPECT_NE(message(R"({"model":"lambertian"})").find("missing field 'albedo'"), std::string::npos);
   EXPECT_NE(message(R"({"model":"lambertian","albedo":[1,2]})").find("'albedo'"), std::string::npos);

@@ -18,26 +18,6 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, std::size_t(q * double(v.size())))];
 }
 
-Rgb albedo(const Brdf& b, const Vec3& wo, int nt = 90, int np = 180) {
-  Rgb sum = Rgb::Zero();
-  const double dt = 0.5 * kPi / nt, dp = 2.0 * kPi / np;
-  for (int it = 0; it < nt; ++it) {
-    const double t = (it + 0.5) * dt;
-    for (int ip = 0; ip < np; ++ip)
-      sum += b.eval(from_spherical(t, (ip + 0.5) * dp), wo) * std::cos(t) * std::sin(t) * dt * dp;
-  }
-  return sum;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
 TEST(RglBrdf, ReadsTheBundledFilesWithPlausibleValues) {
   for (const char* name : kRglFiles) {
     const RglBrdf rgl = RglBrdf::read(test::samples_dir() / "rgl" / name);
@@ -61,7 +41,7 @@ TEST(RglBrdf, ReadsTheBundledFilesWithPlausibleValues) {
     EXPECT_LT(med, 0.06) << name;
     EXPECT_LT(p90, 0.20) << name;
     for (double theta_o : {0.0, 0.5, 1.0}) {
-      const Rgb a = albedo(b, from_spherical(theta_o, 0.0));
+      const Rgb a = test::directional_albedo(b, from_spherical(theta_o, 0.0), 90, 180);
       std::printf("  albedo at theta_o = %.1f: %.3f %.3f %.3f\n", theta_o, a[0], a[1], a[2]);
       EXPECT_LT(a.maxCoeff(), 1.0) << name;
       EXPECT_GT(a.minCoeff(), 0.005) << name;
@@ -88,20 +68,23 @@ TEST(RglBrdf, RejectsBrokenFiles) {
   };
   std::string bad_magic = good;
   bad_magic[0] = 'X';
-  EXPECT_NE(error_of([&] { RglBrdf::read(write("magic.bsdf", bad_magic)); }).find("not an RGL tensor file"),
+  EXPECT_NE(test::error_of([&] { RglBrdf::read(write("magic.bsdf", bad_magic)); }).find("not an RGL tensor file"),
             std::string::npos);
   std::string bad_version = good;
   bad_version[12] = 2;
-  EXPECT_NE(error_of([&] { RglBrdf::read(write("version.bsdf", bad_version)); }).find("version 2.0 is not supported"),
-            std::string::npos);
-  EXPECT_NE(error_of([&] { RglBrdf::read(write("short.bsdf", good.substr(0, good.size() / 2))); }).find("truncated"),
-            std::string::npos);
+  EXPECT_NE(
+      test::error_of([&] { RglBrdf::read(write("version.bsdf", bad_version)); }).find("version 2.0 is not supported"),
+      std::string::npos);
+  EXPECT_NE(
+      test::error_of([&] { RglBrdf::read(write("short.bsdf", good.substr(0, good.size() / 2))); }).find("truncated"),
+      std::string::npos);
   std::string no_rgb = good;
   const std::size_t at = no_rgb.find(std::string("\x03\x00rgb", 5));
   ASSERT_NE(at, std::string::npos);
   no_rgb[at + 4] = 'x';
-  EXPECT_NE(error_of([&] { RglBrdf::read(write("norgb.bsdf", no_rgb)); }).find("missing field 'rgb'"), std::string::npos);
-  EXPECT_NE(error_of([&] { RglBrdf::read(dir / "absent.bsdf"); }).find("cannot open file"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { RglBrdf::read(write("norgb.bsdf", no_rgb)); }).find("missing field 'rgb'"),
+            std::string::npos);
+  EXPECT_NE(test::error_of([&] { RglBrdf::read(dir / "absent.bsdf"); }).find("cannot open file"), std::string::npos);
 }
 
 // Writes a MERL file from an analytic BRDF with the test's own half/difference
@@ -172,13 +155,14 @@ TEST(MerlBrdf, RejectsBrokenFiles) {
     const std::int32_t dims[3] = {90, 90, 180};
     out.write(reinterpret_cast<const char*>(dims), sizeof dims);
   }
-  EXPECT_NE(error_of([&] { MerlBrdf::read(dir / "short.binary"); }).find("truncated"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { MerlBrdf::read(dir / "short.binary"); }).find("truncated"), std::string::npos);
   {
     std::ofstream out(dir / "dims.binary", std::ios::binary);
     const std::int32_t dims[3] = {90, 90, 360};
     out.write(reinterpret_cast<const char*>(dims), sizeof dims);
   }
-  EXPECT_NE(error_of([&] { MerlBrdf::read(dir / "dims.binary"); }).find("expected 90 x 90 x 180"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { MerlBrdf::read(dir / "dims.binary"); }).find("expected 90 x 90 x 180"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -56,7 +56,8 @@ const AlphaPair kAlphas[] = {{0.01, 0.01}, {0.03, 0.03}, {0.1, 0.1}, {0.3, 0.3},
 TEST(Microfacet, BeckmannIsNormalized) {
   for (const auto& a : kAlphas) {
     const BeckmannDistribution d(a.ax, a.ay);
-    const double integral = integrate_micro_normals([&](const Vec3& h) { return d.D(h) * h.z(); }, std::min(a.ax, a.ay));
+    const double integral =
+        integrate_micro_normals([&](const Vec3& h) { return d.D(h) * h.z(); }, std::min(a.ax, a.ay));
     EXPECT_NEAR(integral, 1.0, 1e-4) << "alpha = (" << a.ax << ", " << a.ay << ")";
   }
 }
@@ -64,7 +65,8 @@ TEST(Microfacet, BeckmannIsNormalized) {
 TEST(Microfacet, GgxIsNormalized) {
   for (const auto& a : kAlphas) {
     const GgxDistribution d(a.ax, a.ay);
-    const double integral = integrate_micro_normals([&](const Vec3& h) { return d.D(h) * h.z(); }, std::min(a.ax, a.ay));
+    const double integral =
+        integrate_micro_normals([&](const Vec3& h) { return d.D(h) * h.z(); }, std::min(a.ax, a.ay));
     EXPECT_NEAR(integral, 1.0, 1e-4) << "alpha = (" << a.ax << ", " << a.ay << ")";
   }
 }
@@ -84,8 +86,10 @@ TEST(Microfacet, MatchesTextbookFormsEverywhere) {
     const Vec3 h = test::random_upper(rng, 0.05);
     const Spherical s = to_spherical(h);
     const double tb = beckmann_textbook(s.theta, s.phi, ax, ay);
-    if (tb > 1e-200) EXPECT_NEAR(BeckmannDistribution(ax, ay).D(h) / tb, 1.0, 1e-10);
-    else EXPECT_LT(BeckmannDistribution(ax, ay).D(h), 1e-190);  // both underflow
+    if (tb > 1e-200)
+      EXPECT_NEAR(BeckmannDistribution(ax, ay).D(h) / tb, 1.0, 1e-10);
+    else
+      EXPECT_LT(BeckmannDistribution(ax, ay).D(h), 1e-190);  // both underflow
     EXPECT_NEAR(GgxDistribution(ax, ay).D(h) / ggx_textbook(s.theta, s.phi, ax, ay), 1.0, 1e-10);
   }
   EXPECT_EQ(BeckmannDistribution(0.3).D(Vec3(0, 1, 0)), 0.0);

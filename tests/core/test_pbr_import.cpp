@@ -11,15 +11,6 @@ namespace fs = std::filesystem;
 namespace biscale {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
 const SvbrdfParameterMaps& maps_of(const Svbrdf& s) { return std::get<SvbrdfParameterMaps>(s.reflectance); }
 
 TEST(PbrImport, ImportsTheBundledMetalSet) {
@@ -122,12 +113,12 @@ TEST_F(SyntheticSet, AnisotropyAndTangentMaps) {
 TEST_F(SyntheticSet, ErrorsNameTheFile) {
   write("small.png", cv::Mat(1, 1, CV_8UC1, cv::Scalar(0)));
   set_.roughness = dir_ / "small.png";
-  std::string e = error_of([&] { import_pbr(set_, {}); });
+  std::string e = test::error_of([&] { import_pbr(set_, {}); });
   EXPECT_NE(e.find("small.png: is 1 x 1, but the base colour map"), std::string::npos) << e;
   set_.roughness = dir_ / "absent.png";
-  e = error_of([&] { import_pbr(set_, {}); });
+  e = test::error_of([&] { import_pbr(set_, {}); });
   EXPECT_NE(e.find("absent.png: file not found"), std::string::npos) << e;
-  e = error_of([&] { PbrTextureSet::find_in(dir_.path()); });
+  e = test::error_of([&] { PbrTextureSet::find_in(dir_.path()); });
   EXPECT_NE(e.find("no base colour map"), std::string::npos) << e;
 }
 

@@ -35,15 +35,6 @@ Svbrdf random_svbrdf(int w, int h, unsigned seed) {
   return s;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
 void expect_contains(const std::string& text, const std::string& part) {
   EXPECT_NE(text.find(part), std::string::npos) << "'" << text << "' does not contain '" << part << "'";
 }
@@ -91,7 +82,7 @@ TEST(Svbrdf, PaletteRoundTripCopiesMeasuredFiles) {
   EXPECT_TRUE((back.brdf_at(1, 0).eval(wi, wo) == pal.brdfs[1].eval(wi, wo)).all());
   EXPECT_TRUE((back.brdf_at(0, 0).eval(wi, wo) == pal.brdfs[0].eval(wi, wo)).all());
   // Writing over an existing folder needs consent.
-  expect_contains(error_of([&] { write_svbrdf(dir / "p", s); }), "already exists");
+  expect_contains(test::error_of([&] { write_svbrdf(dir / "p", s); }), "already exists");
   EXPECT_NO_THROW(write_svbrdf(dir / "p", s, true));
 }
 
@@ -104,7 +95,7 @@ class SvbrdfValidation : public ::testing::Test {
   fs::path folder() const { return dir_ / "s"; }
   void save_manifest() { json_util::write_file(folder() / "svbrdf.json", manifest_); }
   std::string read_error() {
-    return error_of([&] { read_svbrdf(folder()); });
+    return test::error_of([&] { read_svbrdf(folder()); });
   }
   // Rewrites one map with `edit` applied to its pixels.
   void edit_map(const std::string& name, const std::vector<std::string>& channels,
@@ -150,9 +141,8 @@ TEST_F(SvbrdfValidation, NormalNotUnit) {
 }
 
 TEST_F(SvbrdfValidation, NormalBelowTheSurface) {
-  edit_map("normal.exr", {"X", "Y", "Z"}, [](ImageF& im) {
-    im.at(3, 3, 0) = 0.6f, im.at(3, 3, 1) = 0.0f, im.at(3, 3, 2) = -0.8f;
-  });
+  edit_map("normal.exr", {"X", "Y", "Z"},
+           [](ImageF& im) { im.at(3, 3, 0) = 0.6f, im.at(3, 3, 1) = 0.0f, im.at(3, 3, 2) = -0.8f; });
   const std::string e = read_error();
   expect_contains(e, "pixel (3, 3)");
   expect_contains(e, "not in the upper hemisphere");
@@ -205,7 +195,7 @@ TEST_F(SvbrdfValidation, MissingFileUnknownModelAndNewerVersion) {
   save_manifest();
   expect_contains(read_error(), "missing field 'width'");
 
-  expect_contains(error_of([&] { read_svbrdf(dir_ / "nowhere"); }), "no such directory");
+  expect_contains(test::error_of([&] { read_svbrdf(dir_ / "nowhere"); }), "no such directory");
 }
 
 TEST_F(SvbrdfValidation, PaletteIndexOutOfRange) {
@@ -215,7 +205,7 @@ TEST_F(SvbrdfValidation, PaletteIndexOutOfRange) {
   pal.brdfs = {brdf_from_json(pal.specs[0], ".", "test")};
   pal.index = {0, 0, 0, 0, 1, 0};
   s.reflectance = pal;
-  const std::string e = error_of([&] { write_svbrdf(dir_ / "bad", s); });
+  const std::string e = test::error_of([&] { write_svbrdf(dir_ / "bad", s); });
   expect_contains(e, "palette_index.exr: pixel (1, 1): index 1 is past the palette's 1 entries");
   EXPECT_FALSE(fs::exists(dir_ / "bad"));  // nothing half-written
 }

@@ -15,7 +15,8 @@ TEST(TabulatedBrdf, ReproducesItsSourceWithinOnePercent) {
   // where lobes are narrow in phi: tables need many more phi than theta samples.
   const GgxMicrofacet source{Rgb(0.2, 0.3, 0.4), Rgb(0.6, 0.5, 0.4), 0.5, 0.5};
   const ThetaPhiGrid grid{16, 160};
-  const TabulatedBrdf table = TabulatedBrdf::bake([&](const Vec3& i, const Vec3& o) { return source.eval(i, o); }, grid, grid);
+  const TabulatedBrdf table =
+      TabulatedBrdf::bake([&](const Vec3& i, const Vec3& o) { return source.eval(i, o); }, grid, grid);
   const Brdf tab = table;
   const double e = relative_brdf_error(Brdf(source), tab, AngularDomain::paper());
   std::printf("baked 16x160 GGX (alpha 0.5) vs source on the 10x40 domain: %.3f%%\n", 100 * e);
@@ -25,7 +26,8 @@ TEST(TabulatedBrdf, ReproducesItsSourceWithinOnePercent) {
 TEST(TabulatedBrdf, IsExactAtItsSamplesAndReciprocal) {
   const GgxMicrofacet source{Rgb(0.1, 0.1, 0.1), Rgb(0.9, 0.9, 0.9), 0.2, 0.5};
   const ThetaPhiGrid grid{6, 24};
-  const TabulatedBrdf t = TabulatedBrdf::bake([&](const Vec3& i, const Vec3& o) { return source.eval(i, o); }, grid, grid);
+  const TabulatedBrdf t =
+      TabulatedBrdf::bake([&](const Vec3& i, const Vec3& o) { return source.eval(i, o); }, grid, grid);
   for (int o = 0; o < grid.size(); o += 7)
     for (int i = 0; i < grid.size(); i += 5) {
       const Vec3 wi = grid.direction(i), wo = grid.direction(o);

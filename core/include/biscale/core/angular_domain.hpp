@@ -58,9 +58,7 @@ struct AngularDomain {
   static AngularDomain paper() { return from_grid(ThetaPhiGrid::paper()); }
 
   std::size_t pair_count() const { return incident.size() * outgoing.size(); }
-  double pair_weight(std::size_t i, std::size_t o) const {
-    return incident.weights[i] * outgoing.weights[o];
-  }
+  double pair_weight(std::size_t i, std::size_t o) const { return incident.weights[i] * outgoing.weights[o]; }
 };
 
 }  // namespace biscale

@@ -14,16 +14,16 @@
 
 namespace biscale {
 
-using BrdfModel = std::variant<Lambertian, CookTorrance, BeckmannMicrofacet, GgxMicrofacet, Ward,
-                               TabulatedBrdf, RglBrdf, MerlBrdf>;
+using BrdfModel =
+    std::variant<Lambertian, CookTorrance, BeckmannMicrofacet, GgxMicrofacet, Ward, TabulatedBrdf, RglBrdf, MerlBrdf>;
 
 /// A BRDF in its local frame. Cheap to copy: measured and tabulated data are
 /// shared, immutable.
 class Brdf {
  public:
   template <typename Model>
-    requires std::is_constructible_v<BrdfModel, Model>
-  Brdf(Model model) : model_(std::move(model)) {}  // NOLINT: implicit by design
+  requires std::is_constructible_v<BrdfModel, Model> Brdf(Model model)
+      : model_(std::move(model)) {}  // NOLINT: implicit by design
 
   /// rho(wi, wo), linear RGB, no cosine.
   Rgb eval(const Vec3& wi, const Vec3& wo) const {

@@ -68,8 +68,7 @@ struct CookTorrance {
     const Vec3 h = (wi + wo).normalized();
     const double nh = h.z(), oh = wo.dot(h);
     const double g = std::min({1.0, 2.0 * nh * co / oh, 2.0 * nh * ci / oh});
-    const double spec =
-        BeckmannDistribution(alpha).D(h) * schlick_fresnel(f0, oh) * g / (4.0 * ci * co);
+    const double spec = BeckmannDistribution(alpha).D(h) * schlick_fresnel(f0, oh) * g / (4.0 * ci * co);
     return kd * kInvPi + ks * spec;
   }
 };
@@ -129,8 +128,7 @@ struct Ward {
     const double ci = wi.z(), co = wo.z();
     if (ci <= 0.0 || co <= 0.0) return Rgb::Zero();
     const Vec3 h = wi + wo;  // unnormalized: the exponent is scale-free
-    const double e =
-        (h.x() * h.x() / (alpha_x * alpha_x) + h.y() * h.y() / (alpha_y * alpha_y)) / (h.z() * h.z());
+    const double e = (h.x() * h.x() / (alpha_x * alpha_x) + h.y() * h.y() / (alpha_y * alpha_y)) / (h.z() * h.z());
     const double spec = std::exp(-e) / (4.0 * kPi * alpha_x * alpha_y * std::sqrt(ci * co));
     return kd * kInvPi + ks * spec;
   }

@@ -21,13 +21,10 @@ struct Image {
   std::vector<T> data;
 
   Image() = default;
-  Image(int w, int h, int c, T fill = T{})
-      : width(w), height(h), channels(c), data(std::size_t(w) * h * c, fill) {}
+  Image(int w, int h, int c, T fill = T{}) : width(w), height(h), channels(c), data(std::size_t(w) * h * c, fill) {}
 
   T& at(int x, int y, int c = 0) { return data[(std::size_t(y) * width + x) * channels + c]; }
-  const T& at(int x, int y, int c = 0) const {
-    return data[(std::size_t(y) * width + x) * channels + c];
-  }
+  const T& at(int x, int y, int c = 0) const { return data[(std::size_t(y) * width + x) * channels + c]; }
   bool operator==(const Image&) const = default;
 };
 
@@ -37,10 +34,10 @@ using ExrAttributes = std::map<std::string, std::string>;
 
 /// Writes an OpenEXR file (ZIP compression, lossless) atomically with the
 /// given channel names (as many as image.channels) and string attributes.
-void write_exr(const std::filesystem::path& path, const ImageF& image,
-               const std::vector<std::string>& channel_names, const ExrAttributes& attributes = {});
-void write_exr(const std::filesystem::path& path, const ImageU32& image,
-               const std::vector<std::string>& channel_names, const ExrAttributes& attributes = {});
+void write_exr(const std::filesystem::path& path, const ImageF& image, const std::vector<std::string>& channel_names,
+               const ExrAttributes& attributes = {});
+void write_exr(const std::filesystem::path& path, const ImageU32& image, const std::vector<std::string>& channel_names,
+               const ExrAttributes& attributes = {});
 
 /// Reads the named channels of an OpenEXR file (float or uint channels
 /// respectively); throws biscale::Error naming the file and the missing or

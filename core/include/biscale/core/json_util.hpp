@@ -15,8 +15,7 @@ json parse_text(const std::string& text, const std::string& where);
 const json& require(const json& obj, const std::string& key, const std::string& where);
 std::string get_string(const json& obj, const std::string& key, const std::string& where);
 double get_number(const json& obj, const std::string& key, const std::string& where, double min, double max);
-long long get_integer(const json& obj, const std::string& key, const std::string& where, long long min,
-                      long long max);
+long long get_integer(const json& obj, const std::string& key, const std::string& where, long long min, long long max);
 
 /// Pretty-printed with a trailing newline, written atomically.
 void write_file(const std::filesystem::path& path, const json& value);

@@ -34,7 +34,7 @@ struct PbrTextureSet {
 };
 
 struct PbrImportOptions {
-  int width = 0;   ///< 0 keeps the textures' size
+  int width = 0;  ///< 0 keeps the textures' size
   int height = 0;
   double pixel_pitch_mm = 0.7;  ///< the paper's patch size
 };

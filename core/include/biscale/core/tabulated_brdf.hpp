@@ -18,8 +18,8 @@ class TabulatedBrdf {
   TabulatedBrdf(ThetaPhiGrid incident, ThetaPhiGrid outgoing, std::vector<Eigen::Array3f> values);
 
   /// Samples `rho` at the cell centres of the two grids.
-  static TabulatedBrdf bake(const std::function<Rgb(const Vec3&, const Vec3&)>& rho,
-                            ThetaPhiGrid incident, ThetaPhiGrid outgoing);
+  static TabulatedBrdf bake(const std::function<Rgb(const Vec3&, const Vec3&)>& rho, ThetaPhiGrid incident,
+                            ThetaPhiGrid outgoing);
 
   /// Quadrilinear interpolation in (theta_i, phi_i, theta_o, phi_o): phi wraps
   /// around, theta is clamped to the first and last rows.
