@@ -3,5 +3,6 @@ add_executable(biscale
   src/cli_util.cpp
   src/brdf_commands.cpp
   src/svbrdf_commands.cpp
+  src/chart_commands.cpp
 )
-target_link_libraries(biscale PRIVATE biscale_core CLI11::CLI11 TBB::tbb)
+target_link_libraries(biscale PRIVATE biscale_core biscale_charts CLI11::CLI11 TBB::tbb)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Quick start (1): set up, build, and run the main job on the bundled samples.
-# Today that is the foundation's job: validate and describe the bundled
-# SVBRDF, import a PBR texture set, and write BRDF slice pictures to out/demo/.
+# Today: validate and describe the bundled SVBRDF, import a PBR texture set,
+# write BRDF slice pictures, and make the ink chart and Vernier scales, all in
+# out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -18,4 +19,6 @@ for f in samples/rgl/*.bsdf; do
   name=$(basename "$f" .bsdf)
   "$B" brdf slice --brdf "$f" --view 30,0 --degrees --out "$OUT/$name"
 done
-echo "demo: pictures in $OUT (slice.png / sheet.png); open them with any image viewer"
+"$B" --seed 1 chart ink --randomize --control base:0,0,0,0:4 --control white:0,0,0,7:4 --out "$OUT/chart"
+"$B" chart vernier --out "$OUT/vernier"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png; chart/chart.tif is the printer file); open them with any image viewer"

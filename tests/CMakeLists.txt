@@ -14,5 +14,10 @@ target_link_libraries(core_tests PRIVATE biscale_core GTest::gtest_main opencv_c
 target_compile_definitions(core_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(charts_tests charts/test_charts.cpp)
+target_link_libraries(charts_tests PRIVATE biscale_charts GTest::gtest_main opencv_core opencv_imgproc)
+target_compile_definitions(charts_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+gtest_discover_tests(charts_tests DISCOVERY_TIMEOUT 60)
+
 add_test(NAME cli.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)

@@ -1,6 +1,7 @@
 #pragma once
 // Shared pieces of the biscale command line.
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -14,6 +15,7 @@ namespace biscale::cli {
 struct GlobalOptions {
   int threads = 0;  ///< 0: all cores
   bool quiet = false;
+  std::uint64_t seed = 1;  ///< for every randomized step
 };
 
 /// A malformed option value: the CLI reports it like a parse error (exit 2).
@@ -39,5 +41,6 @@ void warn(const std::string& line);
 
 void add_brdf_commands(CLI::App& app, const GlobalOptions& g);
 void add_svbrdf_commands(CLI::App& app, const GlobalOptions& g);
+void add_chart_commands(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace biscale::cli

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.add_option("--threads", global.threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", global.quiet, "print only results, errors and warnings");
+  app.add_option("--seed", global.seed, "seed of every randomized step (default 1)");
   app.fallthrough();
 
   std::unique_ptr<tbb::global_control> threads;
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   });
   add_brdf_commands(app, global);
   add_svbrdf_commands(app, global);
+  add_chart_commands(app, global);
 
   // The command that failed, for pointing at its --help.
   auto command_path = [&] {

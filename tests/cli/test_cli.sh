@@ -40,7 +40,7 @@ CT='{"model":"cook-torrance","kd":[0.1,0.2,0.3],"ks":0.5,"alpha":0.2,"f0":0.9}'
 expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
-  "svbrdf import-pbr" "svbrdf slices"; do
+  "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -108,6 +108,28 @@ expect 1 "validate missing folder" -- "$BISCALE" svbrdf validate "$WORK/nothing"
 expect 0 "slice 1 thread" -- "$BISCALE" --threads 1 brdf slice --brdf "$CT" --size 48 --out "$WORK/t1"
 expect 0 "slice 2 threads" -- "$BISCALE" --threads 2 brdf slice --brdf "$CT" --size 48 --out "$WORK/t2"
 check "thread count does not change the output" cmp -s "$WORK/t1/slice.png" "$WORK/t2/slice.png"
+
+# Charts: the paper's chart, a custom ink set, bad options, registration.
+expect 0 "chart ink" -- "$BISCALE" --seed 7 chart ink --randomize --control base:0,0,0,0:4 --out "$WORK/chart"
+check "chart files" test -s "$WORK/chart/chart.tif" -a -s "$WORK/chart/preview.png" -a -s "$WORK/chart/chart.json"
+check "chart has 4100 tiles" bash -c "grep -c '\"kind\": \"combination\"' '$WORK/chart/chart.json' | grep -qx 4096"
+check "chart records the seed" bash -c "grep -q '\"seed\": 7' '$WORK/chart/chart.json'"
+expect 0 "chart ink CMYK+W" -- "$BISCALE" chart ink --inks C,M,Y,K,W --levels 3 --no-fiducials --out "$WORK/cmykw"
+expect 1 "chart ink levels 1" -- "$BISCALE" chart ink --levels 1 --out "$WORK/bad1"
+check "levels 1: explained" stderr_has "expected 2 to 256"
+check "levels 1: nothing written" test ! -e "$WORK/bad1"
+expect 1 "chart ink tiles too small" -- "$BISCALE" chart ink --tile-px 6 --out "$WORK/bad2"
+check "tiles too small: explained" stderr_has "no measurement interior"
+expect 2 "chart ink bad control" -- "$BISCALE" chart ink --control base:0,0 --out "$WORK/bad3"
+check "bad control: explained" stderr_has "expected 4 comma-separated numbers"
+expect 0 "chart vernier" -- "$BISCALE" chart vernier --out "$WORK/vernier"
+check "vernier files" test -s "$WORK/vernier/vernier_geometry.json" -a -s "$WORK/vernier/vernier_x.tif" -a -s "$WORK/vernier/vernier_y.png"
+expect 0 "register" -- "$BISCALE" register --ink "$WORK/chart/chart.tif" --x-mark 3 --y-mark -2 --out "$WORK/shifted.tif"
+check "register reports the shift" stdout_has "shifted by (-3, 2) px"
+expect 1 "register checks the inks" -- "$BISCALE" register --ink "$WORK/chart/chart.tif" --x-mark 0 --y-mark 0 --inks C,M,Y,K --out "$WORK/s2.tif"
+check "register inks: explained" stderr_has "the image's inks are R,G,B,W, expected C,M,Y,K"
+expect 1 "register mark out of range" -- "$BISCALE" register --ink "$WORK/chart/chart.tif" --x-mark 12 --y-mark 0 --out "$WORK/s3.tif"
+check "register: no output on failure" test ! -e "$WORK/s3.tif"
 
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

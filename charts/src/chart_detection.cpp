@@ -1,0 +1,82 @@
+#include "biscale/charts/chart_detection.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/aruco.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "biscale/core/error.hpp"
+
+namespace biscale::charts {
+namespace {
+
+// 8-bit grey for the detector: luminance scaled so that the 99th percentile
+// is white, whatever the exposure of the linear input.
+cv::Mat to_grey8(const ImageF& image) {
+  cv::Mat grey(image.height, image.width, CV_32F);
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      float v = image.at(x, y, 0);
+      if (image.channels >= 3)
+        v = 0.2126f * image.at(x, y, 0) + 0.7152f * image.at(x, y, 1) + 0.0722f * image.at(x, y, 2);
+      grey.at<float>(y, x) = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+    }
+  std::vector<float> values(grey.begin<float>(), grey.end<float>());
+  const std::size_t k = std::min(values.size() - 1, std::size_t(0.99 * double(values.size())));
+  std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(k), values.end());
+  const float white = values[k] > 0.0f ? values[k] : 1.0f;
+  cv::Mat out;
+  grey.convertTo(out, CV_8U, 255.0 / white);
+  return out;
+}
+
+}  // namespace
+
+ChartDetection detect_chart(const ImageF& image, const InkChart& chart, const std::string& where) {
+  if (chart.fiducials.empty())
+    throw Error(where + ": the chart was made without fiducials; it cannot be found automatically");
+  if (image.width < 16 || image.height < 16) throw Error(where + ": image too small to hold a chart");
+  const cv::Mat grey = to_grey8(image);
+  const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  cv::Ptr<cv::aruco::DetectorParameters> params = cv::aruco::DetectorParameters::create();
+  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  cv::aruco::detectMarkers(grey, dict, corners, ids, params);
+
+  ChartDetection d;
+  std::vector<cv::Point2d> mm, px;
+  for (const Fiducial& f : chart.fiducials) {
+    const auto it = std::find(ids.begin(), ids.end(), f.id);
+    if (it == ids.end()) {
+      d.missing_ids.push_back(f.id);
+      continue;
+    }
+    d.found_ids.push_back(f.id);
+    const auto& c = corners[std::size_t(it - ids.begin())];
+    for (int k = 0; k < 4; ++k) {
+      mm.emplace_back(f.corners_mm[k].x(), f.corners_mm[k].y());
+      // OpenCV puts pixel centres at integers; ours are at +0.5.
+      px.emplace_back(c[k].x + 0.5, c[k].y + 0.5);
+    }
+  }
+  if (d.found_ids.size() < 2) {
+    std::string missing;
+    for (int id : d.missing_ids) missing += (missing.empty() ? "" : ", ") + std::to_string(id);
+    throw Error(where + ": found " + std::to_string(d.found_ids.size()) + " of the chart's " +
+                std::to_string(chart.fiducials.size()) + " fiducial markers (missing ids " + missing +
+                "); at least 2 are needed. Is the whole chart in view and in focus?");
+  }
+  const cv::Mat h = cv::findHomography(mm, px, 0);
+  if (h.empty()) throw Error(where + ": the fiducial corners do not determine a homography (degenerate view)");
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) d.mm_to_image(r, c) = h.at<double>(r, c);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < mm.size(); ++k)
+    sum += (d.project({mm[k].x, mm[k].y}) - Eigen::Vector2d(px[k].x, px[k].y)).squaredNorm();
+  d.rms_residual_px = std::sqrt(sum / double(mm.size()));
+  return d;
+}
+
+}  // namespace biscale::charts
