@@ -28,7 +28,9 @@ find_package(TBB REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(charts)
+add_subdirectory(capture)
 add_subdirectory(cli)
+add_subdirectory(bench)
 
 if(BISCALE_BUILD_TESTS)
   enable_testing()

@@ -19,5 +19,10 @@ target_link_libraries(charts_tests PRIVATE biscale_charts GTest::gtest_main open
 target_compile_definitions(charts_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 gtest_discover_tests(charts_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp)
+target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main)
+target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+gtest_discover_tests(capture_tests DISCOVERY_TIMEOUT 60)
+
 add_test(NAME cli.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)

@@ -1,7 +1,11 @@
 #include "cli_util.hpp"
 
+#include <unistd.h>
+
+#include <chrono>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 
 namespace biscale::cli {
 
@@ -48,6 +52,51 @@ std::pair<int, int> parse_size(const std::string& text, const std::string& optio
                   std::from_chars(text.data() + x + 1, text.data() + text.size(), h).ptr == text.data() + text.size();
   if (!ok || w <= 0 || h <= 0) throw UsageError(option + ": expected WIDTHxHEIGHT (e.g. 128x128), got '" + text + "'");
   return {w, h};
+}
+
+namespace {
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+std::string clock_text(double s) {
+  const long t = std::lround(std::max(0.0, s));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  return buf;
+}
+}  // namespace
+
+ProgressBar::ProgressBar(const GlobalOptions& g, std::string what)
+    : enabled_(!g.quiet), tty_(::isatty(STDERR_FILENO) != 0), what_(std::move(what)), start_(seconds_now()) {}
+
+void ProgressBar::update(std::size_t done, std::size_t total) {
+  if (!enabled_ || total == 0) return;
+  if (first_done_ == std::size_t(-1)) {
+    // The rate counts only work done by this run (a resume starts part way).
+    first_done_ = done > 0 ? done - 1 : 0;
+    start_ = seconds_now() - 1e-9;
+  }
+  const double elapsed = seconds_now() - start_;
+  const double rate = double(done - first_done_) / std::max(elapsed, 1e-9);
+  const double eta = rate > 0 ? double(total - done) / rate : 0.0;
+  const int decile = int(10 * done / total);
+  char line[160];
+  constexpr int kWidth = 30;
+  const int filled = int(kWidth * done / total);
+  std::snprintf(line, sizeof line, "%s [%s%s] %zu/%zu  elapsed %s  ETA %s", what_.c_str(),
+                std::string(std::size_t(filled), '#').c_str(), std::string(std::size_t(kWidth - filled), '.').c_str(),
+                done, total, clock_text(elapsed).c_str(), clock_text(eta).c_str());
+  if (tty_) {
+    std::fprintf(stderr, "\r%s", line);
+  } else if (decile != last_decile_) {
+    std::fprintf(stderr, "%s\n", line);
+  }
+  last_decile_ = decile;
+  std::fflush(stderr);
+}
+
+void ProgressBar::finish() {
+  if (enabled_ && tty_) std::fprintf(stderr, "\n");
 }
 
 void info(const GlobalOptions& g, const std::string& line) {

@@ -24,6 +24,33 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Ends the program with `code` after printing `message` on stderr (used for
+/// an interrupted capture: 130, like a shell).
+class ExitRequest : public std::runtime_error {
+ public:
+  ExitRequest(int code, const std::string& message) : std::runtime_error(message), code_(code) {}
+  int code() const { return code_; }
+
+ private:
+  int code_;
+};
+
+/// A progress bar with ETA on stderr: redrawn in place on a terminal, a line
+/// every 10% otherwise (logs), nothing with --quiet.
+class ProgressBar {
+ public:
+  ProgressBar(const GlobalOptions& g, std::string what);
+  void update(std::size_t done, std::size_t total);
+  void finish();
+
+ private:
+  bool enabled_, tty_;
+  std::string what_;
+  double start_;
+  std::size_t first_done_ = std::size_t(-1);
+  int last_decile_ = -1;
+};
+
 /// Parses "a,b,..." into exactly `count` numbers; `option` names the option.
 std::vector<double> parse_numbers(const std::string& text, std::size_t count, const std::string& option);
 /// The direction of (theta, phi), in radians unless `degrees`; theta must be
@@ -42,5 +69,6 @@ void warn(const std::string& line);
 void add_brdf_commands(CLI::App& app, const GlobalOptions& g);
 void add_svbrdf_commands(CLI::App& app, const GlobalOptions& g);
 void add_chart_commands(CLI::App& app, const GlobalOptions& g);
+void add_capture_commands(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace biscale::cli

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   add_brdf_commands(app, global);
   add_svbrdf_commands(app, global);
   add_chart_commands(app, global);
+  add_capture_commands(app, global);
 
   // The command that failed, for pointing at its --help.
   auto command_path = [&] {
@@ -50,6 +51,9 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
     std::cerr << "biscale: usage error: " << e.what() << " (see '" << command_path() << " --help')\n";
     return 2;
+  } catch (const ExitRequest& e) {
+    std::cerr << "biscale: " << e.what() << '\n';
+    return e.code();
   } catch (const UsageError& e) {
     std::cerr << "biscale: usage error: " << e.what() << " (see '" << command_path() << " --help')\n";
     return 2;

@@ -31,13 +31,13 @@ constexpr Imf::PixelType pixel_type() {
 
 template <typename T>
 void write_exr_impl(const fs::path& path, const Image<T>& image, const std::vector<std::string>& names,
-                    const ExrAttributes& attributes) {
+                    const ExrAttributes& attributes, ExrCompression compression) {
   if (int(names.size()) != image.channels || image.width <= 0 || image.height <= 0)
     throw Error(path.string() + ": internal error: image and channel names do not agree");
   write_file_atomically(path, [&](const fs::path& tmp) {
     try {
       Imf::Header header(image.width, image.height);
-      header.compression() = Imf::ZIP_COMPRESSION;
+      header.compression() = compression == ExrCompression::zip ? Imf::ZIP_COMPRESSION : Imf::NO_COMPRESSION;
       for (const auto& name : names) header.channels().insert(name, Imf::Channel(pixel_type<T>()));
       for (const auto& [key, value] : attributes) header.insert(key, Imf::StringAttribute(value));
       Imf::FrameBuffer fb;
@@ -72,7 +72,9 @@ Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& nam
     for (int c = 0; c < image.channels; ++c) {
       const Imf::Channel* ch = header.channels().findChannel(names[c]);
       if (!ch) throw Error(path.string() + ": missing channel '" + names[c] + "'");
-      if (ch->type != pixel_type<T>())
+      // OpenEXR converts half to float on reading; nothing converts to uint.
+      const bool convertible = pixel_type<T>() == Imf::FLOAT && ch->type == Imf::HALF;
+      if (ch->type != pixel_type<T>() && !convertible)
         throw Error(path.string() + ": channel '" + names[c] + "' has type " +
                     (ch->type == Imf::UINT   ? "uint"
                      : ch->type == Imf::HALF ? "half"
@@ -102,12 +104,12 @@ Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& nam
 }  // namespace
 
 void write_exr(const fs::path& path, const ImageF& image, const std::vector<std::string>& names,
-               const ExrAttributes& attributes) {
-  write_exr_impl(path, image, names, attributes);
+               const ExrAttributes& attributes, ExrCompression compression) {
+  write_exr_impl(path, image, names, attributes, compression);
 }
 void write_exr(const fs::path& path, const ImageU32& image, const std::vector<std::string>& names,
-               const ExrAttributes& attributes) {
-  write_exr_impl(path, image, names, attributes);
+               const ExrAttributes& attributes, ExrCompression compression) {
+  write_exr_impl(path, image, names, attributes, compression);
 }
 ImageF read_exr_float(const fs::path& path, const std::vector<std::string>& names, ExrAttributes* a) {
   return read_exr_impl<float>(path, names, a);

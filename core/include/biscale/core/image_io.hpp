@@ -32,16 +32,20 @@ using ImageF = Image<float>;
 using ImageU32 = Image<std::uint32_t>;
 using ExrAttributes = std::map<std::string, std::string>;
 
-/// Writes an OpenEXR file (ZIP compression, lossless) atomically with the
-/// given channel names (as many as image.channels) and string attributes.
-void write_exr(const std::filesystem::path& path, const ImageF& image, const std::vector<std::string>& channel_names,
-               const ExrAttributes& attributes = {});
-void write_exr(const std::filesystem::path& path, const ImageU32& image, const std::vector<std::string>& channel_names,
-               const ExrAttributes& attributes = {});
+/// ZIP suits smooth maps; noisy measurements do not compress, and writing
+/// them uncompressed is an order of magnitude faster.
+enum class ExrCompression { zip, none };
 
-/// Reads the named channels of an OpenEXR file (float or uint channels
-/// respectively); throws biscale::Error naming the file and the missing or
-/// mistyped channel. String attributes are returned in `attributes`.
+/// Writes an OpenEXR file (lossless) atomically with the given channel names
+/// (as many as image.channels) and string attributes.
+void write_exr(const std::filesystem::path& path, const ImageF& image, const std::vector<std::string>& channel_names,
+               const ExrAttributes& attributes = {}, ExrCompression compression = ExrCompression::zip);
+void write_exr(const std::filesystem::path& path, const ImageU32& image, const std::vector<std::string>& channel_names,
+               const ExrAttributes& attributes = {}, ExrCompression compression = ExrCompression::zip);
+
+/// Reads the named channels of an OpenEXR file (float or half channels as
+/// float; uint channels as uint); throws biscale::Error naming the file and
+/// the missing or mistyped channel. String attributes are returned in `attributes`.
 ImageF read_exr_float(const std::filesystem::path& path, const std::vector<std::string>& channel_names,
                       ExrAttributes* attributes = nullptr);
 ImageU32 read_exr_uint(const std::filesystem::path& path, const std::vector<std::string>& channel_names,

@@ -1,0 +1,2 @@
+add_executable(bench_virtual_lab bench_virtual_lab.cpp)
+target_link_libraries(bench_virtual_lab PRIVATE biscale_capture)

@@ -1,0 +1,58 @@
+#pragma once
+// Capture sessions: for every light position, an exposure bracket merged to
+// linear radiance and written as one OpenEXR frame, with a session.json
+// manifest. A session interrupted in any way (Ctrl-C, kill, a device error)
+// leaves only complete frames, and continues with `resume`.
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+
+#include "biscale/capture/devices.hpp"
+#include "biscale/capture/hdr.hpp"
+#include "biscale/capture/rig.hpp"
+#include "biscale/core/progress.hpp"
+
+namespace biscale::capture {
+
+struct SessionOptions {
+  std::filesystem::path out;
+  bool resume = false;
+  HdrOptions hdr;
+  /// Recorded in session.json and compared on resume (chart, seed, ...).
+  nlohmann::json context = nlohmann::json::object();
+  /// Hidden truth of a virtual session, written to virtual_truth.json.
+  nlohmann::json virtual_truth;
+  ProgressCallback progress;
+  /// Checked between frames; when set, the session stops after the current frame.
+  const std::atomic<bool>* cancel = nullptr;
+  /// Free bytes at a path; replaceable to simulate a full disk.
+  std::function<std::uintmax_t(const std::filesystem::path&)> free_space;
+};
+
+enum class SessionStatus { complete, interrupted };
+
+struct SessionResult {
+  SessionStatus status = SessionStatus::complete;
+  std::size_t frames_done = 0;    ///< complete frames in the session now
+  std::size_t frames_taken = 0;   ///< frames taken by this call
+};
+
+/// Runs (or resumes) a session. Throws biscale::Error for an existing output
+/// without `resume`, a resume of a session with another rig or context, too
+/// little free disk space, and device failures (after which the session can
+/// be resumed).
+SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera& camera, LightStage& stage,
+                          const SessionOptions& options);
+
+/// A session frame: radiance (channels R, G, B; camera units per second) and
+/// the per-pixel validity of the merge (channel "valid", 0 or 1).
+struct SessionFrame {
+  ImageF radiance;
+  ImageF valid;
+  ExrAttributes attributes;
+};
+SessionFrame read_session_frame(const std::filesystem::path& path);
+
+}  // namespace biscale::capture

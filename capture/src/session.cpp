@@ -1,0 +1,176 @@
+#include "biscale/capture/session.hpp"
+
+#include <cstdio>
+#include <fstream>
+
+#include "biscale/core/atomic_file.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/core/json_util.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace biscale::capture {
+namespace {
+
+constexpr const char* kFormat = "biscale-capture-session";
+constexpr const char* kFrameFormat = "biscale-capture-frame";
+constexpr int kVersion = 1;
+
+std::string frame_name(std::size_t k) {
+  std::string digits = std::to_string(k);
+  return "frames/frame_" + std::string(digits.size() < 5 ? 5 - digits.size() : 0, '0') + digits + ".exr";
+}
+
+std::string mib(std::uintmax_t bytes) { return std::to_string((bytes + (1u << 20) - 1) >> 20) + " MiB"; }
+
+void check_writable(const fs::path& dir) {
+  const fs::path probe = dir / ".write-probe";
+  std::ofstream out(probe);
+  out << "ok";
+  out.close();
+  std::error_code ec;
+  const bool ok = bool(out) && fs::exists(probe, ec);
+  fs::remove(probe, ec);
+  if (!ok) throw Error(dir.string() + ": cannot write to the session folder (permissions? read-only file system?)");
+}
+
+json read_manifest(const fs::path& out) {
+  const fs::path path = out / "session.json";
+  if (!fs::exists(path)) throw Error(out.string() + ": not a capture session (no session.json); nothing to resume");
+  const json m = json_util::parse_file(path);
+  if (json_util::get_string(m, "format", path.string()) != kFormat)
+    throw Error(path.string() + ": not a capture session manifest");
+  if (json_util::get_integer(m, "version", path.string(), 1, 1 << 30) > kVersion)
+    throw Error(path.string() + ": session format is newer than this biscale; upgrade biscale");
+  return m;
+}
+
+}  // namespace
+
+SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera& camera, LightStage& stage,
+                          const SessionOptions& o) {
+  rig.validate("rig");
+  const fs::path& out = o.out;
+  const fs::path manifest_path = out / "session.json";
+  json manifest;
+  std::size_t done = 0;
+  if (fs::exists(out) && !fs::is_empty(out)) {
+    if (!o.resume)
+      throw Error(out.string() + ": already holds a session; pass --resume to continue it, or choose another folder");
+    manifest = read_manifest(out);
+    if (manifest["rig"] != rig_to_json(rig))
+      throw Error(manifest_path.string() + ": the session was captured with another rig; start a new session");
+    if (manifest["context"] != o.context)
+      throw Error(manifest_path.string() + ": the session was captured with other settings (" +
+                  manifest["context"].dump() + "); start a new session");
+    if (manifest["camera"]["id"] != camera.id())
+      throw Error(manifest_path.string() + ": the session was captured with camera '" +
+                  manifest["camera"]["id"].get<std::string>() + "', not '" + camera.id() + "'");
+    done = manifest["frames"].size();
+    for (std::size_t k = 0; k < done; ++k)
+      if (!fs::exists(out / frame_name(k)))
+        throw Error((out / frame_name(k)).string() + ": listed in session.json but missing; the session is damaged");
+  } else {
+    if (o.resume) throw Error(out.string() + ": no session to resume there");
+    std::error_code ec;
+    fs::create_directories(out / "frames", ec);
+    if (ec) throw Error(out.string() + ": cannot create the session folder: " + ec.message());
+    manifest = {{"format", kFormat},       {"version", kVersion}, {"rig", rig_to_json(rig)},
+                {"context", o.context},    {"response", response.to_json()},
+                {"hdr", {{"dark", o.hdr.dark}, {"saturated", o.hdr.saturated}}},
+                {"frames", json::array()}};
+    manifest["camera"] = {{"id", camera.id()}, {"settings", camera.settings()}};
+    manifest["stage"] = {{"id", stage.id()}};
+  }
+  std::error_code ec;
+  fs::create_directories(out / "frames", ec);
+  check_writable(out);
+  // Leftovers of a frame that was being written when the session died.
+  for (const auto& entry : fs::directory_iterator(out / "frames"))
+    if (entry.path().filename().string().find(".tmp-") != std::string::npos) fs::remove(entry.path(), ec);
+
+  const std::size_t total = rig.positions.size();
+  const std::uintmax_t frame_bytes = std::uintmax_t(rig.camera.width) * rig.camera.height * 4 * sizeof(float);
+  const std::uintmax_t needed = (total - done) * frame_bytes + (std::uintmax_t(1) << 20);
+  const std::uintmax_t free = o.free_space ? o.free_space(out) : fs::space(out).available;
+  if (free < needed)
+    throw Error(out.string() + ": needs about " + mib(needed) + " for the remaining " + std::to_string(total - done) +
+                " frames, but only " + mib(free) + " are free on its file system");
+  if (!o.virtual_truth.is_null()) json_util::write_file(out / "virtual_truth.json", o.virtual_truth);
+
+  SessionResult result;
+  auto save = [&](const char* status) {
+    manifest["status"] = status;
+    json_util::write_file(manifest_path, manifest);
+  };
+  save(done == total ? "complete" : "in-progress");
+  try {
+    for (std::size_t step = done; step < total; ++step) {
+      if (o.cancel && o.cancel->load()) {
+        save("interrupted");
+        result.status = SessionStatus::interrupted;
+        result.frames_done = step;
+        return result;
+      }
+      stage.move_to(step, rig.positions[step]);
+      std::vector<RawFrame> bracket;
+      for (double e : rig.exposures_s) {
+        camera.set_exposure(e);
+        bracket.push_back(camera.capture());
+      }
+      const HdrImage hdr = merge_hdr(bracket, response, o.hdr);
+      json exposures = json::array(), stamps = json::array();
+      for (const RawFrame& f : bracket) exposures.push_back(f.exposure_s), stamps.push_back(f.timestamp_s);
+      const Vec3& p = rig.positions[step];
+      ImageF image(hdr.radiance.width, hdr.radiance.height, 4);
+      for (std::size_t k = 0; k < std::size_t(image.width) * image.height; ++k) {
+        for (int c = 0; c < 3; ++c) image.data[4 * k + c] = hdr.radiance.data[3 * k + c];
+        image.data[4 * k + 3] = hdr.valid.data[k];
+      }
+      write_exr(out / frame_name(step), image, {"R", "G", "B", "valid"},
+                {{"biscale.format", kFrameFormat},
+                 {"biscale.version", std::to_string(kVersion)},
+                 {"biscale.frame", std::to_string(step)},
+                 {"biscale.light_position_mm", json{p.x(), p.y(), p.z()}.dump()},
+                 {"biscale.exposures_s", exposures.dump()},
+                 {"biscale.timestamps_s", stamps.dump()},
+                 {"biscale.camera", camera.id()},
+                 {"biscale.units", "relative radiance: camera exposure per second (see session.json)"}},
+                ExrCompression::none);
+      manifest["frames"].push_back({{"index", step},
+                                    {"file", frame_name(step)},
+                                    {"light_position_mm", {p.x(), p.y(), p.z()}},
+                                    {"exposures_s", exposures},
+                                    {"timestamps_s", stamps},
+                                    {"saturated_pixels", hdr.saturated},
+                                    {"dark_pixels", hdr.dark}});
+      save(step + 1 == total ? "complete" : "in-progress");
+      ++result.frames_taken;
+      if (o.progress) o.progress(step + 1, total);
+    }
+  } catch (const Error& e) {
+    manifest["status"] = "interrupted";
+    manifest["last_error"] = e.what();
+    json_util::write_file(manifest_path, manifest);
+    throw Error(std::string(e.what()) + " (" + std::to_string(manifest["frames"].size()) +
+                " frames are complete; continue with --resume)");
+  }
+  result.frames_done = total;
+  return result;
+}
+
+SessionFrame read_session_frame(const fs::path& path) {
+  SessionFrame f;
+  const ImageF image = read_exr_float(path, {"R", "G", "B", "valid"}, &f.attributes);
+  if (f.attributes["biscale.format"] != kFrameFormat) throw Error(path.string() + ": not a biscale capture frame");
+  f.radiance = ImageF(image.width, image.height, 3);
+  f.valid = ImageF(image.width, image.height, 1);
+  for (std::size_t k = 0; k < std::size_t(image.width) * image.height; ++k) {
+    for (int c = 0; c < 3; ++c) f.radiance.data[3 * k + c] = image.data[4 * k + c];
+    f.valid.data[k] = image.data[4 * k + 3];
+  }
+  return f;
+}
+
+}  // namespace biscale::capture
