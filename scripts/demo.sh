@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Quick start (1): set up, build, and run the main job on the bundled samples.
 # Today: validate and describe the bundled SVBRDF, import a PBR texture set,
-# write BRDF slice pictures, and make the ink chart and Vernier scales, all in
-# out/demo/.
+# write BRDF slice pictures, make the ink chart and Vernier scales, and capture
+# the chart in the virtual lab, all in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -21,4 +21,5 @@ for f in samples/rgl/*.bsdf; do
 done
 "$B" --seed 1 chart ink --randomize --control base:0,0,0,0:4 --control white:0,0,0,7:4 --out "$OUT/chart"
 "$B" chart vernier --out "$OUT/vernier"
-echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png; chart/chart.tif is the printer file); open them with any image viewer"
+"$B" --seed 1 capture --rig samples/rig/demo_rig.json --chart "$OUT/chart/chart.json" --out "$OUT/session"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png; chart/chart.tif is the printer file); open them with any image viewer"

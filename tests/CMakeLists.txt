@@ -19,9 +19,12 @@ target_link_libraries(charts_tests PRIVATE biscale_charts GTest::gtest_main open
 target_compile_definitions(charts_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 gtest_discover_tests(charts_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp)
+add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp capture/test_session.cpp
+  capture/test_rig_and_inks.cpp)
 target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main)
-target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
+  BISCALE_CLI="$<TARGET_FILE:biscale>")
+add_dependencies(capture_tests biscale)
 gtest_discover_tests(capture_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli.commands

@@ -49,10 +49,12 @@ void Rig::validate(const std::string& where) const {
   if (!(c.cx >= 0 && c.cx <= c.width && c.cy >= 0 && c.cy <= c.height))
     throw Error(where + ": camera: principal point (cx, cy) must lie inside the image");
   for (double d : c.distortion)
-    if (!std::isfinite(d) || std::abs(d) > 10.0) throw Error(where + ": camera: distortion coefficients must be finite, |k| <= 10");
+    if (!std::isfinite(d) || std::abs(d) > 10.0)
+      throw Error(where + ": camera: distortion coefficients must be finite, |k| <= 10");
   if (c.bit_depth < 8 || c.bit_depth > 16) throw Error(where + ": camera: bit_depth must be 8..16");
   for (double v : c.vignetting)
-    if (!std::isfinite(v) || std::abs(v) > 10.0) throw Error(where + ": camera: vignetting coefficients must be finite, |v| <= 10");
+    if (!std::isfinite(v) || std::abs(v) > 10.0)
+      throw Error(where + ": camera: vignetting coefficients must be finite, |v| <= 10");
   const Mat3& r = pose.rotation;
   if ((r.transpose() * r - Mat3::Identity()).norm() > 1e-6 || r.determinant() < 0)
     throw Error(where + ": camera_pose: rotation must be a proper rotation matrix");
@@ -114,7 +116,8 @@ Rig rig_from_json(const json& j, const std::string& where) {
     const json& r = json_util::require(p, "rotation", pw);
     if (!r.is_array() || r.size() != 3) throw Error(pw + ": field 'rotation' must be a 3 x 3 array of rows");
     for (int row = 0; row < 3; ++row) {
-      if (!r[row].is_array() || r[row].size() != 3) throw Error(pw + ": field 'rotation' must be a 3 x 3 array of rows");
+      if (!r[row].is_array() || r[row].size() != 3)
+        throw Error(pw + ": field 'rotation' must be a 3 x 3 array of rows");
       for (int col = 0; col < 3; ++col) rig.pose.rotation(row, col) = r[row][col].get<double>();
     }
     rig.pose.translation = vec3(p, "translation_mm", pw);
@@ -167,7 +170,8 @@ Rig read_rig(const std::filesystem::path& path) {
 json rig_to_json(const Rig& rig) {
   const CameraModel& c = rig.camera;
   json rot = json::array();
-  for (int r = 0; r < 3; ++r) rot.push_back({rig.pose.rotation(r, 0), rig.pose.rotation(r, 1), rig.pose.rotation(r, 2)});
+  for (int r = 0; r < 3; ++r)
+    rot.push_back({rig.pose.rotation(r, 0), rig.pose.rotation(r, 1), rig.pose.rotation(r, 2)});
   json positions = json::array();
   for (const Vec3& p : rig.positions) positions.push_back({p.x(), p.y()});
   json j = {{"format", kFormat},

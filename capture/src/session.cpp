@@ -76,8 +76,11 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
     std::error_code ec;
     fs::create_directories(out / "frames", ec);
     if (ec) throw Error(out.string() + ": cannot create the session folder: " + ec.message());
-    manifest = {{"format", kFormat},       {"version", kVersion}, {"rig", rig_to_json(rig)},
-                {"context", o.context},    {"response", response.to_json()},
+    manifest = {{"format", kFormat},
+                {"version", kVersion},
+                {"rig", rig_to_json(rig)},
+                {"context", o.context},
+                {"response", response.to_json()},
                 {"hdr", {{"dark", o.hdr.dark}, {"saturated", o.hdr.saturated}}},
                 {"frames", json::array()}};
     manifest["camera"] = {{"id", camera.id()}, {"settings", camera.settings()}};

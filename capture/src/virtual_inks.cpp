@@ -18,7 +18,8 @@ Rgb rgb(const json& obj, const std::string& key, const std::string& where, doubl
     if (!v[k].is_number()) throw Error(where + ": field '" + key + "' must be [r, g, b]");
     c[k] = v[k].get<double>();
     if (!(c[k] >= lo && c[k] <= hi))
-      throw Error(where + ": field '" + key + "' values must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      throw Error(where + ": field '" + key + "' values must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                  "]");
   }
   return c;
 }
@@ -72,8 +73,10 @@ VirtualInkBrdf VirtualInkSet::brdf_continuous(const std::vector<double>& coverag
   double w = 0.0;
   for (std::size_t k = 0; k < coverage.size(); ++k) {
     const double a = 1.0 - std::pow(1.0 - std::clamp(coverage[k], 0.0, 1.0), dot_gain_);
-    if (int(k) == white_) w = a;
-    else sigma += a * absorption_[k];
+    if (int(k) == white_)
+      w = a;
+    else
+      sigma += a * absorption_[k];
   }
   VirtualInkBrdf b;
   b.diffuse = (1.0 - w) * base_kd_ + w * white_albedo_;

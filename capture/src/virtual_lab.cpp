@@ -75,9 +75,7 @@ constexpr int kForwardLut = 8192;
 // The diffuse background's integrand is smooth in the tube angle: few nodes do.
 constexpr int kBackgroundNodes = 4;  // brdf_index_ of a pixel whose ray misses the sample plane
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double now_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 }  // namespace
 
@@ -153,7 +151,6 @@ VirtualLab::VirtualLab(const Rig& rig, const CameraResponse& response, const cha
     if (inserted) brdfs_.push_back(inks.brdf(tuple));
     brdf_index_[i] = it->second;
   }
-
 }
 
 ImageF VirtualLab::render_radiance(const Vec3& position_mm) const {

@@ -6,6 +6,7 @@
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/charts/ink_chart.hpp"
+#include "biscale/core/brdf_slice.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
 #include "cli_util.hpp"
@@ -70,8 +71,17 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
       throw ExitRequest(130, "interrupted: " + std::to_string(result.frames_done) + " of " +
                                  std::to_string(rig.positions.size()) +
                                  " frames are complete; continue with the same command and --resume");
+    // A picture to look at: the middle frame, exposed for its diffuse parts.
+    const fs::path middle =
+        fs::path(a->out) / "frames" /
+        fs::path(json_util::parse_file(fs::path(a->out) / "session.json")["frames"][rig.positions.size() / 2]["file"]
+                     .get<std::string>())
+            .filename();
+    const SessionFrame frame = read_session_frame(middle);
+    write_png(fs::path(a->out) / "preview.png", frame.radiance, auto_exposure(frame.radiance));
     info(g, "session complete: " + std::to_string(rig.positions.size()) + " frames in " + a->out + " (" +
-                std::to_string(result.frames_taken) + " taken now)");
+                std::to_string(result.frames_taken) + " taken now); preview.png shows frame " +
+                std::to_string(rig.positions.size() / 2));
   });
 }
 
@@ -98,8 +108,7 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
     std::vector<RawFrame> stack;
     for (std::size_t k = 0; k < a->images.size(); ++k) {
       const ImageF picture = read_picture(a->images[k]);
-      if (picture.channels != 3 && picture.channels != 1)
-        throw Error(a->images[k] + ": expected an RGB or grey image");
+      if (picture.channels != 3 && picture.channels != 1) throw Error(a->images[k] + ": expected an RGB or grey image");
       RawFrame f;
       f.bit_depth = 16;
       f.exposure_s = exposures[k];
@@ -107,7 +116,8 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
       for (int y = 0; y < picture.height; ++y)
         for (int x = 0; x < picture.width; ++x)
           for (int c = 0; c < 3; ++c)
-            f.pixels.at(x, y, c) = std::uint16_t(std::lround(picture.at(x, y, picture.channels == 3 ? c : 0) * 65535.0));
+            f.pixels.at(x, y, c) =
+                std::uint16_t(std::lround(picture.at(x, y, picture.channels == 3 ? c : 0) * 65535.0));
       stack.push_back(std::move(f));
     }
     const CameraResponse r = calibrate_response(stack, a->levels, a->smoothness);

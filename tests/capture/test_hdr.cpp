@@ -108,8 +108,9 @@ TEST(Hdr, ResponseFilesRoundTripAndRejectBadTables) {
   json_util::write_file(dir / "r.json", r.to_json());
   EXPECT_EQ(CameraResponse::read(dir / "r.json").tables(), r.tables());
   EXPECT_THROW(CameraResponse({std::vector<double>{0.0, 1.0}, {0.0, 1.0}, {1.0, 0.5}}), Error);
-  EXPECT_NE(test::error_of([&] { load_response("cubic", ".", "rig.json: camera: response"); })
-                .find("rig.json: camera: response: the camera response must be"),
+  EXPECT_NE(test::error_of([&] {
+              load_response("cubic", ".", "rig.json: camera: response");
+            }).find("rig.json: camera: response: the camera response must be"),
             std::string::npos);
 }
 

@@ -4,7 +4,7 @@
 # Usage: test_cli.sh BISCALE SAMPLES_DIR
 set -uo pipefail
 BISCALE=$1
-SAMPLES=$2
+SAMPLES=$(cd "$2" && pwd)
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 passed=0
@@ -40,7 +40,8 @@ CT='{"model":"cook-torrance","kd":[0.1,0.2,0.3],"ks":0.5,"alpha":0.2,"f0":0.9}'
 expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
-  "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register"; do
+  "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "calibrate" \
+  "calibrate response"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -130,6 +131,35 @@ expect 1 "register checks the inks" -- "$BISCALE" register --ink "$WORK/chart/ch
 check "register inks: explained" stderr_has "the image's inks are R,G,B,W, expected C,M,Y,K"
 expect 1 "register mark out of range" -- "$BISCALE" register --ink "$WORK/chart/chart.tif" --x-mark 12 --y-mark 0 --out "$WORK/s3.tif"
 check "register: no output on failure" test ! -e "$WORK/s3.tif"
+
+# Capture with the virtual lab: a small rig derived from the sample one.
+sed -e 's/"width": 1024, "height": 1024/"width": 64, "height": 64/' -e 's/"cx": 511.5, "cy": 511.5/"cx": 31.5, "cy": 31.5/' \
+  -e 's/"fx": 2600.0, "fy": 2600.0/"fx": 160.0, "fy": 160.0/' -e 's/"steps": 64/"steps": 4/' \
+  -e "s|\"../inks/virtual_inks.json\"|\"$SAMPLES/inks/virtual_inks.json\"|" "$SAMPLES/rig/virtual_rig.json" >"$WORK/rig.json"
+expect 0 "capture" -- "$BISCALE" capture --rig "$WORK/rig.json" --chart "$WORK/chart/chart.json" --out "$WORK/session"
+check "capture wrote 4 frames" test -s "$WORK/session/frames/frame_00003.exr"
+check "capture wrote a preview" test -s "$WORK/session/preview.png"
+check "capture says where the preview is" stdout_has "preview.png shows frame 2"
+expect 1 "capture refuses an existing session" -- "$BISCALE" capture --rig "$WORK/rig.json" --chart "$WORK/chart/chart.json" --out "$WORK/session"
+check "existing session: explained" stderr_has "pass --resume"
+expect 0 "capture --resume of a complete session" -- "$BISCALE" capture --rig "$WORK/rig.json" --chart "$WORK/chart/chart.json" --out "$WORK/session" --resume
+check "nothing left to take" stdout_has "(0 taken now)"
+expect 2 "capture with an unknown camera" -- "$BISCALE" capture --rig "$WORK/rig.json" --camera aravis:x --chart "$WORK/chart/chart.json" --out "$WORK/s2"
+check "unknown camera: says what exists" stderr_has "this build has: virtual"
+echo '{"format": "biscale-rig", "version": 1}' >"$WORK/bad_rig.json"
+expect 1 "capture with a bad rig" -- "$BISCALE" capture --rig "$WORK/bad_rig.json" --chart "$WORK/chart/chart.json" --out "$WORK/s3"
+check "bad rig: names the file and field" stderr_has "bad_rig.json: missing field 'camera'"
+check "bad rig: nothing written" test ! -e "$WORK/s3"
+
+# Response calibration from an exposure stack of PNGs (the slice pictures of
+# a Lambertian at four exposures are a smooth, static scene).
+for e in 0.25 0.5 1 2; do
+  expect 0 "stack image $e" -- "$BISCALE" brdf slice --brdf '{"model":"lambertian","albedo":0.6}' --size 64 --exposure "$e" --out "$WORK/stack_$e"
+done
+expect 0 "calibrate response" -- "$BISCALE" calibrate response --images "$WORK"/stack_0.25/slice.png "$WORK"/stack_0.5/slice.png \
+  "$WORK"/stack_1/slice.png "$WORK"/stack_2/slice.png --exposures 0.25,0.5,1,2 --out "$WORK/response.json"
+check "response file" bash -c "grep -q biscale-camera-response '$WORK/response.json'"
+expect 2 "calibrate: exposures must match images" -- "$BISCALE" calibrate response --images "$WORK"/stack_1/slice.png "$WORK"/stack_2/slice.png --exposures 1 --out "$WORK/r2.json"
 
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -15,8 +15,8 @@ namespace biscale::capture {
 struct RawFrame {
   Image<std::uint16_t> pixels;  ///< 3 channels
   int bit_depth = 12;
-  double exposure_s = 0.0;  ///< as actually applied by the camera
-  double timestamp_s = 0.0; ///< seconds since the Unix epoch
+  double exposure_s = 0.0;   ///< as actually applied by the camera
+  double timestamp_s = 0.0;  ///< seconds since the Unix epoch
   double max_value() const { return double((1u << bit_depth) - 1u); }
 };
 

@@ -46,10 +46,10 @@ struct HdrOptions {
 };
 
 struct HdrImage {
-  ImageF radiance;             ///< 3 channels, relative exposure per second
-  Image<std::uint8_t> valid;   ///< 1 where every channel had a trusted exposure
-  std::size_t saturated = 0;   ///< pixels clipped even in the shortest exposure
-  std::size_t dark = 0;        ///< pixels below the dark level even in the longest
+  ImageF radiance;            ///< 3 channels, relative exposure per second
+  Image<std::uint8_t> valid;  ///< 1 where every channel had a trusted exposure
+  std::size_t saturated = 0;  ///< pixels clipped even in the shortest exposure
+  std::size_t dark = 0;       ///< pixels below the dark level even in the longest
 };
 
 /// Debevec & Malik's weighted merge: each trusted raw value z of exposure t

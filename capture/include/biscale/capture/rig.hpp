@@ -54,9 +54,9 @@ struct Rig {
   CameraModel camera;
   CameraPose pose;
   LinearLight light;
-  std::vector<Vec3> positions;     ///< tube centre at each step, mm (z = height)
-  std::vector<double> exposures_s; ///< bracket taken at every step, increasing
-  std::filesystem::path directory; ///< where rig.json lives; relative paths start here
+  std::vector<Vec3> positions;                            ///< tube centre at each step, mm (z = height)
+  std::vector<double> exposures_s;                        ///< bracket taken at every step, increasing
+  std::filesystem::path directory;                        ///< where rig.json lives; relative paths start here
   nlohmann::json virtual_lab = nlohmann::json::object();  ///< settings of the virtual backend
 
   /// Throws biscale::Error naming `where` and the field.

@@ -35,8 +35,8 @@ enum class SessionStatus { complete, interrupted };
 
 struct SessionResult {
   SessionStatus status = SessionStatus::complete;
-  std::size_t frames_done = 0;    ///< complete frames in the session now
-  std::size_t frames_taken = 0;   ///< frames taken by this call
+  std::size_t frames_done = 0;   ///< complete frames in the session now
+  std::size_t frames_taken = 0;  ///< frames taken by this call
 };
 
 /// Runs (or resumes) a session. Throws biscale::Error for an existing output

@@ -28,7 +28,7 @@ struct VirtualInkBrdf {
   Rgb specular;  ///< ks times the remaining gloss
   double alpha = 0.2;
   double f0 = 0.9;
-  Rgb sigma;     ///< absorption of the colour layer at normal incidence
+  Rgb sigma;  ///< absorption of the colour layer at normal incidence
 
   Rgb eval(const Vec3& wi, const Vec3& wo) const {
     const double ci = wi.z(), co = wo.z();

@@ -32,14 +32,14 @@ namespace biscale::capture {
 
 /// The `virtual` section of rig.json.
 struct VirtualLabSettings {
-  std::filesystem::path inks;         ///< virtual ink set, relative to the rig file
-  double sensitivity = 1.0;           ///< full-scale fraction per unit radiance and second
+  std::filesystem::path inks;  ///< virtual ink set, relative to the rig file
+  double sensitivity = 1.0;    ///< full-scale fraction per unit radiance and second
   double full_well_e = 20000.0;
   double read_noise_e = 5.0;
-  double max_offset_mm = 0.5;         ///< hidden chart misplacement bounds
+  double max_offset_mm = 0.5;  ///< hidden chart misplacement bounds
   double max_rotation_rad = 0.005;
   Rgb background = Rgb::Constant(0.02);  ///< Lambertian albedo around the chart
-  int nodes_per_side = 8;             ///< quadrature nodes on each side of the highlight
+  int nodes_per_side = 8;                ///< quadrature nodes on each side of the highlight
 
   static VirtualLabSettings from_json(const nlohmann::json& j, const std::filesystem::path& rig_dir,
                                       const std::string& where);
@@ -71,8 +71,8 @@ class VirtualSensor {
 
 class VirtualLab {
  public:
-  VirtualLab(const Rig& rig, const CameraResponse& response, const charts::InkChart& chart,
-             const VirtualInkSet& inks, const VirtualLabSettings& settings, std::uint64_t seed);
+  VirtualLab(const Rig& rig, const CameraResponse& response, const charts::InkChart& chart, const VirtualInkSet& inks,
+             const VirtualLabSettings& settings, std::uint64_t seed);
 
   /// Scene radiance at every camera pixel (3 channels) with the light at
   /// `position_mm`. Parallel over rows; independent of the thread count.
@@ -99,7 +99,7 @@ class VirtualLab {
   std::vector<Vec3> points_;           ///< world point per pixel
   std::vector<Vec3> views_;            ///< wo per pixel
   std::vector<Eigen::Vector2d> chart_points_;
-  std::vector<int> brdf_index_;        ///< -1: background, -2: the ray misses the plane
+  std::vector<int> brdf_index_;  ///< -1: background, -2: the ray misses the plane
 };
 
 /// The virtual backends share one lab: the stage sets the light position, the
