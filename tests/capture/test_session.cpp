@@ -134,6 +134,47 @@ TEST_F(SessionTest, RefusesToMixSessionsAndChecksDiskSpace) {
             std::string::npos);
 }
 
+// A camera that fails at a given frame, like a disconnected device.
+class FailingCamera : public Camera {
+ public:
+  FailingCamera(Camera& inner, int fail_at) : inner_(inner), fail_at_(fail_at) {}
+  std::string id() const override { return inner_.id(); }
+  nlohmann::json settings() const override { return inner_.settings(); }
+  void set_exposure(double s) override { inner_.set_exposure(s); }
+  RawFrame capture() override {
+    if (shots_++ == fail_at_) throw Error("camera: timeout waiting for a frame");
+    return inner_.capture();
+  }
+
+ private:
+  Camera& inner_;
+  int fail_at_, shots_ = 0;
+};
+
+TEST_F(SessionTest, ACameraErrorStopsCleanlyAndResumes) {
+  run(dir_ / "full", false);
+  const Rig rig = read_rig(dir_ / "rig.json");
+  const CameraResponse response = load_response(rig.camera.response, rig.directory, "rig");
+  const VirtualLabSettings settings = VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, "rig");
+  auto lab = std::make_shared<VirtualLab>(rig, response, chart_, VirtualInkSet::read(settings.inks), settings, 5);
+  VirtualCamera inner(lab);
+  FailingCamera camera(inner, 7);  // the second exposure of frame 3
+  VirtualLightStage stage(inner);
+  SessionOptions o;
+  o.out = dir_ / "failed";
+  o.context = {{"seed", 5}};
+  const std::string e = test::error_of([&] { run_session(rig, response, camera, stage, o); });
+  EXPECT_NE(e.find("camera: timeout waiting for a frame (3 frames are complete; continue with --resume)"),
+            std::string::npos)
+      << e;
+  const json m = json_util::parse_file(dir_ / "failed" / "session.json");
+  EXPECT_EQ(m["status"], "interrupted");
+  EXPECT_EQ(m["frames"].size(), 3u);
+  EXPECT_FALSE(fs::exists(dir_ / "failed" / "frames" / "frame_00003.exr"));
+  run(dir_ / "failed", true);
+  expect_same_frames(dir_ / "full", dir_ / "failed", 10);
+}
+
 // The real thing: the biscale program killed by signals mid-session.
 class SignalTest : public SessionTest {
  protected:
