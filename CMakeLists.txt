@@ -29,6 +29,7 @@ find_package(TBB REQUIRED)
 add_subdirectory(core)
 add_subdirectory(charts)
 add_subdirectory(capture)
+add_subdirectory(reconstruct)
 add_subdirectory(cli)
 add_subdirectory(bench)
 

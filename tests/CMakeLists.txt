@@ -27,5 +27,10 @@ target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_
 add_dependencies(capture_tests biscale)
 gtest_discover_tests(capture_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(reconstruct_tests reconstruct/test_registration.cpp)
+target_link_libraries(reconstruct_tests PRIVATE biscale_reconstruct GTest::gtest_main)
+target_compile_definitions(reconstruct_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+gtest_discover_tests(reconstruct_tests DISCOVERY_TIMEOUT 60)
+
 add_test(NAME cli.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)

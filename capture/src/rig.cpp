@@ -1,6 +1,7 @@
 #include "biscale/capture/rig.hpp"
 
 #include <cmath>
+#include <opencv2/calib3d.hpp>
 
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
@@ -37,6 +38,23 @@ CameraPose CameraPose::look_at(const Vec3& position, const Vec3& target, const V
   p.rotation.row(2) = z.transpose();
   p.translation = -p.rotation * position;
   return p;
+}
+
+std::vector<Vec3> pixel_rays(const CameraModel& cam, const CameraPose& pose) {
+  std::vector<cv::Point2d> pixels;
+  pixels.reserve(std::size_t(cam.width) * cam.height);
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) pixels.emplace_back(x, y);
+  const cv::Matx33d k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  const cv::Vec<double, 5> dist(cam.distortion[0], cam.distortion[1], cam.distortion[2], cam.distortion[3],
+                                cam.distortion[4]);
+  std::vector<cv::Point2d> normalized;
+  cv::undistortPoints(pixels, normalized, k, dist, cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+  const Mat3 rt = pose.rotation.transpose();
+  std::vector<Vec3> rays(normalized.size());
+  for (std::size_t i = 0; i < rays.size(); ++i) rays[i] = (rt * Vec3(normalized[i].x, normalized[i].y, 1.0)).normalized();
+  return rays;
 }
 
 void Rig::validate(const std::string& where) const {

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <map>
-#include <opencv2/calib3d.hpp>
 
 #include "biscale/core/brdf_models.hpp"
 #include "biscale/core/error.hpp"
@@ -110,21 +109,11 @@ VirtualLab::VirtualLab(const Rig& rig, const CameraResponse& response, const cha
 
   const CameraModel& cam = rig.camera;
   const std::size_t n = std::size_t(cam.width) * cam.height;
-  std::vector<cv::Point2d> pixels;
-  pixels.reserve(n);
-  for (int y = 0; y < cam.height; ++y)
-    for (int x = 0; x < cam.width; ++x) pixels.emplace_back(x, y);
-  const cv::Matx33d k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
-  const cv::Vec<double, 5> dist(cam.distortion[0], cam.distortion[1], cam.distortion[2], cam.distortion[3],
-                                cam.distortion[4]);
-  std::vector<cv::Point2d> normalized;
-  cv::undistortPoints(pixels, normalized, k, dist, cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+  const std::vector<Vec3> rays = pixel_rays(cam, rig.pose);
 
   const charts::InkImage coverage = charts::render_ink_image(chart);
   const double pitch = chart.pixel_mm();
   const Vec3 c = rig.pose.centre();
-  const Mat3 rt = rig.pose.rotation.transpose();
   const double cr = std::cos(-rotation_rad_), sr = std::sin(-rotation_rad_);
   std::map<std::string, int> index_of;  // coverage bytes -> BRDF
   points_.resize(n);
@@ -133,7 +122,7 @@ VirtualLab::VirtualLab(const Rig& rig, const CameraResponse& response, const cha
   brdf_index_.assign(n, -1);
   std::vector<std::uint8_t> tuple(coverage.channels.size());
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 dir = rt * Vec3(normalized[i].x, normalized[i].y, 1.0);
+    const Vec3& dir = rays[i];
     if (dir.z() >= 0.0) {  // above the horizon: sees nothing
       brdf_index_[i] = kNoHit;
       continue;

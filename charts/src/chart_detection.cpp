@@ -40,10 +40,18 @@ ChartDetection detect_chart(const ImageF& image, const InkChart& chart, const st
   const cv::Mat grey = to_grey8(image);
   const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
   cv::Ptr<cv::aruco::DetectorParameters> params = cv::aruco::DetectorParameters::create();
-  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
   std::vector<std::vector<cv::Point2f>> corners;
   std::vector<int> ids;
   cv::aruco::detectMarkers(grey, dict, corners, ids, params);
+  // Subpixel corners with a window matched to the marker's modules: a window
+  // wider than half a module reaches the inner bit edges and biases the corner
+  // by pixels on small markers.
+  for (auto& c : corners) {
+    const double side = 0.25 * (cv::norm(c[1] - c[0]) + cv::norm(c[2] - c[1]) + cv::norm(c[3] - c[2]) + cv::norm(c[0] - c[3]));
+    const int win = std::clamp(int(side / 12.0), 2, 5);
+    cv::cornerSubPix(grey, c, cv::Size(win, win), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 0.01));
+  }
 
   ChartDetection d;
   std::vector<cv::Point2d> mm, px;
@@ -76,6 +84,10 @@ ChartDetection detect_chart(const ImageF& image, const InkChart& chart, const st
   for (std::size_t k = 0; k < mm.size(); ++k)
     sum += (d.project({mm[k].x, mm[k].y}) - Eigen::Vector2d(px[k].x, px[k].y)).squaredNorm();
   d.rms_residual_px = std::sqrt(sum / double(mm.size()));
+  for (std::size_t k = 0; k < mm.size(); ++k) {
+    d.corners_mm.emplace_back(mm[k].x, mm[k].y);
+    d.corners_px.emplace_back(px[k].x, px[k].y);
+  }
   return d;
 }
 

@@ -63,6 +63,10 @@ struct Rig {
   void validate(const std::string& where) const;
 };
 
+/// The unit viewing ray (world frame, from the camera centre) through the
+/// centre of every pixel, row-major, through the lens distortion.
+std::vector<Vec3> pixel_rays(const CameraModel& camera, const CameraPose& pose);
+
 /// rig.json (docs/formats.md, "rig").
 Rig read_rig(const std::filesystem::path& path);
 Rig rig_from_json(const nlohmann::json& j, const std::string& where);

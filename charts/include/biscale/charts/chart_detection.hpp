@@ -15,6 +15,9 @@ struct ChartDetection {
   std::vector<int> found_ids;
   std::vector<int> missing_ids;
   double rms_residual_px = 0.0;  ///< of the marker corners under the homography
+  /// The detected marker corners: chart millimetres and image coordinates
+  /// (pixel edges), for pose estimation with a calibrated camera.
+  std::vector<Eigen::Vector2d> corners_mm, corners_px;
 
   Eigen::Vector2d project(const Eigen::Vector2d& mm) const {
     const Eigen::Vector3d p = mm_to_image * Eigen::Vector3d(mm.x(), mm.y(), 1.0);

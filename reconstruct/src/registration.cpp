@@ -1,0 +1,85 @@
+#include "biscale/reconstruct/registration.hpp"
+
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "biscale/capture/session.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/core/json_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace biscale::reconstruct {
+
+double ChartPose::in_plane_rotation() const {
+  return std::atan2(chart_to_world_rotation(1, 0), chart_to_world_rotation(0, 0));
+}
+
+double ChartPose::tilt() const {
+  return std::acos(std::clamp(chart_to_world_rotation(2, 2), -1.0, 1.0));
+}
+
+ImageF session_mean_image(const fs::path& session_dir) {
+  const fs::path manifest = session_dir / "session.json";
+  if (!fs::exists(manifest)) throw Error(session_dir.string() + ": not a capture session (no session.json)");
+  const auto m = json_util::parse_file(manifest);
+  const auto& frames = json_util::require(m, "frames", manifest.string());
+  if (!frames.is_array() || frames.empty()) throw Error(manifest.string() + ": the session has no frames");
+  ImageF mean;
+  for (const auto& f : frames) {
+    const capture::SessionFrame frame =
+        capture::read_session_frame(session_dir / json_util::get_string(f, "file", manifest.string()));
+    if (mean.data.empty()) mean = ImageF(frame.radiance.width, frame.radiance.height, 3);
+    if (frame.radiance.width != mean.width || frame.radiance.height != mean.height)
+      throw Error(manifest.string() + ": frames differ in size");
+    for (std::size_t k = 0; k < mean.data.size(); ++k) mean.data[k] += frame.radiance.data[k];
+  }
+  for (float& v : mean.data) v /= float(frames.size());
+  return mean;
+}
+
+ChartPose register_chart(const capture::Rig& rig, const charts::InkChart& chart, const ImageF& image,
+                         const std::string& where) {
+  const capture::CameraModel& cam = rig.camera;
+  if (image.width != cam.width || image.height != cam.height)
+    throw Error(where + ": the image is " + std::to_string(image.width) + " x " + std::to_string(image.height) +
+                ", the rig's camera " + std::to_string(cam.width) + " x " + std::to_string(cam.height));
+  ChartPose pose;
+  pose.detection = charts::detect_chart(image, chart, where);
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> pixels;
+  for (std::size_t k = 0; k < pose.detection.corners_mm.size(); ++k) {
+    object.emplace_back(pose.detection.corners_mm[k].x(), pose.detection.corners_mm[k].y(), 0.0);
+    // OpenCV's pixel centres are at integers.
+    pixels.emplace_back(pose.detection.corners_px[k].x() - 0.5, pose.detection.corners_px[k].y() - 0.5);
+  }
+  const cv::Matx33d k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  const cv::Vec<double, 5> dist(cam.distortion[0], cam.distortion[1], cam.distortion[2], cam.distortion[3],
+                                cam.distortion[4]);
+  cv::Vec3d rvec, tvec;
+  if (!cv::solvePnP(object, pixels, k, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE))
+    throw Error(where + ": the chart's pose could not be solved from its fiducials");
+  cv::solvePnPRefineLM(object, pixels, k, dist, rvec, tvec);
+  std::vector<cv::Point2d> reprojected;
+  cv::projectPoints(object, rvec, tvec, k, dist, reprojected);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    const cv::Point2d d = reprojected[i] - pixels[i];
+    sum += d.dot(d);
+  }
+  pose.reprojection_rms_px = std::sqrt(sum / double(pixels.size()));
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  for (int i = 0; i < 3; ++i) {
+    pose.chart_to_camera_translation[i] = tvec[i];
+    for (int j = 0; j < 3; ++j) pose.chart_to_camera_rotation(i, j) = r(i, j);
+  }
+  // world <- camera <- chart, with the rig's X_cam = R_rig X_world + t_rig.
+  const Mat3 rig_rt = rig.pose.rotation.transpose();
+  pose.chart_to_world_rotation = rig_rt * pose.chart_to_camera_rotation;
+  pose.chart_to_world_translation = rig_rt * (pose.chart_to_camera_translation - rig.pose.translation);
+  return pose;
+}
+
+}  // namespace biscale::reconstruct

@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include "../core/test_util.hpp"
+#include "biscale/capture/session.hpp"
+#include "biscale/capture/virtual_lab.hpp"
+#include "biscale/core/json_util.hpp"
+#include "biscale/reconstruct/registration.hpp"
+
+using nlohmann::json;
+
+namespace biscale::reconstruct {
+namespace {
+
+// A virtual session of the full paper chart with a deliberately large hidden
+// misplacement, then registration from the session's frames alone.
+TEST(Registration, RecoversTheHiddenChartPlacement) {
+  test::TempDir dir;
+  charts::InkChartOptions o;
+  o.randomize = true;
+  const charts::InkChart chart = charts::layout_ink_chart(o);
+  const json rig_json = {
+      {"format", "biscale-rig"},
+      {"version", 1},
+      {"camera",
+       {{"width", 640}, {"height", 640}, {"fx", 1550.0}, {"fy", 1550.0}, {"cx", 319.5}, {"cy", 319.5},
+        {"distortion", {-0.06, 0.02, 0.0, 0.0, 0.0}}, {"bit_depth", 12}, {"response", {{"gamma", 1.8}}}}},
+      {"camera_pose", {{"position_mm", {56.4, -120.0, 260.0}}, {"look_at_mm", {56.4, 55.6, 0.0}}}},
+      {"light",
+       {{"length_mm", 250.0}, {"diameter_mm", 8.0}, {"height_mm", 50.0}, {"radiance", {1.0, 1.0, 1.0}},
+        {"axis", {1.0, 0.0, 0.0}}}},
+      {"trajectory", {{"start_mm", {56.4, -60.0}}, {"end_mm", {56.4, 180.0}}, {"steps", 6}}},
+      {"exposures_s", {0.002, 0.008}},
+      {"virtual",
+       {{"inks", (test::samples_dir() / "inks" / "virtual_inks.json").string()},
+        {"sensitivity", 1250.0},
+        {"max_offset_mm", 2.0},
+        {"max_rotation_rad", 0.02}}}};
+  json_util::write_file(dir / "rig.json", rig_json);
+  const capture::Rig rig = capture::read_rig(dir / "rig.json");
+  const auto response = capture::load_response(rig.camera.response, rig.directory, "rig");
+  const auto settings = capture::VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, "rig");
+  auto lab = std::make_shared<capture::VirtualLab>(rig, response, chart, capture::VirtualInkSet::read(settings.inks),
+                                                   settings, 11);
+  capture::VirtualCamera camera(lab);
+  capture::VirtualLightStage stage(camera);
+  capture::SessionOptions so;
+  so.out = dir / "session";
+  capture::run_session(rig, response, camera, stage, so);
+
+  const ChartPose pose = register_chart(rig, chart, session_mean_image(dir / "session"), "session");
+  const json truth = lab->truth();
+  const Eigen::Vector2d offset(truth["chart_offset_mm"][0].get<double>(), truth["chart_offset_mm"][1].get<double>());
+  const double rotation = truth["chart_rotation_rad"].get<double>();
+  std::printf("registration: %zu markers, reprojection rms %.3f px; offset error %.4f mm, rotation error %.5f rad, "
+              "tilt %.5f rad (truth offset %.3f %.3f mm, rotation %.4f rad)\n",
+              pose.detection.found_ids.size(), pose.reprojection_rms_px,
+              (pose.chart_to_world_translation.head<2>() - offset).norm(), pose.in_plane_rotation() - rotation,
+              pose.tilt(), offset.x(), offset.y(), rotation);
+  EXPECT_EQ(pose.detection.found_ids.size(), 8u);
+  EXPECT_LT(pose.reprojection_rms_px, 0.8);
+  EXPECT_LT((pose.chart_to_world_translation.head<2>() - offset).norm(), 0.05);
+  EXPECT_NEAR(pose.chart_to_world_translation.z(), 0.0, 0.2);
+  EXPECT_NEAR(pose.in_plane_rotation(), rotation, 1e-3);
+  EXPECT_LT(pose.tilt(), 2e-3);
+  // Every tile centre lands where the lab put it.
+  const double c = std::cos(rotation), s = std::sin(rotation);
+  double worst = 0.0;
+  for (const auto& t : chart.tiles) {
+    const Eigen::Vector2d q = chart.to_mm(t.rect.centre());
+    const Eigen::Vector2d w(c * q.x() - s * q.y() + offset.x(), s * q.x() + c * q.y() + offset.y());
+    worst = std::max(worst, (pose.to_world(q).head<2>() - w).norm());
+  }
+  std::printf("registration: worst tile-centre error %.4f mm\n", worst);
+  EXPECT_LT(worst, 0.05);  // a quarter of a camera pixel
+}
+
+TEST(Registration, NamesWhatIsMissing) {
+  const capture::Rig rig = capture::read_rig(test::samples_dir() / "rig" / "virtual_rig.json");
+  const charts::InkChart chart = charts::layout_ink_chart({});
+  const std::string e =
+      test::error_of([&] { register_chart(rig, chart, ImageF(1024, 1024, 3, 0.1f), "session/frames"); });
+  EXPECT_NE(e.find("session/frames: found 0 of the chart's 8 fiducial markers"), std::string::npos) << e;
+  EXPECT_NE(test::error_of([&] { register_chart(rig, chart, ImageF(100, 100, 3), "x"); }).find("the rig's camera 1024 x 1024"),
+            std::string::npos);
+  test::TempDir dir;
+  EXPECT_NE(test::error_of([&] { session_mean_image(dir.path()); }).find("not a capture session"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace biscale::reconstruct
