@@ -1,5 +1,6 @@
 add_library(biscale_reconstruct
   src/registration.cpp
+  src/geometry.cpp
 )
 target_include_directories(biscale_reconstruct PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_reconstruct

@@ -4,6 +4,7 @@
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/json_util.hpp"
+#include "biscale/reconstruct/geometry.hpp"
 #include "biscale/reconstruct/registration.hpp"
 
 using nlohmann::json;
@@ -72,6 +73,34 @@ TEST(Registration, RecoversTheHiddenChartPlacement) {
   }
   std::printf("registration: worst tile-centre error %.4f mm\n", worst);
   EXPECT_LT(worst, 0.05);  // a quarter of a camera pixel
+
+  // Step 2: the pixels seeing each tile interior, checked against where the
+  // lab's own rays hit the (misplaced) chart.
+  const std::vector<TileSamples> samples = tile_samples(rig, chart, pose);
+  std::size_t total = 0, outside = 0;
+  double worst_point = 0.0;
+  for (const TileSamples& ts : samples) {
+    // What matters: no pixel sees another tile (the inset absorbs the
+    // registration error at the interior's edge).
+    const charts::PixelRect& r = chart.tiles[std::size_t(ts.tile)].rect;
+    for (const PixelSample& p : ts.pixels) {
+      ++total;
+      const Eigen::Vector2d truth_px = chart.to_px(lab->chart_point(p.x, p.y));
+      worst_point = std::max(worst_point, (lab->chart_point(p.x, p.y) - p.chart_mm).norm());
+      outside += truth_px.x() < r.x || truth_px.x() > r.x + r.width || truth_px.y() < r.y ||
+                 truth_px.y() > r.y + r.height;
+      EXPECT_NEAR(p.view.norm(), 1.0, 1e-12);
+      EXPECT_GT(p.view.z(), 0.0);
+    }
+  }
+  std::printf("geometry: %zu pixels in %zu tile interiors (%.1f per tile), worst chart-point error %.4f mm\n", total,
+              samples.size(), double(total) / samples.size(), worst_point);
+  EXPECT_EQ(outside, 0u);
+  EXPECT_LT(worst_point, 0.1);  // half a camera pixel
+  for (const TileSamples& ts : samples) EXPECT_GE(ts.pixels.size(), 4u) << "tile " << ts.tile;
+  const LightSegment seg = light_segment(rig, 2);
+  EXPECT_NEAR((seg.b - seg.a).norm(), 250.0, 1e-9);
+  EXPECT_NEAR(0.5 * (seg.a + seg.b).y(), rig.positions[2].y(), 1e-12);
 }
 
 TEST(Registration, NamesWhatIsMissing) {
