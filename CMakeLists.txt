@@ -25,6 +25,7 @@ find_package(TIFF REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 2 REQUIRED)
 find_package(TBB REQUIRED)
+find_package(Ceres 2 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(charts)

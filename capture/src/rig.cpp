@@ -53,7 +53,8 @@ std::vector<Vec3> pixel_rays(const CameraModel& cam, const CameraPose& pose) {
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
   const Mat3 rt = pose.rotation.transpose();
   std::vector<Vec3> rays(normalized.size());
-  for (std::size_t i = 0; i < rays.size(); ++i) rays[i] = (rt * Vec3(normalized[i].x, normalized[i].y, 1.0)).normalized();
+  for (std::size_t i = 0; i < rays.size(); ++i)
+    rays[i] = (rt * Vec3(normalized[i].x, normalized[i].y, 1.0)).normalized();
   return rays;
 }
 

@@ -47,7 +47,8 @@ ChartDetection detect_chart(const ImageF& image, const InkChart& chart, const st
   // wider than half a module reaches the inner bit edges and biases the corner
   // by pixels on small markers.
   for (auto& c : corners) {
-    const double side = 0.25 * (cv::norm(c[1] - c[0]) + cv::norm(c[2] - c[1]) + cv::norm(c[3] - c[2]) + cv::norm(c[0] - c[3]));
+    const double side =
+        0.25 * (cv::norm(c[1] - c[0]) + cv::norm(c[2] - c[1]) + cv::norm(c[3] - c[2]) + cv::norm(c[0] - c[3]));
     const int win = std::clamp(int(side / 12.0), 2, 5);
     cv::cornerSubPix(grey, c, cv::Size(win, win), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 0.01));

@@ -39,8 +39,8 @@ std::vector<TileSamples> tile_samples(const capture::Rig& rig, const charts::Ink
       const int t = cell[std::size_t(cy) * chart.width_px + cx];
       if (t < 0) continue;
       const double u = (x - cam.cx) / cam.fx, v = (y - cam.cy) / cam.fy, r2 = u * u + v * v;
-      PixelSample sample{x, y, mm, p, (centre - p).normalized(),
-                         1.0 + cam.vignetting[0] * r2 + cam.vignetting[1] * r2 * r2};
+      PixelSample sample{
+          x, y, mm, p, (centre - p).normalized(), 1.0 + cam.vignetting[0] * r2 + cam.vignetting[1] * r2 * r2};
       tiles[std::size_t(t)].pixels.push_back(sample);
     }
   return tiles;

@@ -16,9 +16,7 @@ double ChartPose::in_plane_rotation() const {
   return std::atan2(chart_to_world_rotation(1, 0), chart_to_world_rotation(0, 0));
 }
 
-double ChartPose::tilt() const {
-  return std::acos(std::clamp(chart_to_world_rotation(2, 2), -1.0, 1.0));
-}
+double ChartPose::tilt() const { return std::acos(std::clamp(chart_to_world_rotation(2, 2), -1.0, 1.0)); }
 
 ImageF session_mean_image(const fs::path& session_dir) {
   const fs::path manifest = session_dir / "session.json";

@@ -19,23 +19,32 @@ TEST(Registration, RecoversTheHiddenChartPlacement) {
   charts::InkChartOptions o;
   o.randomize = true;
   const charts::InkChart chart = charts::layout_ink_chart(o);
-  const json rig_json = {
-      {"format", "biscale-rig"},
-      {"version", 1},
-      {"camera",
-       {{"width", 640}, {"height", 640}, {"fx", 1550.0}, {"fy", 1550.0}, {"cx", 319.5}, {"cy", 319.5},
-        {"distortion", {-0.06, 0.02, 0.0, 0.0, 0.0}}, {"bit_depth", 12}, {"response", {{"gamma", 1.8}}}}},
-      {"camera_pose", {{"position_mm", {56.4, -120.0, 260.0}}, {"look_at_mm", {56.4, 55.6, 0.0}}}},
-      {"light",
-       {{"length_mm", 250.0}, {"diameter_mm", 8.0}, {"height_mm", 50.0}, {"radiance", {1.0, 1.0, 1.0}},
-        {"axis", {1.0, 0.0, 0.0}}}},
-      {"trajectory", {{"start_mm", {56.4, -60.0}}, {"end_mm", {56.4, 180.0}}, {"steps", 6}}},
-      {"exposures_s", {0.002, 0.008}},
-      {"virtual",
-       {{"inks", (test::samples_dir() / "inks" / "virtual_inks.json").string()},
-        {"sensitivity", 1250.0},
-        {"max_offset_mm", 2.0},
-        {"max_rotation_rad", 0.02}}}};
+  const json rig_json = {{"format", "biscale-rig"},
+                         {"version", 1},
+                         {"camera",
+                          {{"width", 640},
+                           {"height", 640},
+                           {"fx", 1550.0},
+                           {"fy", 1550.0},
+                           {"cx", 319.5},
+                           {"cy", 319.5},
+                           {"distortion", {-0.06, 0.02, 0.0, 0.0, 0.0}},
+                           {"bit_depth", 12},
+                           {"response", {{"gamma", 1.8}}}}},
+                         {"camera_pose", {{"position_mm", {56.4, -120.0, 260.0}}, {"look_at_mm", {56.4, 55.6, 0.0}}}},
+                         {"light",
+                          {{"length_mm", 250.0},
+                           {"diameter_mm", 8.0},
+                           {"height_mm", 50.0},
+                           {"radiance", {1.0, 1.0, 1.0}},
+                           {"axis", {1.0, 0.0, 0.0}}}},
+                         {"trajectory", {{"start_mm", {56.4, -60.0}}, {"end_mm", {56.4, 180.0}}, {"steps", 6}}},
+                         {"exposures_s", {0.002, 0.008}},
+                         {"virtual",
+                          {{"inks", (test::samples_dir() / "inks" / "virtual_inks.json").string()},
+                           {"sensitivity", 1250.0},
+                           {"max_offset_mm", 2.0},
+                           {"max_rotation_rad", 0.02}}}};
   json_util::write_file(dir / "rig.json", rig_json);
   const capture::Rig rig = capture::read_rig(dir / "rig.json");
   const auto response = capture::load_response(rig.camera.response, rig.directory, "rig");
@@ -52,11 +61,12 @@ TEST(Registration, RecoversTheHiddenChartPlacement) {
   const json truth = lab->truth();
   const Eigen::Vector2d offset(truth["chart_offset_mm"][0].get<double>(), truth["chart_offset_mm"][1].get<double>());
   const double rotation = truth["chart_rotation_rad"].get<double>();
-  std::printf("registration: %zu markers, reprojection rms %.3f px; offset error %.4f mm, rotation error %.5f rad, "
-              "tilt %.5f rad (truth offset %.3f %.3f mm, rotation %.4f rad)\n",
-              pose.detection.found_ids.size(), pose.reprojection_rms_px,
-              (pose.chart_to_world_translation.head<2>() - offset).norm(), pose.in_plane_rotation() - rotation,
-              pose.tilt(), offset.x(), offset.y(), rotation);
+  std::printf(
+      "registration: %zu markers, reprojection rms %.3f px; offset error %.4f mm, rotation error %.5f rad, "
+      "tilt %.5f rad (truth offset %.3f %.3f mm, rotation %.4f rad)\n",
+      pose.detection.found_ids.size(), pose.reprojection_rms_px,
+      (pose.chart_to_world_translation.head<2>() - offset).norm(), pose.in_plane_rotation() - rotation, pose.tilt(),
+      offset.x(), offset.y(), rotation);
   EXPECT_EQ(pose.detection.found_ids.size(), 8u);
   EXPECT_LT(pose.reprojection_rms_px, 0.8);
   EXPECT_LT((pose.chart_to_world_translation.head<2>() - offset).norm(), 0.05);
@@ -87,8 +97,8 @@ TEST(Registration, RecoversTheHiddenChartPlacement) {
       ++total;
       const Eigen::Vector2d truth_px = chart.to_px(lab->chart_point(p.x, p.y));
       worst_point = std::max(worst_point, (lab->chart_point(p.x, p.y) - p.chart_mm).norm());
-      outside += truth_px.x() < r.x || truth_px.x() > r.x + r.width || truth_px.y() < r.y ||
-                 truth_px.y() > r.y + r.height;
+      outside +=
+          truth_px.x() < r.x || truth_px.x() > r.x + r.width || truth_px.y() < r.y || truth_px.y() > r.y + r.height;
       EXPECT_NEAR(p.view.norm(), 1.0, 1e-12);
       EXPECT_GT(p.view.z(), 0.0);
     }
@@ -109,7 +119,9 @@ TEST(Registration, NamesWhatIsMissing) {
   const std::string e =
       test::error_of([&] { register_chart(rig, chart, ImageF(1024, 1024, 3, 0.1f), "session/frames"); });
   EXPECT_NE(e.find("session/frames: found 0 of the chart's 8 fiducial markers"), std::string::npos) << e;
-  EXPECT_NE(test::error_of([&] { register_chart(rig, chart, ImageF(100, 100, 3), "x"); }).find("the rig's camera 1024 x 1024"),
+  EXPECT_NE(test::error_of([&] {
+              register_chart(rig, chart, ImageF(100, 100, 3), "x");
+            }).find("the rig's camera 1024 x 1024"),
             std::string::npos);
   test::TempDir dir;
   EXPECT_NE(test::error_of([&] { session_mean_image(dir.path()); }).find("not a capture session"), std::string::npos);

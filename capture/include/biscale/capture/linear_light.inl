@@ -1,6 +1,9 @@
-// Implementation of linear_light_radiance (a template: it serves any BRDF).
+// The quadrature of the linear light's integral; linear_light_radiance is a
+// template so that it serves any BRDF.
 #pragma once
+#include <array>
 #include <cmath>
+#include <span>
 
 namespace biscale::capture {
 namespace detail {
@@ -10,9 +13,18 @@ const std::vector<std::pair<double, double>>& gauss_legendre(int n);
 
 }  // namespace detail
 
-template <typename B>
-Rgb linear_light_radiance(const B& brdf, double min_alpha, const Vec3& p, const Vec3& wo, const LinearLight& light,
-                          const Vec3& centre, int nodes_per_side) {
+/// One quadrature node of the integral: the radiance is
+/// L = L_e * sum over nodes of rho(wi, wo) * weight, the weight holding
+/// cos(theta_i), the element's solid angle and the quadrature weight.
+struct LightNode {
+  Vec3 wi;
+  double weight;
+};
+
+/// Fills `out` (room for 2 * nodes_per_side) with the nodes for point p seen
+/// along wo and the tube centred at `centre`; returns how many it wrote.
+inline int linear_light_nodes(double min_alpha, const Vec3& p, const Vec3& wo, const LinearLight& light,
+                              const Vec3& centre, int nodes_per_side, std::span<LightNode> out) {
   const Vec3& d = light.axis;
   const Vec3 w0 = centre - p;
   // Foot of the perpendicular from p to the tube's line, and the distance.
@@ -34,7 +46,7 @@ Rgb linear_light_radiance(const B& brdf, double min_alpha, const Vec3& p, const 
   const double width = std::max(2.0 * min_alpha, 1e-3);
 
   const auto& gl = detail::gauss_legendre(nodes_per_side);
-  Rgb sum = Rgb::Zero();
+  int n = 0;
   for (int side = 0; side < 2; ++side) {
     const double span = side ? phi_b - phi_peak : phi_peak - phi_a;
     if (span <= 0.0) continue;
@@ -55,10 +67,20 @@ Rgb linear_light_radiance(const B& brdf, double min_alpha, const Vec3& p, const 
       if (cos_i <= 0.0) continue;
       // sin of the angle to the axis is rho / r; the element's solid angle
       // d ds sin(a) / r^2 with ds = rho (1 + tan^2 phi) dphi.
-      const double jacobian = light.diameter_mm * (rho / r) / r2 * rho * (1.0 + tan_phi * tan_phi) * doffset_du * wgt;
-      sum += brdf.eval(wi, wo) * (cos_i * jacobian);
+      out[std::size_t(n++)] = {wi, cos_i * light.diameter_mm * (rho / r) / r2 * rho * (1.0 + tan_phi * tan_phi) *
+                                       doffset_du * wgt};
     }
   }
+  return n;
+}
+
+template <typename B>
+Rgb linear_light_radiance(const B& brdf, double min_alpha, const Vec3& p, const Vec3& wo, const LinearLight& light,
+                          const Vec3& centre, int nodes_per_side) {
+  std::array<LightNode, 128> nodes;
+  const int n = linear_light_nodes(min_alpha, p, wo, light, centre, nodes_per_side, nodes);
+  Rgb sum = Rgb::Zero();
+  for (int k = 0; k < n; ++k) sum += brdf.eval(nodes[std::size_t(k)].wi, wo) * nodes[std::size_t(k)].weight;
   return sum * light.radiance;
 }
 

@@ -63,13 +63,28 @@ struct CookTorrance {
   void to_values(std::span<double> v) const;
 
   Rgb eval(const Vec3& wi, const Vec3& wo) const {
+    const double v[8] = {kd[0], kd[1], kd[2], ks[0], ks[1], ks[2], alpha, f0};
+    return cook_torrance(v, wi, wo);
+  }
+
+  /// The model for parameters of any scalar type (e.g. Ceres jets, for
+  /// fitting) in the order kd (3), ks (3), alpha, f0; directions fixed.
+  template <typename T>
+  static Eigen::Array<T, 3, 1> cook_torrance(const T* v, const Vec3& wi, const Vec3& wo) {
+    using std::exp;
     const double ci = wi.z(), co = wo.z();
-    if (ci <= 0.0 || co <= 0.0) return Rgb::Zero();
+    if (ci <= 0.0 || co <= 0.0) return Eigen::Array<T, 3, 1>::Constant(T(0.0));
     const Vec3 h = (wi + wo).normalized();
     const double nh = h.z(), oh = wo.dot(h);
     const double g = std::min({1.0, 2.0 * nh * co / oh, 2.0 * nh * ci / oh});
-    const double spec = BeckmannDistribution(alpha).D(h) * schlick_fresnel(f0, oh) * g / (4.0 * ci * co);
-    return kd * kInvPi + ks * spec;
+    const double nh2 = nh * nh, tan2 = (1.0 - nh2) / nh2;
+    const T a2 = v[6] * v[6];
+    const T d = exp(-tan2 / a2) / (kPi * a2 * nh2 * nh2);  // Beckmann, normalized
+    const T f = schlick_fresnel(v[7], oh);
+    const T spec = d * f * (g / (4.0 * ci * co));
+    Eigen::Array<T, 3, 1> out;
+    for (int c = 0; c < 3; ++c) out[c] = v[c] * kInvPi + v[3 + c] * spec;
+    return out;
   }
 };
 

@@ -10,11 +10,11 @@
 namespace biscale::reconstruct {
 
 struct PixelSample {
-  int x = 0, y = 0;           ///< camera pixel
-  Eigen::Vector2d chart_mm;   ///< where its centre's ray meets the chart
-  Vec3 world_mm;              ///< the same point in the rig's world frame
-  Vec3 view;                  ///< unit direction towards the camera (world)
-  double vignetting = 1.0;    ///< the rig's relative illumination at this pixel
+  int x = 0, y = 0;          ///< camera pixel
+  Eigen::Vector2d chart_mm;  ///< where its centre's ray meets the chart
+  Vec3 world_mm;             ///< the same point in the rig's world frame
+  Vec3 view;                 ///< unit direction towards the camera (world)
+  double vignetting = 1.0;   ///< the rig's relative illumination at this pixel
 };
 
 struct TileSamples {

@@ -1,0 +1,54 @@
+#pragma once
+// Fitting one tile's BRDF (reconstruction step 3): the isotropic
+// Cook-Torrance model of the core, fitted with Ceres to the traces of the
+// tile's interior pixels at once, through the forward model of the linear
+// light (the same quadrature the virtual lab renders with).
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "biscale/core/brdf_models.hpp"
+#include "biscale/reconstruct/geometry.hpp"
+
+namespace biscale::reconstruct {
+
+/// A tile's measured traces: per pixel, per frame, the frame's RGB value and
+/// whether the HDR merge trusted it.
+struct TileTraces {
+  std::vector<PixelSample> pixels;
+  std::vector<std::vector<Rgb>> values;  ///< [pixel][frame]
+  std::vector<std::vector<bool>> valid;  ///< [pixel][frame]
+};
+
+struct FitOptions {
+  /// Frame value per unit radiance and second at full relative illumination
+  /// (a radiometric calibration of the camera; the virtual lab's sensitivity).
+  double radiometric_scale = 1.0;
+  int max_pixels = 8;      ///< pixels of the tile used, evenly spread
+  int nodes_per_side = 8;  ///< quadrature of the forward model
+  double noise = 0.01;     ///< relative noise of a value, for the residual scale
+  int max_iterations = 60;
+  /// Holds Schlick's f0 at this value. One camera view sees each tile's
+  /// highlight at nearly one half-angle, so the traces fix ks * F there but
+  /// not the Fresnel curve's shape: f0 is not identifiable per tile (the
+  /// remedy, a shared f0 fitted jointly over the chart, is future work).
+  std::optional<double> fixed_f0;
+};
+
+struct TileFit {
+  CookTorrance brdf;
+  double rms_residual = 0.0;  ///< relative to the values, over the used observations
+  int pixels_used = 0;
+  int observations = 0;  ///< trusted (pixel, frame) pairs used
+  bool converged = false;
+  std::vector<std::string> flags;  ///< "saturated", "low-signal", "few-pixels", "not-converged"
+};
+
+/// Initializes from the traces (diffuse albedo from the trace floor, specular
+/// scale from the peak), then solves a bounded robust (Cauchy) least-squares
+/// problem; the quadrature follows the fitted roughness (a second solve when
+/// it moved).
+TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOptions& options);
+
+}  // namespace biscale::reconstruct

@@ -1,0 +1,153 @@
+#include "biscale/reconstruct/tile_fit.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "biscale/capture/virtual_lab.hpp"
+
+namespace biscale::reconstruct {
+namespace {
+
+using capture::LightNode;
+
+// One (pixel, frame) observation: its quadrature nodes are fixed for the
+// solve, so the model is a weighted sum of Cook-Torrance values.
+struct Observation {
+  std::vector<LightNode> nodes;
+  Vec3 wo;
+  Rgb scale;  // radiometric scale x vignetting x light radiance
+  Rgb value;
+  Rgb sigma;  // residual scale
+};
+
+struct TraceResidual {
+  const Observation* o;
+  template <typename T>
+  bool operator()(const T* const v, T* r) const {
+    Eigen::Array<T, 3, 1> sum = Eigen::Array<T, 3, 1>::Constant(T(0.0));
+    for (const LightNode& n : o->nodes) sum += CookTorrance::cook_torrance(v, n.wi, o->wo) * n.weight;
+    for (int c = 0; c < 3; ++c) r[c] = (sum[c] * o->scale[c] - o->value[c]) / o->sigma[c];
+    return true;
+  }
+};
+
+std::vector<Observation> observations(const capture::Rig& rig, const TileTraces& t, const std::vector<int>& pixels,
+                                      double alpha, const FitOptions& o) {
+  std::vector<Observation> obs;
+  std::vector<LightNode> buffer(std::size_t(2 * o.nodes_per_side));
+  double mean = 0.0;
+  int count = 0;
+  for (int p : pixels)
+    for (std::size_t f = 0; f < rig.positions.size(); ++f)
+      if (t.valid[std::size_t(p)][f]) mean += t.values[std::size_t(p)][f].mean(), ++count;
+  mean = count ? mean / count : 1.0;
+  for (int p : pixels) {
+    const PixelSample& px = t.pixels[std::size_t(p)];
+    for (std::size_t f = 0; f < rig.positions.size(); ++f) {
+      if (!t.valid[std::size_t(p)][f]) continue;
+      Observation ob;
+      const int n = capture::linear_light_nodes(alpha, px.world_mm, px.view, rig.light, rig.positions[f],
+                                                o.nodes_per_side, buffer);
+      ob.nodes.assign(buffer.begin(), buffer.begin() + n);
+      ob.wo = px.view;
+      ob.scale = o.radiometric_scale * px.vignetting * rig.light.radiance;
+      ob.value = t.values[std::size_t(p)][f];
+      // Relative noise with a floor, so that dark parts of a trace still count.
+      ob.sigma = o.noise * (ob.value.max(0.0) + 0.05 * mean);
+      obs.push_back(std::move(ob));
+    }
+  }
+  return obs;
+}
+
+// Model value of one observation for parameters v (double), per unit kd/ks.
+Rgb model(const Observation& ob, const double* v) {
+  Rgb sum = Rgb::Zero();
+  for (const LightNode& n : ob.nodes) sum += CookTorrance::cook_torrance(v, n.wi, ob.wo) * n.weight;
+  return sum * ob.scale;
+}
+
+}  // namespace
+
+TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOptions& o) {
+  TileFit fit;
+  const int n_pixels = int(traces.pixels.size());
+  std::vector<int> used;
+  const int want = std::min(n_pixels, o.max_pixels);
+  for (int k = 0; k < want; ++k) used.push_back(int((k + 0.5) * n_pixels / want));
+  fit.pixels_used = want;
+  if (want < 2) fit.flags.push_back("few-pixels");
+  if (want == 0) return fit;
+
+  std::size_t invalid = 0, total = 0;
+  for (int p : used)
+    for (bool v : traces.valid[std::size_t(p)]) invalid += !v, ++total;
+  if (invalid > total / 10) fit.flags.push_back("saturated");
+
+  double v[8] = {0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 0.2, o.fixed_f0.value_or(0.9)};
+  std::vector<Observation> obs = observations(rig, traces, used, v[6], o);
+  fit.observations = int(obs.size());
+  if (obs.size() < 8) {
+    fit.flags.push_back("low-signal");
+    return fit;
+  }
+  // Initialization: kd from the trace floor (the Lambertian response), ks
+  // from the peak above it.
+  {
+    const double lambert[8] = {1, 1, 1, 0, 0, 0, 0.2, v[7]};
+    const double glossy[8] = {0, 0, 0, 1, 1, 1, 0.2, v[7]};
+    for (int c = 0; c < 3; ++c) {
+      double floor = std::numeric_limits<double>::infinity(), peak = 0.0;
+      for (const Observation& ob : obs) {
+        const double l = model(ob, lambert)[c];
+        if (l > 0) floor = std::min(floor, ob.value[c] / l);
+      }
+      v[c] = std::clamp(std::isfinite(floor) ? floor : 0.1, 0.0, 1.0);
+      for (const Observation& ob : obs) {
+        const double g = model(ob, glossy)[c];
+        if (g > 0) peak = std::max(peak, (ob.value[c] - v[c] * model(ob, lambert)[c]) / g);
+      }
+      v[3 + c] = std::clamp(peak, 0.01, 1.0);
+    }
+  }
+  double signal = 0.0;
+  for (const Observation& ob : obs) signal = std::max(signal, ob.value.maxCoeff());
+  if (!(signal > 0.0)) fit.flags.push_back("low-signal");
+
+  const ParamInfo* info = CookTorrance::info().params.data();
+  for (int round = 0; round < 2; ++round) {
+    ceres::Problem problem;
+    for (const Observation& ob : obs)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TraceResidual, 3, 8>(new TraceResidual{&ob}),
+                               new ceres::CauchyLoss(3.0), v);
+    if (o.fixed_f0) problem.SetManifold(v, new ceres::SubsetManifold(8, {7}));
+    for (int k = 0; k < 7 + !o.fixed_f0; ++k) {
+      const ParamInfo& p = k < 3 ? info[0] : k < 6 ? info[1] : k == 6 ? info[2] : info[3];
+      problem.SetParameterLowerBound(v, k, std::max(p.min, k == 6 ? 0.01 : 0.0));
+      problem.SetParameterUpperBound(v, k, p.max);
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = o.max_iterations;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    fit.converged = summary.termination_type == ceres::CONVERGENCE;
+    // Re-place the quadrature nodes for the fitted roughness when it moved.
+    if (round == 0 && std::abs(v[6] - 0.2) > 0.02)
+      obs = observations(rig, traces, used, v[6], o);
+    else
+      break;
+  }
+  double sum = 0.0;
+  for (const Observation& ob : obs) sum += ((model(ob, v) - ob.value) / (ob.value.max(0.0) + 1e-12)).square().sum();
+  fit.rms_residual = std::sqrt(sum / (3.0 * double(obs.size())));
+  fit.brdf = CookTorrance::from_values(std::span<const double>(v, 8));
+  if (!fit.converged) fit.flags.push_back("not-converged");
+  return fit;
+}
+
+}  // namespace biscale::reconstruct
