@@ -5,5 +5,6 @@ add_executable(biscale
   src/svbrdf_commands.cpp
   src/chart_commands.cpp
   src/capture_commands.cpp
+  src/reconstruct_commands.cpp
 )
-target_link_libraries(biscale PRIVATE biscale_core biscale_charts biscale_capture CLI11::CLI11 TBB::tbb)
+target_link_libraries(biscale PRIVATE biscale_core biscale_charts biscale_capture biscale_reconstruct CLI11::CLI11 TBB::tbb)

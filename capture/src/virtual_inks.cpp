@@ -42,6 +42,7 @@ VirtualInkSet VirtualInkSet::read(const std::filesystem::path& path) {
   s.base_alpha_ = json_util::get_number(base, "alpha", bw, 1e-3, 2.0);
   s.base_f0_ = json_util::get_number(base, "f0", bw, 0.0, 1.0);
   s.dot_gain_ = json_util::get_number(j, "dot_gain", where, 0.2, 5.0);
+  s.softening_ = json_util::get_number(j, "path_softening", where, 0.01, 1000.0);
   const json& inks = json_util::require(j, "inks", where);
   if (!inks.is_array() || inks.empty()) throw Error(where + ": field 'inks' must be a non-empty array");
   for (const json& ink : inks) {
@@ -84,6 +85,7 @@ VirtualInkBrdf VirtualInkSet::brdf_continuous(const std::vector<double>& coverag
   b.alpha = base_alpha_ * (1.0 + roughening_ * w);
   b.f0 = base_f0_;
   b.sigma = sigma;
+  b.softening = softening_;
   return b;
 }
 

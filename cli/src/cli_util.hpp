@@ -70,5 +70,6 @@ void add_brdf_commands(CLI::App& app, const GlobalOptions& g);
 void add_svbrdf_commands(CLI::App& app, const GlobalOptions& g);
 void add_chart_commands(CLI::App& app, const GlobalOptions& g);
 void add_capture_commands(CLI::App& app, const GlobalOptions& g);
+void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace biscale::cli

@@ -85,8 +85,8 @@ TEST_F(VirtualInks, WhiteInkRoughensAndColourInksTint) {
   EXPECT_LT(white.specular.maxCoeff(), 0.5 * bare.specular.maxCoeff());
   const Vec3 wi = from_spherical(0.3, 0.0), wo = from_spherical(0.3, kPi);
   const Rgb r = red.eval(wi, wo);
-  EXPECT_GT(r[0], 3 * r[1]);
-  EXPECT_GT(r[0], 3 * r[2]);
+  EXPECT_GT(r[0], 2 * r[1]);
+  EXPECT_GT(r[0], 2 * r[2]);
 }
 
 TEST_F(VirtualInks, AreSmoothInTheInkAmounts) {

@@ -41,7 +41,7 @@ expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "calibrate" \
-  "calibrate response"; do
+  "calibrate response" "reconstruct"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -150,6 +150,12 @@ echo '{"format": "biscale-rig", "version": 1}' >"$WORK/bad_rig.json"
 expect 1 "capture with a bad rig" -- "$BISCALE" capture --rig "$WORK/bad_rig.json" --chart "$WORK/chart/chart.json" --out "$WORK/s3"
 check "bad rig: names the file and field" stderr_has "bad_rig.json: missing field 'camera'"
 check "bad rig: nothing written" test ! -e "$WORK/s3"
+
+# Reconstruction needs the fiducials: a 64 x 64 camera cannot resolve them.
+expect 1 "reconstruct an unregistrable session" -- "$BISCALE" reconstruct --session "$WORK/session" --chart "$WORK/chart/chart.json" --out "$WORK/m"
+check "unregistrable: explained" stderr_has "fiducial markers"
+check "unregistrable: nothing written" test ! -e "$WORK/m"
+expect 1 "reconstruct a missing session" -- "$BISCALE" reconstruct --session "$WORK/none" --chart "$WORK/chart/chart.json" --out "$WORK/m"
 
 # Response calibration from an exposure stack of PNGs (the slice pictures of
 # a Lambertian at four exposures are a smooth, static scene).

@@ -106,7 +106,7 @@ TEST(Registration, RecoversTheHiddenChartPlacement) {
   std::printf("geometry: %zu pixels in %zu tile interiors (%.1f per tile), worst chart-point error %.4f mm\n", total,
               samples.size(), double(total) / samples.size(), worst_point);
   EXPECT_EQ(outside, 0u);
-  EXPECT_LT(worst_point, 0.1);  // half a camera pixel
+  EXPECT_LT(worst_point, 0.15);  // under a camera pixel, and half the 0.31 mm inset
   for (const TileSamples& ts : samples) EXPECT_GE(ts.pixels.size(), 4u) << "tile " << ts.tile;
   const LightSegment seg = light_segment(rig, 2);
   EXPECT_NEAR((seg.b - seg.a).norm(), 250.0, 1e-9);

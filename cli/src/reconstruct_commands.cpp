@@ -1,0 +1,66 @@
+// biscale reconstruct
+#include <algorithm>
+#include <filesystem>
+
+#include "biscale/core/error.hpp"
+#include "biscale/core/json_util.hpp"
+#include "biscale/reconstruct/reconstruct.hpp"
+#include "cli_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace biscale::cli {
+
+void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
+  struct Args {
+    std::string session, chart, out;
+    double f0 = -1.0, scale = 0.0;
+    int max_pixels = 8;
+    bool overwrite = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("reconstruct", "fit every ink combination's BRDF from a capture session");
+  cmd->add_option("--session", a->session, "capture session folder")->required();
+  cmd->add_option("--chart", a->chart, "chart.json of the captured chart")->required();
+  cmd->add_option("--out", a->out, "output folder (measurements.json, contact_sheet.png)")->required();
+  cmd->add_option("--f0", a->f0,
+                  "hold Schlick's f0 at this value (one view does not determine it; default: fitted per tile)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--radiometric-scale", a->scale,
+                  "frame value per unit radiance and second (default for virtual sessions: the lab's sensitivity)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-pixels", a->max_pixels, "pixels per tile in the fit (default 8)")->check(CLI::Range(1, 4096));
+  cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");
+  cmd->callback([a, &g] {
+    const fs::path session(a->session);
+    const auto manifest = json_util::parse_file(session / "session.json");
+    reconstruct::ReconstructOptions options;
+    options.fit.max_pixels = a->max_pixels;
+    if (a->f0 >= 0.0) options.fit.fixed_f0 = a->f0;
+    if (a->scale > 0.0) {
+      options.fit.radiometric_scale = a->scale;
+    } else if (manifest.value("camera", nlohmann::json::object()).value("id", "") == "virtual" &&
+               manifest["rig"].contains("virtual") && manifest["rig"]["virtual"].contains("sensitivity")) {
+      options.fit.radiometric_scale = manifest["rig"]["virtual"]["sensitivity"].get<double>();
+    } else {
+      throw UsageError("--radiometric-scale: required for sessions of a real camera (a radiometric calibration)");
+    }
+    const charts::InkChart chart = charts::read_chart_manifest(a->chart);
+    ProgressBar bar(g, "fit");
+    options.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
+    const reconstruct::Measurements m = reconstruct::reconstruct_session(session, chart, a->chart, options);
+    bar.finish();
+    reconstruct::write_measurements(a->out, m, chart, a->overwrite);
+    std::size_t flagged = 0;
+    std::vector<double> residuals;
+    for (const auto& t : m.tiles) flagged += !t.fit.flags.empty(), residuals.push_back(t.fit.rms_residual);
+    std::sort(residuals.begin(), residuals.end());
+    char line[256];
+    std::snprintf(
+        line, sizeof line, "wrote %s: %zu tiles, %zu flagged, median trace residual %.2f%%; registration rms %.2f px",
+        a->out.c_str(), m.tiles.size(), flagged, 100 * residuals[residuals.size() / 2], m.pose.reprojection_rms_px);
+    info(g, line);
+  });
+}
+
+}  // namespace biscale::cli

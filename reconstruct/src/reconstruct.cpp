@@ -1,0 +1,172 @@
+#include "biscale/reconstruct/reconstruct.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <ctime>
+
+#include "biscale/capture/session.hpp"
+#include "biscale/capture/virtual_lab.hpp"
+#include "biscale/core/atomic_file.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/core/json_util.hpp"
+#include "biscale/reconstruct/geometry.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace biscale::reconstruct {
+namespace {
+
+constexpr const char* kFormat = "biscale-measurements";
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+json rgb_json(const Rgb& c) { return {c[0], c[1], c[2]}; }
+
+}  // namespace
+
+Measurements reconstruct_session(const fs::path& session_dir, const charts::InkChart& chart, const fs::path& chart_path,
+                                 const ReconstructOptions& options) {
+  const fs::path manifest_path = session_dir / "session.json";
+  if (!fs::exists(manifest_path)) throw Error(session_dir.string() + ": not a capture session (no session.json)");
+  const json manifest = json_util::parse_file(manifest_path);
+  const std::string where = manifest_path.string();
+  const capture::Rig rig = capture::rig_from_json(json_util::require(manifest, "rig", where), where + ": rig");
+  const json& frames = json_util::require(manifest, "frames", where);
+  if (json_util::get_string(manifest, "status", where) != "complete" || frames.size() != rig.positions.size())
+    throw Error(where + ": the session has " + std::to_string(frames.size()) + " of its rig's " +
+                std::to_string(rig.positions.size()) + " frames; finish it with 'biscale capture --resume'");
+  if (const auto ctx = manifest.find("context"); ctx != manifest.end() && ctx->contains("chart")) {
+    const fs::path recorded = (*ctx)["chart"].get<std::string>();
+    if (fs::exists(recorded) && fs::exists(chart_path) && !fs::equivalent(recorded, chart_path))
+      throw Error(where + ": the session was captured of " + recorded.string() + ", not of " + chart_path.string());
+  }
+  Measurements m;
+  m.pose = register_chart(rig, chart, session_mean_image(session_dir), session_dir.string());
+  const std::vector<TileSamples> samples = tile_samples(rig, chart, m.pose);
+
+  // The pixels each tile's fit uses, evenly spread over its interior.
+  std::vector<std::vector<PixelSample>> used(samples.size());
+  for (std::size_t t = 0; t < samples.size(); ++t) {
+    const auto& px = samples[t].pixels;
+    const int want = std::min<int>(int(px.size()), options.fit.max_pixels);
+    for (int k = 0; k < want; ++k) used[t].push_back(px[std::size_t((k + 0.5) * double(px.size()) / want)]);
+  }
+  // Stream the frames, keeping only those pixels' values.
+  std::vector<TileTraces> traces(samples.size());
+  for (std::size_t t = 0; t < samples.size(); ++t) {
+    traces[t].pixels = used[t];
+    traces[t].values.assign(used[t].size(), std::vector<Rgb>(frames.size()));
+    traces[t].valid.assign(used[t].size(), std::vector<bool>(frames.size()));
+  }
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const fs::path file = session_dir / json_util::get_string(frames[f], "file", where);
+    const capture::SessionFrame frame = capture::read_session_frame(file);
+    if (frame.radiance.width != rig.camera.width || frame.radiance.height != rig.camera.height)
+      throw Error(file.string() + ": frame is " + std::to_string(frame.radiance.width) + " x " +
+                  std::to_string(frame.radiance.height) + ", the rig's camera " + std::to_string(rig.camera.width) +
+                  " x " + std::to_string(rig.camera.height));
+    for (std::size_t t = 0; t < samples.size(); ++t)
+      for (std::size_t p = 0; p < used[t].size(); ++p) {
+        const PixelSample& s = used[t][p];
+        traces[t].values[p][f] =
+            Rgb(frame.radiance.at(s.x, s.y, 0), frame.radiance.at(s.x, s.y, 1), frame.radiance.at(s.x, s.y, 2));
+        traces[t].valid[p][f] = frame.valid.at(s.x, s.y) > 0.5f;
+      }
+  }
+
+  m.tiles.resize(samples.size());
+  std::atomic<std::size_t> done{0};
+  tbb::parallel_for(std::size_t(0), samples.size(), [&](std::size_t t) {
+    TileMeasurement& tm = m.tiles[t];
+    tm.tile = int(t);
+    tm.fit = fit_tile(rig, traces[t], options.fit);
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < traces[t].pixels.size(); ++p)
+      for (std::size_t f = 0; f < frames.size(); ++f) {
+        if (!traces[t].valid[p][f]) continue;
+        const PixelSample& s = traces[t].pixels[p];
+        tm.captured_mean += traces[t].values[p][f];
+        tm.fitted_mean += capture::linear_light_radiance(tm.fit.brdf, tm.fit.brdf.alpha, s.world_mm, s.view, rig.light,
+                                                         rig.positions[f], options.fit.nodes_per_side) *
+                          options.fit.radiometric_scale * s.vignetting;
+        ++n;
+      }
+    if (n) tm.captured_mean /= double(n), tm.fitted_mean /= double(n);
+    if (options.progress) options.progress(++done, samples.size());
+  });
+  m.provenance = {{"session", fs::absolute(session_dir).lexically_normal().string()},
+                  {"chart", fs::absolute(chart_path).lexically_normal().string()},
+                  {"date", utc_now()},
+                  {"software", std::string("biscale ") + BISCALE_VERSION},
+                  {"radiometric_scale", options.fit.radiometric_scale},
+                  {"fixed_f0", options.fit.fixed_f0 ? json(*options.fit.fixed_f0) : json(nullptr)},
+                  {"max_pixels", options.fit.max_pixels}};
+  return m;
+}
+
+void write_measurements(const fs::path& dir, const Measurements& m, const charts::InkChart& chart, bool overwrite) {
+  json tiles = json::array();
+  for (const TileMeasurement& tm : m.tiles) {
+    const charts::ChartTile& t = chart.tiles[std::size_t(tm.tile)];
+    json values = json::array();
+    for (int l : t.levels) values.push_back(chart.options.inks.level_value(l));
+    json j = {{"index", t.index},
+              {"kind", t.kind},
+              {"levels", t.levels},
+              {"values", values},
+              {"brdf",
+               {{"model", "cook-torrance"},
+                {"kd", rgb_json(tm.fit.brdf.kd)},
+                {"ks", rgb_json(tm.fit.brdf.ks)},
+                {"alpha", tm.fit.brdf.alpha},
+                {"f0", tm.fit.brdf.f0}}},
+              {"rms_residual", tm.fit.rms_residual},
+              {"pixels", tm.fit.pixels_used},
+              {"observations", tm.fit.observations},
+              {"converged", tm.fit.converged},
+              {"flags", tm.fit.flags}};
+    if (t.kind == "control") j["control"] = t.control;
+    tiles.push_back(std::move(j));
+  }
+  const json out = {{"format", kFormat},
+                    {"version", 1},
+                    {"inks", {{"channels", chart.options.inks.channels}, {"levels", chart.options.inks.levels}}},
+                    {"registration",
+                     {{"reprojection_rms_px", m.pose.reprojection_rms_px},
+                      {"found_markers", m.pose.detection.found_ids},
+                      {"missing_markers", m.pose.detection.missing_ids},
+                      {"chart_rotation_rad", m.pose.in_plane_rotation()},
+                      {"chart_tilt_rad", m.pose.tilt()},
+                      {"chart_origin_mm",
+                       {m.pose.chart_to_world_translation.x(), m.pose.chart_to_world_translation.y(),
+                        m.pose.chart_to_world_translation.z()}}}},
+                    {"provenance", m.provenance},
+                    {"tiles", tiles}};
+  // Contact sheet: per tile, the captured mean (left) beside the fit's (right).
+  constexpr int kCell = 12;
+  ImageF sheet(chart.cols * 2 * kCell, chart.rows * kCell, 3);
+  for (const TileMeasurement& tm : m.tiles) {
+    const charts::ChartTile& t = chart.tiles[std::size_t(tm.tile)];
+    for (int y = 0; y < kCell - 1; ++y)
+      for (int x = 0; x < 2 * kCell - 1; ++x) {
+        const Rgb& c = x < kCell ? tm.captured_mean : tm.fitted_mean;
+        for (int ch = 0; ch < 3; ++ch) sheet.at(t.col * 2 * kCell + x, t.row * kCell + y, ch) = float(c[ch]);
+      }
+  }
+  double brightest = 0.0;
+  for (const TileMeasurement& tm : m.tiles) brightest = std::max(brightest, tm.captured_mean.maxCoeff());
+  write_directory_atomically(dir, overwrite, [&](const fs::path& tmp) {
+    json_util::write_file(tmp / "measurements.json", out);
+    write_png(tmp / "contact_sheet.png", sheet, brightest > 0 ? 1.0 / brightest : 1.0);
+  });
+}
+
+}  // namespace biscale::reconstruct
