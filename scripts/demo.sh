@@ -2,7 +2,7 @@
 # Quick start (1): set up, build, and run the main job on the bundled samples.
 # Today: validate and describe the bundled SVBRDF, import a PBR texture set,
 # write BRDF slice pictures, make the ink chart and Vernier scales, and capture
-# the chart in the virtual lab, all in out/demo/.
+# the chart in the virtual lab and reconstruct every tile's BRDF, all in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -22,4 +22,6 @@ done
 "$B" --seed 1 chart ink --randomize --control base:0,0,0,0:4 --control white:0,0,0,7:4 --out "$OUT/chart"
 "$B" chart vernier --out "$OUT/vernier"
 "$B" --seed 1 capture --rig samples/rig/demo_rig.json --chart "$OUT/chart/chart.json" --out "$OUT/session"
-echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png; chart/chart.tif is the printer file); open them with any image viewer"
+# f0 of the virtual inks' metallic base coat (one view cannot determine it).
+"$B" reconstruct --session "$OUT/session" --chart "$OUT/chart/chart.json" --f0 0.661 --out "$OUT/measurements"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png; chart/chart.tif is the printer file); open them with any image viewer"
