@@ -27,8 +27,9 @@ target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_
 add_dependencies(capture_tests biscale)
 gtest_discover_tests(capture_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(reconstruct_tests reconstruct/test_registration.cpp reconstruct/test_tile_fit.cpp)
-target_link_libraries(reconstruct_tests PRIVATE biscale_reconstruct GTest::gtest_main)
+add_executable(reconstruct_tests reconstruct/test_registration.cpp reconstruct/test_tile_fit.cpp
+  reconstruct/test_reconstruct.cpp)
+target_link_libraries(reconstruct_tests PRIVATE biscale_reconstruct GTest::gtest_main TBB::tbb)
 target_compile_definitions(reconstruct_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 gtest_discover_tests(reconstruct_tests DISCOVERY_TIMEOUT 60)
 

@@ -1,0 +1,120 @@
+#include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+#include "../core/test_util.hpp"
+#include "biscale/capture/session.hpp"
+#include "biscale/capture/virtual_lab.hpp"
+#include "biscale/core/brdf_error.hpp"
+#include "biscale/core/json_util.hpp"
+#include "biscale/reconstruct/reconstruct.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace biscale::reconstruct {
+namespace {
+
+// The whole chart: a virtual-lab capture of all 4096 combinations (plus
+// controls) with the demo rig (512 x 512 camera, 64 light positions, shot and
+// read noise of about 1% at mid signal), reconstructed, and every tile's fit
+// compared with the virtual ink set's ground truth by the core metric on the
+// paper's 10 x 40 x 10 x 40 domain.
+class WholeChart : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("biscale_whole_chart_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    fs::create_directories(*dir_);
+    charts::InkChartOptions o;
+    o.randomize = true;
+    o.controls = {{"base", {0, 0, 0, 0}, 4}, {"white", {0, 0, 0, 7}, 4}};
+    chart_ = charts::layout_ink_chart(o);
+    charts::write_ink_chart((*dir_) / "chart", chart_, false);
+    const capture::Rig rig = capture::read_rig(test::samples_dir() / "rig" / "demo_rig.json");
+    const auto response = capture::load_response(rig.camera.response, rig.directory, "rig");
+    const auto settings = capture::VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, "rig");
+    auto lab = std::make_shared<capture::VirtualLab>(rig, response, chart_, capture::VirtualInkSet::read(settings.inks),
+                                                     settings, 1);
+    capture::VirtualCamera camera(lab);
+    capture::VirtualLightStage stage(camera);
+    capture::SessionOptions so;
+    so.out = (*dir_) / "session";
+    so.context = {{"chart", fs::absolute((*dir_) / "chart" / "chart.json").lexically_normal().string()}};
+    capture::run_session(rig, response, camera, stage, so);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static fs::path session() { return (*dir_) / "session"; }
+  static fs::path chart_path() { return (*dir_) / "chart" / "chart.json"; }
+
+  static fs::path* dir_;  // shared by the suite: the capture takes a while
+  static charts::InkChart chart_;
+};
+fs::path* WholeChart::dir_ = nullptr;
+charts::InkChart WholeChart::chart_;
+
+TEST_F(WholeChart, RecoversEveryInkCombinationsBrdf) {
+  ReconstructOptions o;
+  o.fit.radiometric_scale = 1250.0;  // the demo rig's sensitivity
+  o.fit.fixed_f0 = 0.661;            // the base coat's, as a lab would know it
+  const Measurements m = reconstruct_session(session(), chart_, chart_path(), o);
+  ASSERT_EQ(m.tiles.size(), chart_.tiles.size());
+  const capture::VirtualInkSet inks = capture::VirtualInkSet::read(test::samples_dir() / "inks" / "virtual_inks.json");
+  const AngularDomain domain = AngularDomain::paper();
+  std::vector<double> errors(m.tiles.size());
+  tbb::parallel_for(std::size_t(0), m.tiles.size(), [&](std::size_t k) {
+    std::vector<std::uint8_t> coverage;
+    for (int l : chart_.tiles[k].levels) coverage.push_back(chart_.options.inks.level_value(l));
+    errors[k] = relative_brdf_error(inks.brdf(coverage), Brdf(m.tiles[k].fit.brdf), domain);
+  });
+  std::size_t flagged = 0;
+  for (const auto& t : m.tiles) flagged += !t.fit.flags.empty();
+  std::sort(errors.begin(), errors.end());
+  const double median = errors[errors.size() / 2], p95 = errors[std::size_t(0.95 * double(errors.size()))];
+  std::printf(
+      "whole chart (%zu tiles, %zu flagged): relative BRDF error vs ground truth median %.2f%%, 95th %.2f%%, "
+      "max %.2f%%\n",
+      errors.size(), flagged, 100 * median, 100 * p95, 100 * errors.back());
+  EXPECT_LE(median, 0.02);
+  EXPECT_LE(p95, 0.05);
+  EXPECT_EQ(flagged, 0u);
+
+  test::TempDir out;
+  write_measurements(out / "m", m, chart_, false);
+  const json j = json_util::parse_file(out / "m" / "measurements.json");
+  EXPECT_EQ(j["format"], "biscale-measurements");
+  EXPECT_EQ(j["tiles"].size(), chart_.tiles.size());
+  EXPECT_EQ(j["tiles"][5]["brdf"]["model"], "cook-torrance");
+  // Each tile's BRDF is a spec the core reads.
+  EXPECT_NO_THROW(brdf_from_json(j["tiles"][5]["brdf"], ".", "measurements"));
+  EXPECT_TRUE(fs::exists(out / "m" / "contact_sheet.png"));
+}
+
+TEST_F(WholeChart, RefusesIncompleteSessionsAndOtherCharts) {
+  // Another chart than the one captured.
+  test::TempDir other;
+  charts::write_ink_chart(other / "c", chart_, false);
+  ReconstructOptions o;
+  o.fit.radiometric_scale = 1250.0;
+  EXPECT_NE(test::error_of([&] {
+              reconstruct_session(session(), chart_, other / "c" / "chart.json", o);
+            }).find("the session was captured of"),
+            std::string::npos);
+  // A session with a frame missing from its manifest.
+  fs::copy(session(), other / "s", fs::copy_options::recursive);
+  json m = json_util::parse_file(other / "s" / "session.json");
+  m["frames"].erase(m["frames"].size() - 1);
+  m["status"] = "interrupted";
+  json_util::write_file(other / "s" / "session.json", m);
+  EXPECT_NE(test::error_of([&] {
+              reconstruct_session(other / "s", chart_, chart_path(), o);
+            }).find("has 63 of its rig's 64 frames"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace biscale::reconstruct
