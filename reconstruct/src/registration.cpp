@@ -26,11 +26,13 @@ ImageF session_mean_image(const fs::path& session_dir) {
   if (!frames.is_array() || frames.empty()) throw Error(manifest.string() + ": the session has no frames");
   ImageF mean;
   for (const auto& f : frames) {
-    const capture::SessionFrame frame =
-        capture::read_session_frame(session_dir / json_util::get_string(f, "file", manifest.string()));
+    const fs::path file = session_dir / json_util::get_string(f, "file", manifest.string());
+    const capture::SessionFrame frame = capture::read_session_frame(file);
     if (mean.data.empty()) mean = ImageF(frame.radiance.width, frame.radiance.height, 3);
     if (frame.radiance.width != mean.width || frame.radiance.height != mean.height)
-      throw Error(manifest.string() + ": frames differ in size");
+      throw Error(file.string() + ": frame is " + std::to_string(frame.radiance.width) + " x " +
+                  std::to_string(frame.radiance.height) + ", the session's first " + std::to_string(mean.width) +
+                  " x " + std::to_string(mean.height) + " (frames differ in size)");
     for (std::size_t k = 0; k < mean.data.size(); ++k) mean.data[k] += frame.radiance.data[k];
   }
   for (float& v : mean.data) v /= float(frames.size());
