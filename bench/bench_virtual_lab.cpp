@@ -25,11 +25,10 @@ int main(int argc, char** argv) {
   }
   const int frames = argc > 3 ? std::atoi(argv[3]) : 4;
   const Rig rig = read_rig(argv[1]);
-  const CameraResponse response = load_response(rig.camera.response, rig.directory, "rig");
   const charts::InkChart chart = charts::read_chart_manifest(argv[2]);
-  const VirtualLabSettings settings = VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, argv[1]);
   auto t0 = std::chrono::steady_clock::now();
-  const VirtualLab lab(rig, response, chart, VirtualInkSet::read(settings.inks), settings, 1);
+  const VirtualRig v = make_virtual_rig(rig, chart, 1, argv[1]);
+  const VirtualLab& lab = *v.lab;
   const double setup = seconds_since(t0);
   double render = 0, expose = 0, merge = 0, write = 0;
   const auto tmp = std::filesystem::temp_directory_path() / "biscale_bench_frame.exr";
@@ -44,7 +43,7 @@ int main(int argc, char** argv) {
       bracket.push_back(lab.expose(radiance, rig.exposures_s[e], std::uint64_t(f) * 64 + e));
     expose += seconds_since(t0);
     t0 = std::chrono::steady_clock::now();
-    const HdrImage hdr = merge_hdr(bracket, response);
+    const HdrImage hdr = merge_hdr(bracket, v.response);
     merge += seconds_since(t0);
     t0 = std::chrono::steady_clock::now();
     write_exr(tmp, hdr.radiance, {"R", "G", "B"}, {}, ExrCompression::none);

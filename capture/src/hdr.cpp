@@ -68,10 +68,7 @@ nlohmann::json CameraResponse::to_json() const {
 }
 
 CameraResponse CameraResponse::from_json(const nlohmann::json& j, const std::string& where) {
-  if (json_util::get_string(j, "format", where) != kFormat)
-    throw Error(where + ": not a camera response (field 'format' must be \"" + std::string(kFormat) + "\")");
-  if (json_util::get_integer(j, "version", where, 1, 1 << 30) > 1)
-    throw Error(where + ": camera response version is newer than this biscale; upgrade biscale");
+  json_util::require_format(j, kFormat, 1, where);
   try {
     const auto t = json_util::require(j, "tables", where).get<std::vector<std::vector<double>>>();
     if (t.size() != 3) throw Error(where + ": field 'tables' must hold 3 tables (R, G, B)");

@@ -100,12 +100,7 @@ void Rig::validate(const std::string& where) const {
 }
 
 Rig rig_from_json(const json& j, const std::string& where) {
-  if (json_util::get_string(j, "format", where) != kFormat)
-    throw Error(where + ": not a rig file (field 'format' must be \"" + std::string(kFormat) + "\")");
-  const long long version = json_util::get_integer(j, "version", where, 1, 1 << 30);
-  if (version > kVersion)
-    throw Error(where + ": rig format version " + std::to_string(version) + " is newer than this biscale (reads " +
-                std::to_string(kVersion) + "); upgrade biscale");
+  json_util::require_format(j, kFormat, kVersion, where);
   Rig rig;
   const std::string cw = where + ": camera";
   const json& c = json_util::require(j, "camera", where);

@@ -39,10 +39,7 @@ json read_manifest(const fs::path& out) {
   const fs::path path = out / "session.json";
   if (!fs::exists(path)) throw Error(out.string() + ": not a capture session (no session.json); nothing to resume");
   const json m = json_util::parse_file(path);
-  if (json_util::get_string(m, "format", path.string()) != kFormat)
-    throw Error(path.string() + ": not a capture session manifest");
-  if (json_util::get_integer(m, "version", path.string(), 1, 1 << 30) > kVersion)
-    throw Error(path.string() + ": session format is newer than this biscale; upgrade biscale");
+  json_util::require_format(m, kFormat, kVersion, path.string());
   return m;
 }
 

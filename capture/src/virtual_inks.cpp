@@ -30,10 +30,7 @@ VirtualInkSet VirtualInkSet::read(const std::filesystem::path& path) {
   const std::string where = path.string();
   if (!std::filesystem::exists(path)) throw Error(where + ": file not found");
   const json j = json_util::parse_file(path);
-  if (json_util::get_string(j, "format", where) != "biscale-virtual-inks")
-    throw Error(where + ": not a virtual ink set (field 'format' must be \"biscale-virtual-inks\")");
-  if (json_util::get_integer(j, "version", where, 1, 1 << 30) > 1)
-    throw Error(where + ": virtual ink set version is newer than this biscale; upgrade biscale");
+  json_util::require_format(j, "biscale-virtual-inks", 1, where);
   VirtualInkSet s;
   const json& base = json_util::require(j, "base_coat", where);
   const std::string bw = where + ": base_coat";

@@ -263,3 +263,17 @@ RawFrame VirtualCamera::capture() {
 }
 
 }  // namespace biscale::capture
+
+namespace biscale::capture {
+
+VirtualRig make_virtual_rig(const Rig& rig, const charts::InkChart& chart, std::uint64_t seed,
+                            const std::string& where) {
+  VirtualRig v{load_response(rig.camera.response, rig.directory, where + ": camera: response"),
+               VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, where), nullptr, nullptr, nullptr};
+  v.lab = std::make_shared<VirtualLab>(rig, v.response, chart, VirtualInkSet::read(v.settings.inks), v.settings, seed);
+  v.camera = std::make_unique<VirtualCamera>(v.lab);
+  v.stage = std::make_unique<VirtualLightStage>(*v.camera);
+  return v;
+}
+
+}  // namespace biscale::capture

@@ -267,12 +267,7 @@ InkChart read_chart_manifest(const fs::path& path) {
   const std::string where = path.string();
   if (!fs::exists(path)) throw Error(where + ": file not found");
   const json m = json_util::parse_file(path);
-  if (json_util::get_string(m, "format", where) != kFormat)
-    throw Error(where + ": not an ink chart manifest (field 'format' must be \"" + kFormat + "\")");
-  const long long version = json_util::get_integer(m, "version", where, 1, 1 << 30);
-  if (version > kVersion)
-    throw Error(where + ": chart format version " + std::to_string(version) + " is newer than this biscale (reads " +
-                std::to_string(kVersion) + "); upgrade biscale");
+  json_util::require_format(m, kFormat, kVersion, where);
   InkChartOptions o;
   try {
     const json& inks = json_util::require(m, "inks", where);

@@ -36,34 +36,29 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--resume", a->resume, "continue an interrupted session from its last complete frame");
   cmd->callback([a, &g] {
     const Rig rig = read_rig(a->rig);
-    const CameraResponse response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
     if (a->camera != "virtual")
       throw UsageError("--camera: unknown backend '" + a->camera +
                        "'; this build has: virtual (real Aravis and V4L2 cameras are not implemented yet)");
     if (a->chart.empty()) throw UsageError("--chart: the virtual camera needs the chart.json of the chart it renders");
     const charts::InkChart chart = charts::read_chart_manifest(a->chart);
-    const VirtualLabSettings settings = VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, a->rig);
-    const VirtualInkSet inks = VirtualInkSet::read(settings.inks);
     info(g, "preparing the virtual lab (" + std::to_string(rig.camera.width) + " x " +
                 std::to_string(rig.camera.height) + " px, " + std::to_string(rig.positions.size()) + " positions)");
-    auto lab = std::make_shared<VirtualLab>(rig, response, chart, inks, settings, g.seed);
-    VirtualCamera camera(lab);
-    VirtualLightStage stage(camera);
+    const VirtualRig v = make_virtual_rig(rig, chart, g.seed, a->rig);
 
     SessionOptions options;
     options.out = a->out;
     options.resume = a->resume;
     options.context = {{"chart", fs::absolute(a->chart).lexically_normal().string()},
                        {"seed", g.seed},
-                       {"inks", fs::absolute(settings.inks).lexically_normal().string()}};
-    options.virtual_truth = lab->truth();
+                       {"inks", fs::absolute(v.settings.inks).lexically_normal().string()}};
+    options.virtual_truth = v.lab->truth();
     options.cancel = &g_interrupted;
     ProgressBar bar(g, "capture");
     options.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
     g_interrupted = false;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    const SessionResult result = run_session(rig, response, camera, stage, options);
+    const SessionResult result = run_session(rig, v.response, *v.camera, *v.stage, options);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     bar.finish();

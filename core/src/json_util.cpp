@@ -60,6 +60,15 @@ long long get_integer(const json& obj, const std::string& key, const std::string
   return i;
 }
 
+void require_format(const json& obj, const std::string& format, int max_version, const std::string& where) {
+  if (get_string(obj, "format", where) != format)
+    throw Error(where + ": not a " + format + " file (field 'format' must be \"" + format + "\")");
+  const long long version = get_integer(obj, "version", where, 1, 1 << 30);
+  if (version > max_version)
+    throw Error(where + ": " + format + " version " + std::to_string(version) +
+                " is newer than this biscale (reads up to " + std::to_string(max_version) + "); upgrade biscale");
+}
+
 void write_file(const std::filesystem::path& path, const json& value) {
   write_text_atomically(path, value.dump(2) + "\n");
 }

@@ -187,12 +187,7 @@ Svbrdf read_svbrdf(const fs::path& dir, SvbrdfReport* report) {
   if (!fs::exists(manifest_path)) throw Error(manifest_path.string() + ": file not found");
   const json m = json_util::parse_file(manifest_path);
   const std::string where = manifest_path.string();
-  if (json_util::get_string(m, "format", where) != kFormat)
-    throw Error(where + ": field 'format' must be \"" + std::string(kFormat) + "\"");
-  const long long version = json_util::get_integer(m, "version", where, 1, 1 << 30);
-  if (version > kVersion)
-    throw Error(where + ": SVBRDF format version " + std::to_string(version) + " is newer than this biscale (reads " +
-                std::to_string(kVersion) + "); upgrade biscale");
+  json_util::require_format(m, kFormat, kVersion, where);
 
   Svbrdf s;
   s.width = int(json_util::get_integer(m, "width", where, 1, kMaxSide));

@@ -57,11 +57,7 @@ class SessionTest : public ::testing::Test {
   SessionResult run(const fs::path& out, bool resume, const std::atomic<bool>* cancel = nullptr,
                     ProgressCallback progress = {}, std::function<std::uintmax_t(const fs::path&)> space = {}) {
     const Rig rig = read_rig(dir_ / "rig.json");
-    const CameraResponse response = load_response(rig.camera.response, rig.directory, "rig");
-    const VirtualLabSettings settings = VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, "rig");
-    auto lab = std::make_shared<VirtualLab>(rig, response, chart_, VirtualInkSet::read(settings.inks), settings, 5);
-    VirtualCamera camera(lab);
-    VirtualLightStage stage(camera);
+    const VirtualRig v = make_virtual_rig(rig, chart_, 5, "rig");
     SessionOptions o;
     o.out = out;
     o.resume = resume;
@@ -69,7 +65,7 @@ class SessionTest : public ::testing::Test {
     o.cancel = cancel;
     o.progress = std::move(progress);
     o.free_space = std::move(space);
-    return run_session(rig, response, camera, stage, o);
+    return run_session(rig, v.response, *v.camera, *v.stage, o);
   }
 
   static void expect_same_frames(const fs::path& a, const fs::path& b, std::size_t n) {
@@ -154,16 +150,12 @@ class FailingCamera : public Camera {
 TEST_F(SessionTest, ACameraErrorStopsCleanlyAndResumes) {
   run(dir_ / "full", false);
   const Rig rig = read_rig(dir_ / "rig.json");
-  const CameraResponse response = load_response(rig.camera.response, rig.directory, "rig");
-  const VirtualLabSettings settings = VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, "rig");
-  auto lab = std::make_shared<VirtualLab>(rig, response, chart_, VirtualInkSet::read(settings.inks), settings, 5);
-  VirtualCamera inner(lab);
-  FailingCamera camera(inner, 7);  // the second exposure of frame 3
-  VirtualLightStage stage(inner);
+  const VirtualRig v = make_virtual_rig(rig, chart_, 5, "rig");
+  FailingCamera camera(*v.camera, 7);  // the second exposure of frame 3
   SessionOptions o;
   o.out = dir_ / "failed";
   o.context = {{"seed", 5}};
-  const std::string e = test::error_of([&] { run_session(rig, response, camera, stage, o); });
+  const std::string e = test::error_of([&] { run_session(rig, v.response, camera, *v.stage, o); });
   EXPECT_NE(e.find("camera: timeout waiting for a frame (3 frames are complete; continue with --resume)"),
             std::string::npos)
       << e;

@@ -33,16 +33,11 @@ class WholeChart : public ::testing::Test {
     chart_ = charts::layout_ink_chart(o);
     charts::write_ink_chart((*dir_) / "chart", chart_, false);
     const capture::Rig rig = capture::read_rig(test::samples_dir() / "rig" / "demo_rig.json");
-    const auto response = capture::load_response(rig.camera.response, rig.directory, "rig");
-    const auto settings = capture::VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, "rig");
-    auto lab = std::make_shared<capture::VirtualLab>(rig, response, chart_, capture::VirtualInkSet::read(settings.inks),
-                                                     settings, 1);
-    capture::VirtualCamera camera(lab);
-    capture::VirtualLightStage stage(camera);
+    const capture::VirtualRig v = capture::make_virtual_rig(rig, chart_, 1, "rig");
     capture::SessionOptions so;
     so.out = (*dir_) / "session";
     so.context = {{"chart", fs::absolute((*dir_) / "chart" / "chart.json").lexically_normal().string()}};
-    capture::run_session(rig, response, camera, stage, so);
+    capture::run_session(rig, v.response, *v.camera, *v.stage, so);
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);

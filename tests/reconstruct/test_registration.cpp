@@ -47,15 +47,11 @@ TEST(Registration, RecoversTheHiddenChartPlacement) {
                            {"max_rotation_rad", 0.02}}}};
   json_util::write_file(dir / "rig.json", rig_json);
   const capture::Rig rig = capture::read_rig(dir / "rig.json");
-  const auto response = capture::load_response(rig.camera.response, rig.directory, "rig");
-  const auto settings = capture::VirtualLabSettings::from_json(rig.virtual_lab, rig.directory, "rig");
-  auto lab = std::make_shared<capture::VirtualLab>(rig, response, chart, capture::VirtualInkSet::read(settings.inks),
-                                                   settings, 11);
-  capture::VirtualCamera camera(lab);
-  capture::VirtualLightStage stage(camera);
+  const capture::VirtualRig v = capture::make_virtual_rig(rig, chart, 11, "rig");
+  const auto& lab = v.lab;
   capture::SessionOptions so;
   so.out = dir / "session";
-  capture::run_session(rig, response, camera, stage, so);
+  capture::run_session(rig, v.response, *v.camera, *v.stage, so);
 
   const ChartPose pose = register_chart(rig, chart, session_mean_image(dir / "session"), "session");
   const json truth = lab->truth();

@@ -133,6 +133,20 @@ class VirtualLightStage : public LightStage {
   VirtualCamera& camera_;
 };
 
+/// A rig's virtual backends, ready to capture `chart`: the response and the
+/// settings the rig names, the lab, and a camera and stage sharing it.
+struct VirtualRig {
+  CameraResponse response;
+  VirtualLabSettings settings;
+  std::shared_ptr<VirtualLab> lab;
+  std::unique_ptr<VirtualCamera> camera;
+  std::unique_ptr<VirtualLightStage> stage;
+};
+/// Throws biscale::Error naming `where` for a rig without a usable `virtual`
+/// section or response, or an ink set that does not match the chart.
+VirtualRig make_virtual_rig(const Rig& rig, const charts::InkChart& chart, std::uint64_t seed,
+                            const std::string& where);
+
 }  // namespace biscale::capture
 
 #include "biscale/capture/linear_light.inl"
