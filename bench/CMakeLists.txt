@@ -1,2 +1,4 @@
 add_executable(bench_virtual_lab bench_virtual_lab.cpp)
 target_link_libraries(bench_virtual_lab PRIVATE biscale_capture)
+add_executable(bench_reconstruct bench_reconstruct.cpp)
+target_link_libraries(bench_reconstruct PRIVATE biscale_reconstruct)

@@ -1,5 +1,8 @@
 #include "biscale/capture/session.hpp"
 
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
@@ -171,6 +174,17 @@ SessionFrame read_session_frame(const fs::path& path) {
     f.valid.data[k] = image.data[4 * k + 3];
   }
   return f;
+}
+
+void read_session_frames(const std::vector<fs::path>& files,
+                         const std::function<void(std::size_t, const SessionFrame&)>& visit) {
+  constexpr std::size_t kBatch = 4;  // frames held at once
+  std::vector<SessionFrame> batch(kBatch);
+  for (std::size_t first = 0; first < files.size(); first += kBatch) {
+    const std::size_t n = std::min(kBatch, files.size() - first);
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { batch[k] = read_session_frame(files[first + k]); });
+    for (std::size_t k = 0; k < n; ++k) visit(first + k, batch[k]);
+  }
 }
 
 }  // namespace biscale::capture

@@ -16,7 +16,7 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
     std::string session, chart, out;
     double f0 = -1.0, scale = 0.0;
     int max_pixels = 8;
-    bool overwrite = false;
+    bool overwrite = false, per_pixel = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("reconstruct", "fit every ink combination's BRDF from a capture session");
@@ -30,12 +30,15 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
                   "frame value per unit radiance and second (default for virtual sessions: the lab's sensitivity)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--max-pixels", a->max_pixels, "pixels per tile in the fit (default 8)")->check(CLI::Range(1, 4096));
+  cmd->add_flag("--per-pixel", a->per_pixel,
+                "also fit each used pixel on its own and write the parameter maps (pixel_fits.exr)");
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");
   cmd->callback([a, &g] {
     const fs::path session(a->session);
     const auto manifest = json_util::parse_file(session / "session.json");
     reconstruct::ReconstructOptions options;
     options.fit.max_pixels = a->max_pixels;
+    options.per_pixel = a->per_pixel;
     if (a->f0 >= 0.0) options.fit.fixed_f0 = a->f0;
     if (a->scale > 0.0) {
       options.fit.radiometric_scale = a->scale;
@@ -55,10 +58,12 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
     std::vector<double> residuals;
     for (const auto& t : m.tiles) flagged += !t.fit.flags.empty(), residuals.push_back(t.fit.rms_residual);
     std::sort(residuals.begin(), residuals.end());
-    char line[256];
-    std::snprintf(
-        line, sizeof line, "wrote %s: %zu tiles, %zu flagged, median trace residual %.2f%%; registration rms %.2f px",
-        a->out.c_str(), m.tiles.size(), flagged, 100 * residuals[residuals.size() / 2], m.pose.reprojection_rms_px);
+    char line[384];
+    std::snprintf(line, sizeof line,
+                  "wrote %s: %zu tiles, %zu flagged, median trace residual %.2f%%; registration rms %.2f px; "
+                  "%.1f s registering, %.1f s reading, %.1f s fitting",
+                  a->out.c_str(), m.tiles.size(), flagged, 100 * residuals[residuals.size() / 2],
+                  m.pose.reprojection_rms_px, m.times.registration, m.times.reading, m.times.fitting);
     info(g, line);
   });
 }

@@ -1,5 +1,6 @@
 #include "biscale/reconstruct/geometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "biscale/core/error.hpp"
@@ -44,6 +45,27 @@ std::vector<TileSamples> tile_samples(const capture::Rig& rig, const charts::Ink
       tiles[std::size_t(t)].pixels.push_back(sample);
     }
   return tiles;
+}
+
+std::vector<bool> poorly_registered(const charts::InkChart& chart, const std::vector<TileSamples>& samples,
+                                    double position_error_px) {
+  // Camera pixels per chart pixel, from the tiles' pixel counts.
+  std::vector<double> scales;
+  for (const TileSamples& s : samples) {
+    const charts::PixelRect& r = chart.tiles[std::size_t(s.tile)].interior;
+    if (!s.pixels.empty()) scales.push_back(std::sqrt(double(s.pixels.size()) / double(r.width * r.height)));
+  }
+  std::vector<bool> poor(samples.size(), true);
+  if (scales.empty()) return poor;
+  std::nth_element(scales.begin(), scales.begin() + std::ptrdiff_t(scales.size() / 2), scales.end());
+  const double scale = scales[scales.size() / 2];
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const charts::ChartTile& t = chart.tiles[std::size_t(samples[k].tile)];
+    const double expected = scale * scale * t.interior.width * t.interior.height;
+    const double inset_px = scale * std::min(t.interior.x - t.rect.x, t.interior.y - t.rect.y);
+    poor[k] = double(samples[k].pixels.size()) < 0.5 * expected || 3.0 * position_error_px > inset_px;
+  }
+  return poor;
 }
 
 LightSegment light_segment(const capture::Rig& rig, std::size_t frame) {

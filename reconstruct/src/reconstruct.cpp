@@ -40,6 +40,9 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
   const std::string where = manifest_path.string();
   const capture::Rig rig = capture::rig_from_json(json_util::require(manifest, "rig", where), where + ": rig");
   const json& frames = json_util::require(manifest, "frames", where);
+  if (frames.size() > rig.positions.size())
+    throw Error(where + ": the session lists " + std::to_string(frames.size()) + " frames for its rig's " +
+                std::to_string(rig.positions.size()) + " light positions; the manifest does not match its rig");
   if (json_util::get_string(manifest, "status", where) != "complete" || frames.size() != rig.positions.size())
     throw Error(where + ": the session has " + std::to_string(frames.size()) + " of its rig's " +
                 std::to_string(rig.positions.size()) + " frames; finish it with 'biscale capture --resume'");
@@ -49,8 +52,19 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
       throw Error(where + ": the session was captured of " + recorded.string() + ", not of " + chart_path.string());
   }
   Measurements m;
+  m.camera_width = rig.camera.width;
+  m.camera_height = rig.camera.height;
+  auto clock = std::chrono::steady_clock::now();
+  const auto lap = [&clock] {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - clock).count();
+    clock = now;
+    return s;
+  };
   m.pose = register_chart(rig, chart, session_mean_image(session_dir), session_dir.string());
   const std::vector<TileSamples> samples = tile_samples(rig, chart, m.pose);
+  const std::vector<bool> poor = poorly_registered(chart, samples, m.pose.position_error_px());
+  m.times.registration = lap();
 
   // The pixels each tile's fit uses, evenly spread over its interior.
   std::vector<std::vector<PixelSample>> used(samples.size());
@@ -66,11 +80,11 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
     traces[t].values.assign(used[t].size(), std::vector<Rgb>(frames.size()));
     traces[t].valid.assign(used[t].size(), std::vector<bool>(frames.size()));
   }
-  for (std::size_t f = 0; f < frames.size(); ++f) {
-    const fs::path file = session_dir / json_util::get_string(frames[f], "file", where);
-    const capture::SessionFrame frame = capture::read_session_frame(file);
+  std::vector<fs::path> files;
+  for (const json& f : frames) files.push_back(session_dir / json_util::get_string(f, "file", where));
+  capture::read_session_frames(files, [&](std::size_t f, const capture::SessionFrame& frame) {
     if (frame.radiance.width != rig.camera.width || frame.radiance.height != rig.camera.height)
-      throw Error(file.string() + ": frame is " + std::to_string(frame.radiance.width) + " x " +
+      throw Error(files[f].string() + ": frame is " + std::to_string(frame.radiance.width) + " x " +
                   std::to_string(frame.radiance.height) + ", the rig's camera " + std::to_string(rig.camera.width) +
                   " x " + std::to_string(rig.camera.height));
     for (std::size_t t = 0; t < samples.size(); ++t)
@@ -80,14 +94,24 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
             Rgb(frame.radiance.at(s.x, s.y, 0), frame.radiance.at(s.x, s.y, 1), frame.radiance.at(s.x, s.y, 2));
         traces[t].valid[p][f] = frame.valid.at(s.x, s.y) > 0.5f;
       }
-  }
+  });
+  m.times.reading = lap();
 
   m.tiles.resize(samples.size());
+  std::vector<std::vector<PixelFit>> pixel_fits(options.per_pixel ? samples.size() : 0);
   std::atomic<std::size_t> done{0};
   tbb::parallel_for(std::size_t(0), samples.size(), [&](std::size_t t) {
     TileMeasurement& tm = m.tiles[t];
     tm.tile = int(t);
     tm.fit = fit_tile(rig, traces[t], options.fit);
+    if (poor[t]) tm.fit.flags.push_back("poorly-registered");
+    if (options.per_pixel)
+      for (std::size_t p = 0; p < traces[t].pixels.size(); ++p) {
+        const TileTraces one{{traces[t].pixels[p]}, {traces[t].values[p]}, {traces[t].valid[p]}};
+        PixelFit pf{traces[t].pixels[p].x, traces[t].pixels[p].y, int(t), fit_tile(rig, one, options.fit)};
+        std::erase(pf.fit.flags, "few-pixels");  // one pixel is what was asked for
+        pixel_fits[t].push_back(std::move(pf));
+      }
     std::size_t n = 0;
     for (std::size_t p = 0; p < traces[t].pixels.size(); ++p)
       for (std::size_t f = 0; f < frames.size(); ++f) {
@@ -102,13 +126,16 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
     if (n) tm.captured_mean /= double(n), tm.fitted_mean /= double(n);
     if (options.progress) options.progress(++done, samples.size());
   });
+  for (auto& fits : pixel_fits) m.pixels.insert(m.pixels.end(), fits.begin(), fits.end());
+  m.times.fitting = lap();
   m.provenance = {{"session", fs::absolute(session_dir).lexically_normal().string()},
                   {"chart", fs::absolute(chart_path).lexically_normal().string()},
                   {"date", utc_now()},
                   {"software", std::string("biscale ") + BISCALE_VERSION},
                   {"radiometric_scale", options.fit.radiometric_scale},
                   {"fixed_f0", options.fit.fixed_f0 ? json(*options.fit.fixed_f0) : json(nullptr)},
-                  {"max_pixels", options.fit.max_pixels}};
+                  {"max_pixels", options.fit.max_pixels},
+                  {"per_pixel", options.per_pixel}};
   return m;
 }
 
@@ -141,6 +168,7 @@ void write_measurements(const fs::path& dir, const Measurements& m, const charts
                     {"inks", {{"channels", chart.options.inks.channels}, {"levels", chart.options.inks.levels}}},
                     {"registration",
                      {{"reprojection_rms_px", m.pose.reprojection_rms_px},
+                      {"position_error_px", m.pose.position_error_px()},
                       {"found_markers", m.pose.detection.found_ids},
                       {"missing_markers", m.pose.detection.missing_ids},
                       {"chart_rotation_rad", m.pose.in_plane_rotation()},
@@ -149,6 +177,7 @@ void write_measurements(const fs::path& dir, const Measurements& m, const charts
                        {m.pose.chart_to_world_translation.x(), m.pose.chart_to_world_translation.y(),
                         m.pose.chart_to_world_translation.z()}}}},
                     {"provenance", m.provenance},
+                    {"pixel_fits", m.pixels.empty() ? json(nullptr) : json("pixel_fits.exr")},
                     {"tiles", tiles}};
   // Contact sheet: per tile, the captured mean (left) beside the fit's (right).
   constexpr int kCell = 12;
@@ -163,9 +192,27 @@ void write_measurements(const fs::path& dir, const Measurements& m, const charts
   }
   double brightest = 0.0;
   for (const TileMeasurement& tm : m.tiles) brightest = std::max(brightest, tm.captured_mean.maxCoeff());
+  // Per-pixel parameter maps in camera pixels; "fitted" is 1 where a pixel
+  // was fitted, "flagged" where that fit carries a quality flag.
+  static const std::vector<std::string> kMapChannels = {"kd.R",  "kd.G", "kd.B",         "ks.R", "ks.G",   "ks.B",
+                                                        "alpha", "f0",   "rms_residual", "tile", "fitted", "flagged"};
+  ImageF maps;
+  if (!m.pixels.empty()) {
+    maps = ImageF(m.camera_width, m.camera_height, int(kMapChannels.size()));
+    for (const PixelFit& p : m.pixels) {
+      const CookTorrance& b = p.fit.brdf;
+      const float v[] = {float(b.kd[0]), float(b.kd[1]), float(b.kd[2]),
+                         float(b.ks[0]), float(b.ks[1]), float(b.ks[2]),
+                         float(b.alpha), float(b.f0),    float(p.fit.rms_residual),
+                         float(p.tile),  1.0f,           p.fit.flags.empty() ? 0.0f : 1.0f};
+      for (std::size_t c = 0; c < kMapChannels.size(); ++c) maps.at(p.x, p.y, int(c)) = v[c];
+    }
+  }
   write_directory_atomically(dir, overwrite, [&](const fs::path& tmp) {
     json_util::write_file(tmp / "measurements.json", out);
     write_png(tmp / "contact_sheet.png", sheet, brightest > 0 ? 1.0 / brightest : 1.0);
+    if (!maps.data.empty())
+      write_exr(tmp / "pixel_fits.exr", maps, kMapChannels, {{"format", "biscale-pixel-fits"}, {"version", "1"}});
   });
 }
 

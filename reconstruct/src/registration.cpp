@@ -1,5 +1,6 @@
 #include "biscale/reconstruct/registration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -24,18 +25,18 @@ ImageF session_mean_image(const fs::path& session_dir) {
   const auto m = json_util::parse_file(manifest);
   const auto& frames = json_util::require(m, "frames", manifest.string());
   if (!frames.is_array() || frames.empty()) throw Error(manifest.string() + ": the session has no frames");
+  std::vector<fs::path> files;
+  for (const auto& f : frames) files.push_back(session_dir / json_util::get_string(f, "file", manifest.string()));
   ImageF mean;
-  for (const auto& f : frames) {
-    const fs::path file = session_dir / json_util::get_string(f, "file", manifest.string());
-    const capture::SessionFrame frame = capture::read_session_frame(file);
+  capture::read_session_frames(files, [&](std::size_t k, const capture::SessionFrame& frame) {
     if (mean.data.empty()) mean = ImageF(frame.radiance.width, frame.radiance.height, 3);
     if (frame.radiance.width != mean.width || frame.radiance.height != mean.height)
-      throw Error(file.string() + ": frame is " + std::to_string(frame.radiance.width) + " x " +
+      throw Error(files[k].string() + ": frame is " + std::to_string(frame.radiance.width) + " x " +
                   std::to_string(frame.radiance.height) + ", the session's first " + std::to_string(mean.width) +
                   " x " + std::to_string(mean.height) + " (frames differ in size)");
-    for (std::size_t k = 0; k < mean.data.size(); ++k) mean.data[k] += frame.radiance.data[k];
-  }
-  for (float& v : mean.data) v /= float(frames.size());
+    for (std::size_t i = 0; i < mean.data.size(); ++i) mean.data[i] += frame.radiance.data[i];
+  });
+  for (float& v : mean.data) v /= float(files.size());
   return mean;
 }
 

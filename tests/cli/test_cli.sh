@@ -157,6 +157,23 @@ check "unregistrable: explained" stderr_has "fiducial markers"
 check "unregistrable: nothing written" test ! -e "$WORK/m"
 expect 1 "reconstruct a missing session" -- "$BISCALE" reconstruct --session "$WORK/none" --chart "$WORK/chart/chart.json" --out "$WORK/m"
 
+# A 16-tile chart with large tiles that a 256 x 256 camera resolves.
+expect 0 "small chart" -- "$BISCALE" chart ink --levels 2 --tile-px 40 --inset-px 8 --out "$WORK/chart16"
+sed -e 's/"width": 1024, "height": 1024/"width": 256, "height": 256/' -e 's/"cx": 511.5, "cy": 511.5/"cx": 127.5, "cy": 127.5/' \
+  -e 's/"fx": 2600.0, "fy": 2600.0/"fx": 640.0, "fy": 640.0/' \
+  -e 's/"position_mm": \[56.4, -150.0, 300.0\], "look_at_mm": \[56.4, 55.6, 0.0\]/"position_mm": [11.9, -30.0, 70.0], "look_at_mm": [11.9, 11.9, 0.0]/' \
+  -e 's/"length_mm": 250.0/"length_mm": 80.0/' -e 's/"height_mm": 50.0/"height_mm": 20.0/' \
+  -e 's/"start_mm": \[56.4, -80.0\], "end_mm": \[56.4, 200.0\], "steps": 64/"start_mm": [11.9, -15.0], "end_mm": [11.9, 40.0], "steps": 16/' \
+  -e "s|\"../inks/virtual_inks.json\"|\"$SAMPLES/inks/virtual_inks.json\"|" "$SAMPLES/rig/virtual_rig.json" >"$WORK/rig16.json"
+expect 0 "capture the small chart" -- "$BISCALE" capture --rig "$WORK/rig16.json" --chart "$WORK/chart16/chart.json" --out "$WORK/session16" --quiet
+expect 0 "reconstruct per pixel" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart16/chart.json" --out "$WORK/m16" --f0 0.661 --per-pixel
+check "reconstruct: 16 tiles, none flagged" stdout_has "16 tiles, 0 flagged"
+check "reconstruct files" test -s "$WORK/m16/measurements.json" -a -s "$WORK/m16/contact_sheet.png" -a -s "$WORK/m16/pixel_fits.exr"
+expect 1 "reconstruct refuses an existing output" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart16/chart.json" --out "$WORK/m16" --f0 0.661
+check "existing output: explained" stderr_has "overwrite"
+expect 1 "reconstruct another chart's session" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart/chart.json" --out "$WORK/m17" --f0 0.661
+check "another chart: explained" stderr_has "the session was captured of"
+
 # Response calibration from an exposure stack of PNGs (the slice pictures of
 # a Lambertian at four exposures are a smooth, static scene).
 for e in 0.25 0.5 1 2; do

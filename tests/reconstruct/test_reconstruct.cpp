@@ -109,6 +109,58 @@ TEST_F(WholeChart, RefusesIncompleteSessionsAndOtherCharts) {
               reconstruct_session(other / "s", chart_, chart_path(), o);
             }).find("has 63 of its rig's 64 frames"),
             std::string::npos);
+  // One with a frame more than its rig's positions.
+  m = json_util::parse_file(session() / "session.json");
+  m["frames"].push_back(m["frames"].back());
+  json_util::write_file(other / "s" / "session.json", m);
+  EXPECT_NE(test::error_of([&] {
+              reconstruct_session(other / "s", chart_, chart_path(), o);
+            }).find("lists 65 frames for its rig's 64 light positions"),
+            std::string::npos);
+  // A frame file gone from a complete session.
+  json_util::write_file(other / "s" / "session.json", json_util::parse_file(session() / "session.json"));
+  fs::remove(other / "s" / "frames" / "frame_00010.exr");
+  const std::string e = test::error_of([&] { reconstruct_session(other / "s", chart_, chart_path(), o); });
+  EXPECT_NE(e.find("frame_00010.exr"), std::string::npos) << e;
+}
+
+// The per-pixel option: every used pixel fitted on its own, as parameter maps
+// in camera pixels; each pixel's BRDF is still close to its tile's truth.
+TEST_F(WholeChart, PerPixelFitsMakeParameterMaps) {
+  ReconstructOptions o;
+  o.fit.radiometric_scale = 1250.0;
+  o.fit.fixed_f0 = 0.661;
+  o.fit.max_pixels = 2;
+  o.per_pixel = true;
+  const Measurements m = reconstruct_session(session(), chart_, chart_path(), o);
+  ASSERT_EQ(m.pixels.size(), 2 * chart_.tiles.size());
+  const capture::VirtualInkSet inks = capture::VirtualInkSet::read(test::samples_dir() / "inks" / "virtual_inks.json");
+  const AngularDomain domain = AngularDomain::paper();
+  std::vector<double> errors(m.pixels.size());
+  tbb::parallel_for(std::size_t(0), m.pixels.size(), [&](std::size_t k) {
+    std::vector<std::uint8_t> coverage;
+    for (int l : chart_.tiles[std::size_t(m.pixels[k].tile)].levels)
+      coverage.push_back(chart_.options.inks.level_value(l));
+    errors[k] = relative_brdf_error(inks.brdf(coverage), Brdf(m.pixels[k].fit.brdf), domain);
+  });
+  std::sort(errors.begin(), errors.end());
+  std::printf("per-pixel fits (%zu pixels): error vs ground truth median %.2f%%, 95th %.2f%%\n", errors.size(),
+              100 * errors[errors.size() / 2], 100 * errors[std::size_t(0.95 * double(errors.size()))]);
+  EXPECT_LE(errors[errors.size() / 2], 0.03);
+
+  test::TempDir out;
+  write_measurements(out / "m", m, chart_, false);
+  EXPECT_EQ(json_util::parse_file(out / "m" / "measurements.json")["pixel_fits"], "pixel_fits.exr");
+  const ImageF maps = read_exr_float(out / "m" / "pixel_fits.exr", {"kd.G", "alpha", "tile", "fitted"});
+  ASSERT_EQ(maps.width, 512);
+  std::size_t fitted = 0;
+  for (int y = 0; y < maps.height; ++y)
+    for (int x = 0; x < maps.width; ++x) fitted += maps.at(x, y, 3) == 1.0f;
+  EXPECT_EQ(fitted, m.pixels.size());
+  const PixelFit& p = m.pixels[100];
+  EXPECT_FLOAT_EQ(maps.at(p.x, p.y, 0), float(p.fit.brdf.kd[1]));
+  EXPECT_FLOAT_EQ(maps.at(p.x, p.y, 1), float(p.fit.brdf.alpha));
+  EXPECT_EQ(maps.at(p.x, p.y, 2), float(p.tile));
 }
 
 }  // namespace

@@ -104,6 +104,19 @@ TEST(Registration, RecoversTheHiddenChartPlacement) {
   EXPECT_EQ(outside, 0u);
   EXPECT_LT(worst_point, 0.15);  // under a camera pixel, and half the 0.31 mm inset
   for (const TileSamples& ts : samples) EXPECT_GE(ts.pixels.size(), 4u) << "tile " << ts.tile;
+  // A good registration flags no tile; one whose error reaches past the
+  // insets flags them all, and a tile seen only in part is flagged alone.
+  auto poor = poorly_registered(chart, samples, pose.position_error_px());
+  EXPECT_EQ(std::count(poor.begin(), poor.end(), true), 0);
+  const double scale = std::sqrt(double(total) / double(samples.size() * 12 * 12));  // camera px per chart px
+  poor = poorly_registered(chart, samples, 1.5 * scale * o.inset_px);
+  EXPECT_EQ(std::count(poor.begin(), poor.end(), true), std::ptrdiff_t(samples.size()));
+  std::vector<TileSamples> cut = samples;
+  cut[7].pixels.resize(cut[7].pixels.size() / 3);
+  poor = poorly_registered(chart, cut, pose.position_error_px());
+  EXPECT_EQ(std::count(poor.begin(), poor.end(), true), 1);
+  EXPECT_TRUE(poor[7]);
+
   const LightSegment seg = light_segment(rig, 2);
   EXPECT_NEAR((seg.b - seg.a).norm(), 250.0, 1e-9);
   EXPECT_NEAR(0.5 * (seg.a + seg.b).y(), rig.positions[2].y(), 1e-12);

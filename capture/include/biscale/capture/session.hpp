@@ -55,4 +55,10 @@ struct SessionFrame {
 };
 SessionFrame read_session_frame(const std::filesystem::path& path);
 
+/// Reads the frames a few at a time in parallel (decoding dominates) and
+/// hands each to `visit` in file order, so what it accumulates is the same
+/// whatever the thread count.
+void read_session_frames(const std::vector<std::filesystem::path>& files,
+                         const std::function<void(std::size_t index, const SessionFrame& frame)>& visit);
+
 }  // namespace biscale::capture

@@ -26,6 +26,14 @@ struct TileSamples {
 /// a tile out of view has none).
 std::vector<TileSamples> tile_samples(const capture::Rig& rig, const charts::InkChart& chart, const ChartPose& pose);
 
+/// Per tile, whether its registration cannot be trusted: three times the
+/// registration's position error (ChartPose::position_error_px) reaches past
+/// the tile's inset, so its interior pixels may see a neighbour, or it has
+/// under half the pixels its interior should cover at the chart's median
+/// scale (partly out of view).
+std::vector<bool> poorly_registered(const charts::InkChart& chart, const std::vector<TileSamples>& samples,
+                                    double position_error_px);
+
 struct LightSegment {
   Vec3 a, b;  ///< the tube's end points, world millimetres
 };

@@ -17,14 +17,32 @@ struct TileMeasurement {
   Rgb fitted_mean = Rgb::Zero();    ///< the same through the fitted BRDF
 };
 
+/// One camera pixel's own fit (the per-pixel option), for inspection.
+struct PixelFit {
+  int x = 0, y = 0;  ///< camera pixel
+  int tile = 0;
+  TileFit fit;
+};
+
+/// Wall-clock seconds per stage, for progress reports and benchmarks.
+struct StageTimes {
+  double registration = 0.0, reading = 0.0, fitting = 0.0;
+};
+
 struct Measurements {
   ChartPose pose;
   std::vector<TileMeasurement> tiles;  ///< chart order
+  std::vector<PixelFit> pixels;        ///< per-pixel fits, when asked for
+  int camera_width = 0, camera_height = 0;
   nlohmann::json provenance;
+  StageTimes times;
 };
 
 struct ReconstructOptions {
   FitOptions fit;
+  /// Also fits every used pixel on its own, as the paper did before averaging
+  /// per tile; write_measurements then writes the parameter maps.
+  bool per_pixel = false;
   ProgressCallback progress;
 };
 
@@ -34,8 +52,8 @@ struct ReconstructOptions {
 Measurements reconstruct_session(const std::filesystem::path& session_dir, const charts::InkChart& chart,
                                  const std::filesystem::path& chart_path, const ReconstructOptions& options);
 
-/// measurements.json (docs/formats.md, "measurements") and contact_sheet.png,
-/// written atomically into `dir`.
+/// measurements.json (docs/formats.md, "measurements"), contact_sheet.png
+/// and, with per-pixel fits, pixel_fits.exr, written atomically into `dir`.
 void write_measurements(const std::filesystem::path& dir, const Measurements& m, const charts::InkChart& chart,
                         bool overwrite);
 

@@ -29,10 +29,11 @@ struct FitOptions {
   int nodes_per_side = 8;  ///< quadrature of the forward model
   double noise = 0.01;     ///< relative noise of a value, for the residual scale
   int max_iterations = 60;
-  /// Holds Schlick's f0 at this value. One camera view sees each tile's
-  /// highlight at nearly one half-angle, so the traces fix ks * F there but
-  /// not the Fresnel curve's shape: f0 is not identifiable per tile (the
-  /// remedy, a shared f0 fitted jointly over the chart, is future work).
+  /// Holds Schlick's f0 at this value. One camera view sees every tile's
+  /// highlight at nearly one half-angle (the chart subtends a few degrees),
+  /// so the traces fix ks * F there but not the Fresnel curve's shape: f0 is
+  /// identifiable neither per tile nor shared over the chart from one view;
+  /// hold it at the base coat's known value.
   std::optional<double> fixed_f0;
 };
 
