@@ -37,4 +37,21 @@ AngularDomain AngularDomain::from_grid(const ThetaPhiGrid& grid) {
   return {set, set};
 }
 
+AngularDomain AngularDomain::isotropic_reduction(const ThetaPhiGrid& grid) {
+  grid.validate("isotropic domain");
+  AngularDomain d;
+  for (int it = 0; it < grid.n_theta; ++it) {
+    d.incident.directions.push_back(from_spherical(grid.theta(it), grid.phi(0)));
+    d.incident.weights.push_back(grid.n_phi * grid.solid_angle(it));
+  }
+  // Outgoing phi_o = phi_i + k step; k and n_phi - k see the same BRDF values.
+  for (int it = 0; it < grid.n_theta; ++it)
+    for (int k = 0; 2 * k <= grid.n_phi; ++k) {
+      const bool self_mirrored = k == 0 || 2 * k == grid.n_phi;
+      d.outgoing.directions.push_back(from_spherical(grid.theta(it), grid.phi(k)));
+      d.outgoing.weights.push_back((self_mirrored ? 1.0 : 2.0) * grid.solid_angle(it));
+    }
+  return d;
+}
+
 }  // namespace biscale

@@ -52,3 +52,27 @@ TEST(BrdfError, IncludesTheCosineFactor) {
 
 }  // namespace
 }  // namespace biscale
+
+namespace biscale {
+namespace {
+
+TEST(BrdfError, IsotropicReductionGivesThePaperDomainsErrorExactly) {
+  const AngularDomain full = AngularDomain::paper();
+  const AngularDomain reduced = AngularDomain::isotropic_reduction(ThetaPhiGrid::paper());
+  EXPECT_EQ(reduced.pair_count(), 10u * 10u * 21u);
+  double total = 0.0;
+  for (std::size_t i = 0; i < reduced.incident.size(); ++i)
+    for (std::size_t o = 0; o < reduced.outgoing.size(); ++o) total += reduced.pair_weight(i, o);
+  EXPECT_NEAR(total, 4 * kPi * kPi, 1e-9);  // (2 pi)^2, as the full grid
+  const CookTorrance a{Rgb(0.05, 0.1, 0.2), Rgb(0.9, 0.8, 0.7), 0.15, 0.95};
+  const GgxMicrofacet b{Rgb(0.3, 0.2, 0.1), Rgb(0.5, 0.5, 0.5), 0.3, 0.3};
+  const double e_full = relative_brdf_error(Brdf(a), Brdf(b), full);
+  EXPECT_NEAR(relative_brdf_error(Brdf(a), Brdf(b), reduced), e_full, 1e-9 * e_full);
+  // Odd grids (no mirrored phi = pi) too.
+  const ThetaPhiGrid odd{7, 25};
+  EXPECT_NEAR(relative_brdf_error(Brdf(b), Brdf(a), AngularDomain::isotropic_reduction(odd)),
+              relative_brdf_error(Brdf(b), Brdf(a), AngularDomain::from_grid(odd)), 1e-9);
+}
+
+}  // namespace
+}  // namespace biscale

@@ -57,6 +57,14 @@ struct AngularDomain {
   /// The paper's 10 x 40 x 10 x 40 domain.
   static AngularDomain paper() { return from_grid(ThetaPhiGrid::paper()); }
 
+  /// The grid's domain reduced by isotropy: for isotropic BRDFs (which depend
+  /// on phi_o - phi_i only, and are even in it) every sum over from_grid(grid)
+  /// equals the sum over this one, so relative errors agree exactly at a
+  /// fraction of the cost. Incident directions: one per theta row, at the
+  /// grid's first phi, weighted by the whole ring; outgoing: the phi
+  /// differences 0..pi of the grid, the interior ones weighted twice.
+  static AngularDomain isotropic_reduction(const ThetaPhiGrid& grid);
+
   std::size_t pair_count() const { return incident.size() * outgoing.size(); }
   double pair_weight(std::size_t i, std::size_t o) const { return incident.weights[i] * outgoing.weights[o]; }
 };
