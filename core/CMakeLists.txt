@@ -9,6 +9,7 @@ add_library(biscale_core
   src/image_io.cpp
   src/json_util.cpp
   src/merl_brdf.cpp
+  src/nnls.cpp
   src/pbr_import.cpp
   src/rgl_brdf.cpp
   src/svbrdf.cpp

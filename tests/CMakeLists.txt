@@ -6,6 +6,7 @@ add_executable(core_tests
   core/test_brdf_models.cpp
   core/test_tabulated_brdf.cpp
   core/test_brdf_error.cpp
+  core/test_nnls.cpp
   core/test_measured_brdf.cpp
   core/test_svbrdf.cpp
   core/test_pbr_import.cpp

@@ -94,6 +94,29 @@ std::optional<ValueProblem> check_values(const ModelInfo& info, std::span<const 
   return std::nullopt;
 }
 
+nlohmann::json analytic_to_json(const Brdf& brdf) {
+  return std::visit(
+      [](const auto& m) -> nlohmann::json {
+        using Model = std::decay_t<decltype(m)>;
+        if constexpr (requires { Model::info(); }) {
+          const ModelInfo& info = Model::info();
+          std::vector<double> v(std::size_t(info.value_count()));
+          m.to_values(v);
+          nlohmann::json j = {{"model", info.name}};
+          std::size_t k = 0;
+          for (const ParamInfo& p : info.params) {
+            j[std::string(p.name)] =
+                p.channels == 1 ? nlohmann::json(v[k]) : nlohmann::json({v[k], v[k + 1], v[k + 2]});
+            k += std::size_t(p.channels);
+          }
+          return j;
+        } else {
+          throw Error("a measured or tabulated BRDF has no analytic spec; refer to its file instead");
+        }
+      },
+      brdf.model());
+}
+
 Brdf brdf_from_json(const nlohmann::json& spec, const fs::path& base_dir, const std::string& where) {
   const std::string model = json_util::get_string(spec, "model", where);
   if (model == "rgl" || model == "merl" || model == "tabulated") {

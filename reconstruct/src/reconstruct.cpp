@@ -9,6 +9,7 @@
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/atomic_file.hpp"
+#include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/reconstruct/geometry.hpp"
@@ -27,8 +28,6 @@ std::string utc_now() {
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   return buf;
 }
-
-json rgb_json(const Rgb& c) { return {c[0], c[1], c[2]}; }
 
 }  // namespace
 
@@ -149,12 +148,7 @@ void write_measurements(const fs::path& dir, const Measurements& m, const charts
               {"kind", t.kind},
               {"levels", t.levels},
               {"values", values},
-              {"brdf",
-               {{"model", "cook-torrance"},
-                {"kd", rgb_json(tm.fit.brdf.kd)},
-                {"ks", rgb_json(tm.fit.brdf.ks)},
-                {"alpha", tm.fit.brdf.alpha},
-                {"f0", tm.fit.brdf.f0}}},
+              {"brdf", analytic_to_json(Brdf(tm.fit.brdf))},
               {"rms_residual", tm.fit.rms_residual},
               {"pixels", tm.fit.pixels_used},
               {"observations", tm.fit.observations},

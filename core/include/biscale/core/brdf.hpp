@@ -63,6 +63,10 @@ std::optional<ValueProblem> check_values(const ModelInfo& info, std::span<const 
 /// resolved against `base_dir`. Errors name `where` and the field.
 Brdf brdf_from_json(const nlohmann::json& spec, const std::filesystem::path& base_dir, const std::string& where);
 
+/// The JSON spec of an analytic BRDF, as brdf_from_json reads it back.
+/// Measured and tabulated BRDFs (which are files) throw biscale::Error.
+nlohmann::json analytic_to_json(const Brdf& brdf);
+
 /// Reads a BRDF named on the command line or in a manifest: inline JSON
 /// (starting with '{'), a .json spec file, an RGL .bsdf, a MERL .binary or a
 /// biscale tabulated .exr.

@@ -1,0 +1,84 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+#include "biscale/core/nnls.hpp"
+
+namespace biscale {
+namespace {
+
+double objective(const Eigen::MatrixXd& g, const Eigen::VectorXd& r, const Eigen::VectorXd& w) {
+  return 0.5 * w.dot(g * w) - r.dot(w);
+}
+
+// The reference: every face of the feasible polytope, its stationary point,
+// the best feasible one (exact for a convex QP, and exponential in n).
+Eigen::VectorXd brute_force(const Eigen::MatrixXd& g, const Eigen::VectorXd& r, bool sum_bound) {
+  const int n = int(r.size());
+  Eigen::VectorXd best = Eigen::VectorXd::Zero(n);
+  double best_q = 0.0;
+  for (int mask = 1; mask < (1 << n); ++mask)
+    for (int on_sum = 0; on_sum <= int(sum_bound); ++on_sum) {
+      std::vector<int> idx;
+      for (int i = 0; i < n; ++i)
+        if (mask & (1 << i)) idx.push_back(i);
+      const int m = int(idx.size());
+      Eigen::MatrixXd k = Eigen::MatrixXd::Zero(m + on_sum, m + on_sum);
+      Eigen::VectorXd b(m + on_sum);
+      for (int a = 0; a < m; ++a) {
+        b[a] = r[idx[a]];
+        for (int c = 0; c < m; ++c) k(a, c) = g(idx[a], idx[c]);
+        if (on_sum) k(a, m) = k(m, a) = 1.0;
+      }
+      if (on_sum) b[m] = 1.0;
+      const Eigen::VectorXd s = k.fullPivLu().solve(b);
+      Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
+      for (int a = 0; a < m; ++a) w[idx[a]] = s[a];
+      if (w.minCoeff() < -1e-12 || (sum_bound && w.sum() > 1 + 1e-12)) continue;
+      if (const double q = objective(g, r, w); q < best_q) best_q = q, best = w;
+    }
+  return best;
+}
+
+TEST(Nnls, MatchesTheExhaustiveSolutionOnRandomProblems) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal;
+  double worst = 0.0, worst_bounded = 0.0;
+  int sum_active = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 2 + trial % 6, rows = trial % 3 == 0 ? n - 1 : 3 * n;  // some rank-deficient
+    Eigen::MatrixXd a(rows, n);
+    Eigen::VectorXd b(rows);
+    for (int i = 0; i < rows; ++i) {
+      b[i] = normal(rng) + 0.5;
+      for (int j = 0; j < n; ++j) a(i, j) = std::abs(normal(rng)) * (trial % 2 ? 1.0 : 0.2);
+    }
+    const Eigen::MatrixXd g = a.transpose() * a;
+    const Eigen::VectorXd r = a.transpose() * b;
+    const Eigen::VectorXd w = nnls(g, r), ref = brute_force(g, r, false);
+    EXPECT_GE(w.minCoeff(), 0.0);
+    worst = std::max(worst, objective(g, r, w) - objective(g, r, ref));
+    const Eigen::VectorXd wb = bounded_weights(g, r), refb = brute_force(g, r, true);
+    EXPECT_GE(wb.minCoeff(), 0.0);
+    EXPECT_LE(wb.sum(), 1.0 + 1e-12);
+    sum_active += refb.sum() > 1 - 1e-9;
+    worst_bounded = std::max(worst_bounded, objective(g, r, wb) - objective(g, r, refb));
+  }
+  std::printf("nnls: worst objective excess %.2e (free), %.2e (sum <= 1, active in %d of 300)\n", worst, worst_bounded,
+              sum_active);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_LT(worst_bounded, 1e-6);
+  EXPECT_GT(sum_active, 30);
+}
+
+TEST(Nnls, RecoversAnExactNonNegativeMixture) {
+  Eigen::MatrixXd a(5, 3);
+  a << 1, 0, 2, 0, 1, 1, 3, 1, 0, 0, 0, 1, 1, 1, 1;
+  const Eigen::Vector3d truth(0.2, 0.0, 0.5);
+  const Eigen::VectorXd w = bounded_weights(a.transpose() * a, a.transpose() * (a * truth));
+  EXPECT_LT((w - truth).norm(), 1e-10);
+}
+
+}  // namespace
+}  // namespace biscale
