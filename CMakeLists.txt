@@ -26,11 +26,18 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 2 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Ceres 2 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+# FLANN's C++ API is header templates over liblz4; its pkg-config file drags
+# in HDF5 and MPI, which biscale does not use.
+find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(charts)
 add_subdirectory(capture)
 add_subdirectory(reconstruct)
+add_subdirectory(gamut)
 add_subdirectory(cli)
 add_subdirectory(bench)
 

@@ -6,5 +6,6 @@ add_executable(biscale
   src/chart_commands.cpp
   src/capture_commands.cpp
   src/reconstruct_commands.cpp
+  src/gamut_commands.cpp
 )
-target_link_libraries(biscale PRIVATE biscale_core biscale_charts biscale_capture biscale_reconstruct CLI11::CLI11 TBB::tbb)
+target_link_libraries(biscale PRIVATE biscale_core biscale_charts biscale_capture biscale_reconstruct biscale_gamut CLI11::CLI11 TBB::tbb)

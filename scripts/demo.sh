@@ -24,4 +24,7 @@ done
 "$B" --seed 1 capture --rig samples/rig/demo_rig.json --chart "$OUT/chart/chart.json" --out "$OUT/session"
 # f0 of the virtual inks' metallic base coat (one view cannot determine it).
 "$B" reconstruct --session "$OUT/session" --chart "$OUT/chart/chart.json" --f0 0.661 --out "$OUT/measurements"
-echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png; chart/chart.tif is the printer file); open them with any image viewer"
+"$B" gamut build --measurements "$OUT/measurements" --out "$OUT/inks.gamut"
+"$B" gamut info "$OUT/inks.gamut"
+"$B" gamut plot "$OUT/inks.gamut" --out "$OUT/gamut_plots"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png; chart/chart.tif is the printer file); open them with any image viewer"

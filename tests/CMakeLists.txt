@@ -36,3 +36,8 @@ gtest_discover_tests(reconstruct_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)
+
+add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp)
+target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture GTest::gtest_main TBB::tbb)
+target_compile_definitions(gamut_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+gtest_discover_tests(gamut_tests DISCOVERY_TIMEOUT 60)

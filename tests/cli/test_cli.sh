@@ -41,7 +41,7 @@ expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "calibrate" \
-  "calibrate response" "reconstruct"; do
+  "calibrate response" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -173,6 +173,30 @@ expect 1 "reconstruct refuses an existing output" -- "$BISCALE" reconstruct --se
 check "existing output: explained" stderr_has "overwrite"
 expect 1 "reconstruct another chart's session" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart/chart.json" --out "$WORK/m17" --f0 0.661
 check "another chart: explained" stderr_has "the session was captured of"
+
+# A gamut from those 16 measurements (a small basis and table, to be quick).
+expect 0 "gamut build" -- "$BISCALE" gamut build --measurements "$WORK/m16" --out "$WORK/inks.gamut" --terms 3 --restarts 1 --lut-levels 4
+check "gamut build reports the fit" stdout_has "3 basis BRDFs; fit error mean"
+expect 0 "gamut build on one thread" -- "$BISCALE" --threads 1 gamut build --measurements "$WORK/m16" --out "$WORK/inks1.gamut" --terms 3 --restarts 1 --lut-levels 4
+check "same gamut whatever the thread count" bash -c "diff <(grep -v '\"date\"' '$WORK/inks.gamut' | grep -v checksum) <(grep -v '\"date\"' '$WORK/inks1.gamut' | grep -v checksum)"
+expect 1 "gamut build refuses an existing file" -- "$BISCALE" gamut build --measurements "$WORK/m16" --out "$WORK/inks.gamut" --terms 3
+check "existing gamut: explained" stderr_has "pass --overwrite"
+expect 0 "gamut info" -- "$BISCALE" gamut info "$WORK/inks.gamut"
+check "gamut info lists the basis" stdout_has "inks R,G,B,W, 16 measured combinations"
+expect 0 "gamut query by ink" -- "$BISCALE" gamut query "$WORK/inks.gamut" --ink 255,0,0,0
+check "query by ink: a measured combination" stdout_has "from measured 255,0,0,0 (1.000)"
+expect 0 "gamut query by weights" -- "$BISCALE" gamut query "$WORK/inks.gamut" --weights 0.2,0.2,0.2
+check "query by weights: an ink" stdout_has "^ink "
+expect 2 "gamut query: wrong count" -- "$BISCALE" gamut query "$WORK/inks.gamut" --weights 0.2,0.2
+expect 2 "gamut query: needs one" -- "$BISCALE" gamut query "$WORK/inks.gamut"
+expect 0 "gamut plot" -- "$BISCALE" gamut plot "$WORK/inks.gamut" --out "$WORK/gplot"
+check "gamut pictures" test -s "$WORK/gplot/gamut.png" -a -s "$WORK/gplot/basis.png"
+head -c 300 "$WORK/inks.gamut" >"$WORK/cut.gamut"
+expect 1 "gamut info on a truncated file" -- "$BISCALE" gamut info "$WORK/cut.gamut"
+check "truncated: explained" stderr_has "truncated or damaged"
+check "truncated: one line" one_line_stderr
+expect 1 "gamut build from a missing file" -- "$BISCALE" gamut build --measurements "$WORK/nothing" --out "$WORK/x.gamut"
+check "missing measurements: explained" stderr_has "file not found"
 
 # Response calibration from an exposure stack of PNGs (the slice pictures of
 # a Lambertian at four exposures are a smooth, static scene).
