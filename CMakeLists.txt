@@ -38,6 +38,7 @@ add_subdirectory(charts)
 add_subdirectory(capture)
 add_subdirectory(reconstruct)
 add_subdirectory(gamut)
+add_subdirectory(mapping)
 add_subdirectory(cli)
 add_subdirectory(bench)
 

@@ -41,3 +41,7 @@ add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp)
 target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture GTest::gtest_main TBB::tbb)
 target_compile_definitions(gamut_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 gtest_discover_tests(gamut_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(mapping_tests mapping/test_effective_brdf.cpp)
+target_link_libraries(mapping_tests PRIVATE biscale_mapping GTest::gtest_main TBB::tbb)
+gtest_discover_tests(mapping_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,61 @@
+#pragma once
+// The small-scale geometry of a bi-scale patch (paper Sec. 3): (N_h + 1)^2
+// heights on a square grid of pitch p (millimetres), two triangular facets
+// per cell, N_f = 2 N_h^2 facets.
+//
+// Vertex (i, j), i along +x and j along +y, sits at (i p, j p, h(i, j)).
+// Cell (i, j) is split along its diagonal from vertex (i, j) to (i + 1, j + 1):
+// facet 2 (j N_h + i) is the triangle (i, j), (i + 1, j), (i + 1, j + 1)
+// (below the diagonal) and facet 2 (j N_h + i) + 1 is (i, j), (i + 1, j + 1),
+// (i, j + 1) (above it); both wind counter-clockwise seen from +z, so their
+// normals point up.
+//
+// Tiled periodically (an area of one BRDF), a patch must have equal heights
+// on opposite edges (h(0, j) = h(N_h, j), h(i, 0) = h(i, N_h)), or tiling
+// would leave walls.
+#include <array>
+#include <vector>
+
+#include "biscale/core/geometry.hpp"
+
+namespace biscale::mapping {
+
+struct PatchGeometry {
+  int n_h = 5;             ///< cells per side
+  double pitch_mm = 0.14;  ///< grid spacing: a 0.7 mm patch by default
+};
+
+class HeightField {
+ public:
+  /// Throws biscale::Error for a bad geometry or a height count other than
+  /// (n_h + 1)^2 (row-major, index j (n_h + 1) + i).
+  HeightField(PatchGeometry geometry, std::vector<double> heights);
+  static HeightField flat(PatchGeometry geometry);
+
+  const PatchGeometry& geometry() const { return geometry_; }
+  int n() const { return geometry_.n_h; }
+  double pitch() const { return geometry_.pitch_mm; }
+  double size_mm() const { return geometry_.n_h * geometry_.pitch_mm; }
+  const std::vector<double>& heights() const { return heights_; }
+  double height(int i, int j) const { return heights_[std::size_t(j * (n() + 1) + i)]; }
+  double max_height() const;
+  double min_height() const;
+  /// Whether opposite edges match (within 1e-12 mm), as periodic tiling needs.
+  bool is_periodic() const;
+
+  int facet_count() const { return 2 * n() * n(); }
+  /// Vertices in millimetres, counter-clockwise from +z.
+  std::array<Vec3, 3> facet_vertices(int facet) const;
+  Vec3 facet_normal(int facet) const;
+  double facet_area(int facet) const;
+
+ private:
+  PatchGeometry geometry_;
+  std::vector<double> heights_;
+};
+
+/// A frame whose normal is `n` (tangent: +x projected, or +y when n is
+/// nearly along x); for the isotropic facet BRDFs any tangent serves.
+ShadingFrame facet_frame(const Vec3& n);
+
+}  // namespace biscale::mapping

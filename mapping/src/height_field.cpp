@@ -1,0 +1,59 @@
+#include "biscale/mapping/height_field.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "biscale/core/error.hpp"
+
+namespace biscale::mapping {
+
+HeightField::HeightField(PatchGeometry geometry, std::vector<double> heights)
+    : geometry_(geometry), heights_(std::move(heights)) {
+  if (geometry.n_h < 1 || geometry.n_h > 64)
+    throw Error("height field: N_h must be 1 to 64, not " + std::to_string(geometry.n_h));
+  if (!(geometry.pitch_mm > 0.0) || !std::isfinite(geometry.pitch_mm))
+    throw Error("height field: the pitch must be a positive number of millimetres");
+  const std::size_t want = std::size_t((geometry.n_h + 1) * (geometry.n_h + 1));
+  if (heights_.size() != want)
+    throw Error("height field: " + std::to_string(heights_.size()) +
+                " heights for N_h = " + std::to_string(geometry.n_h) + ", expected " + std::to_string(want));
+  for (double h : heights_)
+    if (!std::isfinite(h)) throw Error("height field: heights must be finite");
+}
+
+HeightField HeightField::flat(PatchGeometry geometry) {
+  return {geometry, std::vector<double>(std::size_t((geometry.n_h + 1) * (geometry.n_h + 1)), 0.0)};
+}
+
+double HeightField::max_height() const { return *std::max_element(heights_.begin(), heights_.end()); }
+double HeightField::min_height() const { return *std::min_element(heights_.begin(), heights_.end()); }
+
+bool HeightField::is_periodic() const {
+  for (int k = 0; k <= n(); ++k)
+    if (std::abs(height(0, k) - height(n(), k)) > 1e-12 || std::abs(height(k, 0) - height(k, n())) > 1e-12)
+      return false;
+  return true;
+}
+
+std::array<Vec3, 3> HeightField::facet_vertices(int facet) const {
+  const int cell = facet / 2, i = cell % n(), j = cell / n();
+  const auto v = [&](int a, int b) { return Vec3(a * pitch(), b * pitch(), height(a, b)); };
+  if (facet % 2 == 0) return {v(i, j), v(i + 1, j), v(i + 1, j + 1)};
+  return {v(i, j), v(i + 1, j + 1), v(i, j + 1)};
+}
+
+Vec3 HeightField::facet_normal(int facet) const {
+  const auto p = facet_vertices(facet);
+  return (p[1] - p[0]).cross(p[2] - p[0]).normalized();
+}
+
+double HeightField::facet_area(int facet) const {
+  const auto p = facet_vertices(facet);
+  return 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+}
+
+ShadingFrame facet_frame(const Vec3& n) {
+  return ShadingFrame::from_normal_tangent(n, std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY());
+}
+
+}  // namespace biscale::mapping

@@ -1,0 +1,137 @@
+#include "biscale/mapping/visibility.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <bit>
+#include <cmath>
+#include <limits>
+
+#include "biscale/core/error.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+// Moller-Trumbore: the ray parameter of the hit, or +infinity.
+double intersect(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 e1 = b - a, e2 = c - a, pv = d.cross(e2);
+  const double det = e1.dot(pv);
+  if (std::abs(det) < 1e-300) return std::numeric_limits<double>::infinity();
+  const double inv = 1.0 / det;
+  const Vec3 tv = o - a;
+  const double u = tv.dot(pv) * inv;
+  if (u < 0.0 || u > 1.0) return std::numeric_limits<double>::infinity();
+  const Vec3 qv = tv.cross(e1);
+  const double v = d.dot(qv) * inv;
+  if (v < 0.0 || u + v > 1.0) return std::numeric_limits<double>::infinity();
+  return e2.dot(qv) * inv;
+}
+
+int wrap(int k, int n) { return ((k % n) + n) % n; }
+
+}  // namespace
+
+PeriodicRayCaster::PeriodicRayCaster(const HeightField& field) : field_(field), top_(field.max_height()) {
+  if (!field.is_periodic()) throw Error("visibility: a periodically tiled patch needs equal heights on opposite edges");
+}
+
+bool PeriodicRayCaster::visible(const Vec3& p, const Vec3& w) const {
+  if (w.z() <= 0.0) return false;
+  const double t_exit = (top_ - p.z()) / w.z();
+  if (t_exit <= 0.0) return true;
+  const int n = field_.n();
+  const double pitch = field_.pitch(), t_min = 1e-9 * field_.size_mm();
+  // 2D DDA over the cells the ray's ground track crosses, up to t_exit.
+  int ci = int(std::floor(p.x() / pitch)), cj = int(std::floor(p.y() / pitch));
+  const int si = w.x() > 0 ? 1 : -1, sj = w.y() > 0 ? 1 : -1;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double dx = std::abs(w.x()) > 1e-15 ? pitch / std::abs(w.x()) : inf;
+  const double dy = std::abs(w.y()) > 1e-15 ? pitch / std::abs(w.y()) : inf;
+  double tx = std::abs(w.x()) > 1e-15 ? ((ci + (si > 0)) * pitch - p.x()) / w.x() : inf;
+  double ty = std::abs(w.y()) > 1e-15 ? ((cj + (sj > 0)) * pitch - p.y()) / w.y() : inf;
+  for (double t_cell = 0.0; t_cell <= t_exit;) {
+    const int i = wrap(ci, n), j = wrap(cj, n);
+    const Vec3 shift((ci - i) * pitch, (cj - j) * pitch, 0.0);
+    for (int k = 0; k < 2; ++k) {
+      const auto v = field_.facet_vertices(2 * (j * n + i) + k);
+      const double t = intersect(p, w, v[0] + shift, v[1] + shift, v[2] + shift);
+      if (t > t_min && t <= t_exit) return false;
+    }
+    if (tx < ty) {
+      t_cell = tx;
+      tx += dx;
+      ci += si;
+    } else {
+      t_cell = ty;
+      ty += dy;
+      cj += sj;
+    }
+  }
+  return true;
+}
+
+FacetVisibility::FacetVisibility(const HeightField& field, const AngularDomain& domain,
+                                 const VisibilityOptions& options) {
+  const int k = options.subdivisions;
+  if (k < 1 || k > 64) throw Error("visibility: subdivisions must be 1 to 64, not " + std::to_string(k));
+  const PeriodicRayCaster caster(field);
+  facets_ = field.facet_count();
+  samples_ = k * k;
+  in_count_ = domain.incident.size();
+  out_count_ = domain.outgoing.size();
+  const std::size_t words = std::size_t(samples_ + 63) / 64;
+  in_.assign(std::size_t(facets_) * in_count_, Mask(words, 0));
+  out_.assign(std::size_t(facets_) * out_count_, Mask(words, 0));
+  area_.resize(std::size_t(facets_));
+  tbb::parallel_for(0, facets_, [&](int f) {
+    const auto v = field.facet_vertices(f);
+    const Vec3 n = field.facet_normal(f);
+    area_[std::size_t(f)] = field.facet_area(f);
+    // Centroids of the k^2 sub-triangles: in barycentric steps of 1/k, the
+    // upright ones at (a + 1/3, b + 1/3) and the inverted at (a + 2/3, b + 2/3).
+    std::vector<Vec3> points;
+    for (int a = 0; a < k; ++a)
+      for (int b = 0; a + b < k; ++b) {
+        const auto at = [&](double u, double w) { return v[0] + (u / k) * (v[1] - v[0]) + (w / k) * (v[2] - v[0]); };
+        points.push_back(at(a + 1.0 / 3, b + 1.0 / 3));
+        if (a + b < k - 1) points.push_back(at(a + 2.0 / 3, b + 2.0 / 3));
+      }
+    const auto fill = [&](const DirectionSet& dirs, std::vector<Mask>& masks, std::size_t count) {
+      for (std::size_t d = 0; d < count; ++d) {
+        const Vec3& w = dirs.directions[d];
+        if (n.dot(w) <= 0.0) continue;  // behind the facet
+        Mask& m = masks[std::size_t(f) * count + d];
+        for (std::size_t s = 0; s < points.size(); ++s)
+          if (caster.visible(points[s], w)) m[s / 64] |= std::uint64_t(1) << (s % 64);
+      }
+    };
+    fill(domain.incident, in_, in_count_);
+    fill(domain.outgoing, out_, out_count_);
+  });
+  projected_area_.assign(out_count_, 0.0);
+  for (std::size_t o = 0; o < out_count_; ++o)
+    for (int f = 0; f < facets_; ++f)
+      projected_area_[o] += area_[std::size_t(f)] * fraction_out(f, o) *
+                            std::max(0.0, field.facet_normal(f).dot(domain.outgoing.directions[o]));
+}
+
+double FacetVisibility::gamma(int facet, std::size_t i, std::size_t o) const {
+  const Mask& a = in_[std::size_t(facet) * in_count_ + i];
+  const Mask& b = out_[std::size_t(facet) * out_count_ + o];
+  int both = 0;
+  for (std::size_t w = 0; w < a.size(); ++w) both += std::popcount(a[w] & b[w]);
+  return area_[std::size_t(facet)] * both / samples_;
+}
+
+double FacetVisibility::fraction_in(int facet, std::size_t i) const {
+  int c = 0;
+  for (std::uint64_t w : in_[std::size_t(facet) * in_count_ + i]) c += std::popcount(w);
+  return double(c) / samples_;
+}
+
+double FacetVisibility::fraction_out(int facet, std::size_t o) const {
+  int c = 0;
+  for (std::uint64_t w : out_[std::size_t(facet) * out_count_ + o]) c += std::popcount(w);
+  return double(c) / samples_;
+}
+
+}  // namespace biscale::mapping
