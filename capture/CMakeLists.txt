@@ -4,8 +4,9 @@ add_library(biscale_capture
   src/virtual_inks.cpp
   src/virtual_lab.cpp
   src/session.cpp
+  src/camera_calibration.cpp
 )
 target_include_directories(biscale_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_capture
   PUBLIC biscale_core biscale_charts
-  PRIVATE opencv_core opencv_calib3d TBB::tbb)
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d TBB::tbb)

@@ -117,6 +117,7 @@ Rig rig_from_json(const json& j, const std::string& where) {
   }
   if (c.contains("bit_depth")) rig.camera.bit_depth = int(json_util::get_integer(c, "bit_depth", cw, 8, 16));
   if (c.contains("response")) rig.camera.response = c["response"];
+  if (c.contains("calibration")) rig.camera.calibration = c["calibration"];
   if (c.contains("vignetting")) {
     const Vec3 v = vec3(c, "vignetting", cw, 2);
     rig.camera.vignetting = {v.x(), v.y()};
@@ -200,7 +201,8 @@ json rig_to_json(const Rig& rig) {
               {"distortion", c.distortion},
               {"bit_depth", c.bit_depth},
               {"vignetting", c.vignetting},
-              {"response", c.response}}},
+              {"response", c.response},
+              {"calibration", c.calibration}}},
             {"camera_pose", {{"rotation", rot}, {"translation_mm", to_json(rig.pose.translation)}}},
             {"light",
              {{"length_mm", rig.light.length_mm},

@@ -1,7 +1,9 @@
-// biscale capture, biscale calibrate response
+// biscale capture, biscale calibrate response | camera | pose
 #include <csignal>
+#include <ctime>
 #include <filesystem>
 
+#include "biscale/capture/camera_calibration.hpp"
 #include "biscale/capture/hdr.hpp"
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
@@ -9,6 +11,7 @@
 #include "biscale/core/brdf_slice.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
+#include "biscale/reconstruct/registration.hpp"
 #include "cli_util.hpp"
 
 namespace fs = std::filesystem;
@@ -80,6 +83,79 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
   });
 }
 
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+// biscale calibrate camera | pose: the rig's intrinsics and camera pose.
+void add_calibrate_geometry(CLI::App& calibrate, const GlobalOptions& g) {
+  struct CameraArgs {
+    std::string rig, board = "9x6", out;
+    std::vector<std::string> images;
+    double square_mm = 0.0;
+  };
+  auto a = std::make_shared<CameraArgs>();
+  CLI::App* cam = calibrate.add_subcommand("camera", "intrinsics and lens distortion from checkerboard pictures");
+  cam->add_option("--rig", a->rig, "rig.json whose camera is calibrated")->required();
+  cam->add_option("--images", a->images, "pictures of a flat checkerboard in different poses (at least 3)")
+      ->required()
+      ->take_all();
+  cam->add_option("--board", a->board, "inner corners per row x per column (default 9x6)");
+  cam->add_option("--square-mm", a->square_mm, "side of one square in millimetres")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  cam->add_option("--out", a->out, "rig.json to write, with the calibrated camera")->required();
+  cam->callback([a, &g] {
+    const auto [cols, rows] = parse_size(a->board, "--board");
+    Rig rig = read_rig(a->rig);
+    std::vector<std::pair<std::string, ImageF>> images;
+    for (const std::string& f : a->images) images.emplace_back(f, read_picture(f));
+    const CameraCalibration c = calibrate_camera(images, {cols, rows, a->square_mm}, rig.camera);
+    for (const std::string& r : c.rejected) warn("the board was not found in " + r + "; left out");
+    rig.camera = c.camera;
+    rig.camera.calibration = {{"target", "checkerboard " + a->board + ", " + std::to_string(a->square_mm) + " mm"},
+                              {"views", c.used},
+                              {"reprojection_rms_px", c.rms_px},
+                              {"date", utc_now()}};
+    rig.validate(a->out);
+    json_util::write_file(a->out, rig_to_json(rig));
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "wrote %s: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f; rms %.3f px over %zu views",
+                  a->out.c_str(), c.camera.fx, c.camera.fy, c.camera.cx, c.camera.cy, c.camera.distortion[0],
+                  c.camera.distortion[1], c.rms_px, c.used.size());
+    info(g, line);
+  });
+
+  struct PoseArgs {
+    std::string rig, chart, image, out;
+  };
+  auto p = std::make_shared<PoseArgs>();
+  CLI::App* pose = calibrate.add_subcommand("pose", "the camera's pose from one picture of the chart's fiducials");
+  pose->add_option("--rig", p->rig, "rig.json with calibrated intrinsics")->required();
+  pose->add_option("--chart", p->chart, "chart.json of the chart in the picture")->required();
+  pose->add_option("--image", p->image, "picture of the chart where the sample will lie")->required();
+  pose->add_option("--out", p->out, "rig.json to write, with the camera pose")->required();
+  pose->callback([p, &g] {
+    Rig rig = read_rig(p->rig);
+    const charts::InkChart chart = charts::read_chart_manifest(p->chart);
+    const reconstruct::ChartPose cp = reconstruct::register_chart(rig, chart, read_picture(p->image), p->image);
+    // The rig's world frame is the chart's: the chart-to-camera transform is the pose.
+    rig.pose.rotation = cp.chart_to_camera_rotation;
+    rig.pose.translation = cp.chart_to_camera_translation;
+    rig.validate(p->out);
+    json_util::write_file(p->out, rig_to_json(rig));
+    const Vec3 c = rig.pose.centre();
+    char line[256];
+    std::snprintf(line, sizeof line, "wrote %s: camera at (%.1f, %.1f, %.1f) mm; %zu markers, reprojection rms %.3f px",
+                  p->out.c_str(), c.x(), c.y(), c.z(), cp.detection.found_ids.size(), cp.reprojection_rms_px);
+    info(g, line);
+  });
+}
+
 void add_calibrate(CLI::App& app, const GlobalOptions& g) {
   struct Args {
     std::vector<std::string> images;
@@ -119,6 +195,7 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
     json_util::write_file(a->out, r.to_json());
     info(g, "wrote " + a->out);
   });
+  add_calibrate_geometry(*calibrate, g);
 }
 
 }  // namespace

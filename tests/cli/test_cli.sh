@@ -41,7 +41,7 @@ expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "calibrate" \
-  "calibrate response" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot"; do
+  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -173,6 +173,15 @@ expect 1 "reconstruct refuses an existing output" -- "$BISCALE" reconstruct --se
 check "existing output: explained" stderr_has "overwrite"
 expect 1 "reconstruct another chart's session" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart/chart.json" --out "$WORK/m17" --f0 0.661
 check "another chart: explained" stderr_has "the session was captured of"
+
+# The camera's pose from one picture of the chart (the rig says (11.9, -30, 70);
+# the virtual lab hides a chart misplacement of up to 0.5 mm).
+expect 0 "calibrate pose" -- "$BISCALE" calibrate pose --rig "$WORK/rig16.json" --chart "$WORK/chart16/chart.json" --image "$WORK/session16/preview.png" --out "$WORK/rig16_pose.json"
+check "calibrate pose: all markers" stdout_has "8 markers"
+check "calibrate pose: where the camera is" stdout_has "camera at (1[12]\.[0-9], -[23][09]\.[0-9], [67][09]\.[0-9]) mm"
+expect 1 "calibrate camera without a board" -- "$BISCALE" calibrate camera --rig "$WORK/rig16.json" --images "$WORK/session16/preview.png" "$WORK/session16/preview.png" --square-mm 10 --out "$WORK/rig_cam.json"
+check "no board: explained" stderr_has "found in 0 image(s), at least 3 are needed"
+check "no board: nothing written" test ! -e "$WORK/rig_cam.json"
 
 # A gamut from those 16 measurements (a small basis and table, to be quick).
 expect 0 "gamut build" -- "$BISCALE" gamut build --measurements "$WORK/m16" --out "$WORK/inks.gamut" --terms 3 --restarts 1 --lut-levels 4

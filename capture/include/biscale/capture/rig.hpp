@@ -29,6 +29,9 @@ struct CameraModel {
   /// The inverse response: "linear", {"gamma": g} or {"file": "response.json"}
   /// (relative to the rig file).
   nlohmann::json response = "linear";
+  /// How the intrinsics were found (biscale calibrate camera): target,
+  /// views, reprojection_rms_px, date; null when they were typed in.
+  nlohmann::json calibration = nullptr;
 };
 
 struct CameraPose {
