@@ -5,6 +5,7 @@ add_library(biscale_capture
   src/virtual_lab.cpp
   src/session.cpp
   src/camera_calibration.cpp
+  src/light_stages.cpp
 )
 target_include_directories(biscale_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_capture

@@ -21,7 +21,8 @@ target_compile_definitions(charts_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_S
 gtest_discover_tests(charts_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp capture/test_session.cpp
-  capture/test_rig_and_inks.cpp capture/test_camera_calibration.cpp)
+  capture/test_rig_and_inks.cpp capture/test_camera_calibration.cpp
+  capture/test_light_stages.cpp)
 target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main TBB::tbb opencv_core opencv_calib3d)
 target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
   BISCALE_CLI="$<TARGET_FILE:biscale>")

@@ -5,6 +5,7 @@
 
 #include "biscale/capture/camera_calibration.hpp"
 #include "biscale/capture/hdr.hpp"
+#include "biscale/capture/light_stages.hpp"
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/charts/ink_chart.hpp"
@@ -27,13 +28,22 @@ extern "C" void on_signal(int) { g_interrupted.store(true); }
 
 void add_capture(CLI::App& app, const GlobalOptions& g) {
   struct Args {
-    std::string rig, camera = "virtual", chart, out;
+    std::string rig, camera = "virtual", stage = "virtual", stage_command, chart, out;
+    double stage_timeout = 120.0;
     bool resume = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("capture", "run (or --resume) a linear-light-source capture session");
   cmd->add_option("--rig", a->rig, "rig.json: camera, pose, light, trajectory, exposures")->required();
   cmd->add_option("--camera", a->camera, "camera backend: virtual (the virtual lab)");
+  cmd->add_option("--stage", a->stage,
+                  "light stage: virtual, command (runs --stage-command per position) or manual (waits for Enter); "
+                  "with the virtual camera, command and manual run before the virtual stage (a dry run)")
+      ->check(CLI::IsMember({"virtual", "command", "manual"}));
+  cmd->add_option("--stage-command", a->stage_command,
+                  "command template for --stage command, with {step}, {x}, {y}, {z} (mm), e.g. 'stagectl --y {y}'");
+  cmd->add_option("--stage-timeout", a->stage_timeout, "seconds a stage command may take (default 120)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--chart", a->chart, "chart.json of the printed chart (the virtual lab renders it)");
   cmd->add_option("--out", a->out, "session folder")->required();
   cmd->add_flag("--resume", a->resume, "continue an interrupted session from its last complete frame");
@@ -46,7 +56,15 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
     const charts::InkChart chart = charts::read_chart_manifest(a->chart);
     info(g, "preparing the virtual lab (" + std::to_string(rig.camera.width) + " x " +
                 std::to_string(rig.camera.height) + " px, " + std::to_string(rig.positions.size()) + " positions)");
-    const VirtualRig v = make_virtual_rig(rig, chart, g.seed, a->rig);
+    if (a->stage == "command" && a->stage_command.empty())
+      throw UsageError("--stage command: give the command with --stage-command");
+    VirtualRig v = make_virtual_rig(rig, chart, g.seed, a->rig);
+    std::unique_ptr<LightStage> stage = std::move(v.stage);
+    if (a->stage == "command")
+      stage = std::make_unique<CommandLightStage>(CommandStageOptions{a->stage_command, a->stage_timeout},
+                                                  std::move(stage));
+    else if (a->stage == "manual")
+      stage = std::make_unique<ManualLightStage>(std::cin, std::cerr, std::move(stage));
 
     SessionOptions options;
     options.out = a->out;
@@ -61,7 +79,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
     g_interrupted = false;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    const SessionResult result = run_session(rig, v.response, *v.camera, *v.stage, options);
+    const SessionResult result = run_session(rig, v.response, *v.camera, *stage, options);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     bar.finish();

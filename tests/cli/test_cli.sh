@@ -174,6 +174,19 @@ check "existing output: explained" stderr_has "overwrite"
 expect 1 "reconstruct another chart's session" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart/chart.json" --out "$WORK/m17" --f0 0.661
 check "another chart: explained" stderr_has "the session was captured of"
 
+# Light stages in front of the virtual one: a command per position (a
+# failing one leaves a resumable session), and the operator's Enter key.
+expect 0 "capture with a command stage" -- "$BISCALE" capture --rig "$WORK/rig16.json" --chart "$WORK/chart16/chart.json" --out "$WORK/s_cmd" --stage command --stage-command "echo {step} {y} >> '$WORK/moves.txt'" --quiet
+check "the command ran at every step" test "$(wc -l <"$WORK/moves.txt")" -eq 16
+expect 1 "capture with a failing stage command" -- "$BISCALE" capture --rig "$WORK/rig16.json" --chart "$WORK/chart16/chart.json" --out "$WORK/s_fail" --stage command --stage-command "test {step} -lt 3" --quiet
+check "failing stage: explained" stderr_has "stage command at step 3 failed with exit status 1"
+check "failing stage: resumable" stderr_has "3 frames are complete; continue with --resume"
+expect 0 "resume after the stage is fixed" -- "$BISCALE" capture --rig "$WORK/rig16.json" --chart "$WORK/chart16/chart.json" --out "$WORK/s_fail" --stage command --stage-command "true" --resume --quiet
+expect 2 "command stage without a command" -- "$BISCALE" capture --rig "$WORK/rig16.json" --chart "$WORK/chart16/chart.json" --out "$WORK/s_x" --stage command
+check "no command: explained" stderr_has "give the command with --stage-command"
+expect 0 "capture with a manual stage" -- bash -c "yes '' | head -16 | '$BISCALE' capture --rig '$WORK/rig16.json' --chart '$WORK/chart16/chart.json' --out '$WORK/s_man' --stage manual --quiet"
+check "manual stage prompts" stderr_has "step 15: put the light's centre at x 11.9000"
+
 # The camera's pose from one picture of the chart (the rig says (11.9, -30, 70);
 # the virtual lab hides a chart misplacement of up to 0.5 mm).
 expect 0 "calibrate pose" -- "$BISCALE" calibrate pose --rig "$WORK/rig16.json" --chart "$WORK/chart16/chart.json" --image "$WORK/session16/preview.png" --out "$WORK/rig16_pose.json"
