@@ -2,11 +2,13 @@
 #include <csignal>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 
 #include "biscale/capture/camera_calibration.hpp"
 #include "biscale/capture/hdr.hpp"
 #include "biscale/capture/light_stages.hpp"
 #include "biscale/capture/session.hpp"
+#include "biscale/capture/v4l2_camera.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/charts/ink_chart.hpp"
 #include "biscale/core/brdf_slice.hpp"
@@ -35,7 +37,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("capture", "run (or --resume) a linear-light-source capture session");
   cmd->add_option("--rig", a->rig, "rig.json: camera, pose, light, trajectory, exposures")->required();
-  cmd->add_option("--camera", a->camera, "camera backend: virtual (the virtual lab)");
+  cmd->add_option("--camera", a->camera, "camera backend: virtual (the virtual lab) or v4l2:/dev/videoN");
   cmd->add_option("--stage", a->stage,
                   "light stage: virtual, command (runs --stage-command per position) or manual (waits for Enter); "
                   "with the virtual camera, command and manual run before the virtual stage (a dry run)")
@@ -49,37 +51,60 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--resume", a->resume, "continue an interrupted session from its last complete frame");
   cmd->callback([a, &g] {
     const Rig rig = read_rig(a->rig);
-    if (a->camera != "virtual")
-      throw UsageError("--camera: unknown backend '" + a->camera +
-                       "'; this build has: virtual (real Aravis and V4L2 cameras are not implemented yet)");
-    if (a->chart.empty()) throw UsageError("--chart: the virtual camera needs the chart.json of the chart it renders");
-    const charts::InkChart chart = charts::read_chart_manifest(a->chart);
-    info(g, "preparing the virtual lab (" + std::to_string(rig.camera.width) + " x " +
-                std::to_string(rig.camera.height) + " px, " + std::to_string(rig.positions.size()) + " positions)");
     if (a->stage == "command" && a->stage_command.empty())
       throw UsageError("--stage command: give the command with --stage-command");
-    VirtualRig v = make_virtual_rig(rig, chart, g.seed, a->rig);
-    std::unique_ptr<LightStage> stage = std::move(v.stage);
-    if (a->stage == "command")
-      stage = std::make_unique<CommandLightStage>(CommandStageOptions{a->stage_command, a->stage_timeout},
-                                                  std::move(stage));
-    else if (a->stage == "manual")
-      stage = std::make_unique<ManualLightStage>(std::cin, std::cerr, std::move(stage));
-
+    const auto real_stage = [&](std::unique_ptr<LightStage> then) -> std::unique_ptr<LightStage> {
+      if (a->stage == "command")
+        return std::make_unique<CommandLightStage>(CommandStageOptions{a->stage_command, a->stage_timeout},
+                                                   std::move(then));
+      return std::make_unique<ManualLightStage>(std::cin, std::cerr, std::move(then));
+    };
     SessionOptions options;
     options.out = a->out;
     options.resume = a->resume;
-    options.context = {{"chart", fs::absolute(a->chart).lexically_normal().string()},
-                       {"seed", g.seed},
-                       {"inks", fs::absolute(v.settings.inks).lexically_normal().string()}};
-    options.virtual_truth = v.lab->truth();
+    options.context = {{"seed", g.seed}};
+    std::unique_ptr<Camera> camera;
+    std::unique_ptr<LightStage> stage;
+    std::optional<CameraResponse> response;
+    std::optional<VirtualRig> v;
+    if (a->camera.rfind("v4l2:", 0) == 0) {
+      if (a->stage == "virtual")
+        throw UsageError("--stage: a real camera needs a real stage, --stage command or --stage manual");
+      auto cam = std::make_unique<V4l2Camera>(libv4l2_io(),
+                                              V4l2Options{a->camera.substr(5), rig.camera.width, rig.camera.height});
+      if (cam->width() != rig.camera.width || cam->height() != rig.camera.height)
+        throw Error(a->camera + ": the device delivers " + std::to_string(cam->width()) + " x " +
+                    std::to_string(cam->height()) + ", the rig's camera is " + std::to_string(rig.camera.width) +
+                    " x " + std::to_string(rig.camera.height) + "; set the rig to the device's size");
+      camera = std::move(cam);
+      response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
+      stage = real_stage(nullptr);
+      if (!a->chart.empty()) options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
+    } else if (a->camera == "virtual") {
+      if (a->chart.empty())
+        throw UsageError("--chart: the virtual camera needs the chart.json of the chart it renders");
+      const charts::InkChart chart = charts::read_chart_manifest(a->chart);
+      info(g, "preparing the virtual lab (" + std::to_string(rig.camera.width) + " x " +
+                  std::to_string(rig.camera.height) + " px, " + std::to_string(rig.positions.size()) + " positions)");
+      v = make_virtual_rig(rig, chart, g.seed, a->rig);
+      stage = std::move(v->stage);
+      if (a->stage != "virtual") stage = real_stage(std::move(stage));  // a dry run of the stage
+      options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
+      options.context["inks"] = fs::absolute(v->settings.inks).lexically_normal().string();
+      options.virtual_truth = v->lab->truth();
+    } else {
+      throw UsageError("--camera: unknown backend '" + a->camera +
+                       "'; this build has: virtual, v4l2:/dev/videoN (Aravis cameras are not implemented yet)");
+    }
+    Camera& cam = v ? static_cast<Camera&>(*v->camera) : *camera;
+    const CameraResponse& resp = v ? v->response : *response;
     options.cancel = &g_interrupted;
     ProgressBar bar(g, "capture");
     options.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
     g_interrupted = false;
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    const SessionResult result = run_session(rig, v.response, *v.camera, *stage, options);
+    const SessionResult result = run_session(rig, resp, cam, *stage, options);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     bar.finish();
@@ -216,10 +241,23 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
   add_calibrate_geometry(*calibrate, g);
 }
 
+void add_cameras(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("cameras", "list the cameras this machine can capture with");
+  cmd->callback([] {
+    std::printf("virtual              the virtual lab (renders a chart; needs --chart)\n");
+    const auto io = libv4l2_io();
+    const std::vector<CameraListing> v4l2 = list_v4l2_cameras(*io);
+    for (const CameraListing& c : v4l2) std::printf("%-20s %s\n", c.id.c_str(), c.description.c_str());
+    if (v4l2.empty())
+      std::printf("(no V4L2 capture devices in /dev; Aravis cameras are not supported by this build)\n");
+  });
+}
+
 }  // namespace
 
 void add_capture_commands(CLI::App& app, const GlobalOptions& g) {
   add_capture(app, g);
+  add_cameras(app);
   add_calibrate(app, g);
 }
 

@@ -40,7 +40,7 @@ CT='{"model":"cook-torrance","kd":[0.1,0.2,0.3],"ks":0.5,"alpha":0.2,"f0":0.9}'
 expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
-  "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "calibrate" \
+  "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
   "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
@@ -186,6 +186,15 @@ expect 2 "command stage without a command" -- "$BISCALE" capture --rig "$WORK/ri
 check "no command: explained" stderr_has "give the command with --stage-command"
 expect 0 "capture with a manual stage" -- bash -c "yes '' | head -16 | '$BISCALE' capture --rig '$WORK/rig16.json' --chart '$WORK/chart16/chart.json' --out '$WORK/s_man' --stage manual --quiet"
 check "manual stage prompts" stderr_has "step 15: put the light's centre at x 11.9000"
+
+# A V4L2 camera: this machine has none, which must be said clearly.
+expect 0 "cameras" -- "$BISCALE" cameras
+check "cameras lists the virtual lab" stdout_has "^virtual "
+expect 1 "capture from a missing V4L2 device" -- "$BISCALE" capture --rig "$WORK/rig16.json" --camera v4l2:/dev/video99 --stage manual --out "$WORK/s_v4l2"
+check "missing device: explained" stderr_has "/dev/video99: cannot open the video device"
+check "missing device: nothing written" test ! -e "$WORK/s_v4l2"
+expect 2 "a real camera with the virtual stage" -- "$BISCALE" capture --rig "$WORK/rig16.json" --camera v4l2:/dev/video0 --out "$WORK/s_v4l2"
+check "virtual stage: explained" stderr_has "a real camera needs a real stage"
 
 # The camera's pose from one picture of the chart (the rig says (11.9, -30, 70);
 # the virtual lab hides a chart misplacement of up to 0.5 mm).
