@@ -30,6 +30,7 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(V4L2 REQUIRED IMPORTED_TARGET libv4l2)
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 # FLANN's C++ API is header templates over liblz4; its pkg-config file drags
 # in HDF5 and MPI, which biscale does not use.
 find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)

@@ -7,8 +7,9 @@ add_library(biscale_capture
   src/camera_calibration.cpp
   src/light_stages.cpp
   src/v4l2_camera.cpp
+  src/aravis_camera.cpp
 )
 target_include_directories(biscale_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_capture
   PUBLIC biscale_core biscale_charts
-  PRIVATE opencv_core opencv_imgproc opencv_calib3d TBB::tbb PkgConfig::V4L2)
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d TBB::tbb PkgConfig::V4L2 PkgConfig::ARAVIS)

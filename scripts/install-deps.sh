@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev libceres-dev libflann-dev liblz4-dev zlib1g-dev
   libopencv-dev libopenexr-dev libtiff-dev libpng-dev
-  libaravis-dev libusb-1.0-0-dev aravis-tools libv4l-dev
+  libaravis-dev libusb-1.0-0-dev aravis-tools libv4l-dev iproute2 util-linux python3
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libtbb-dev
 )

@@ -22,7 +22,8 @@ gtest_discover_tests(charts_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp capture/test_session.cpp
   capture/test_rig_and_inks.cpp capture/test_camera_calibration.cpp
-  capture/test_light_stages.cpp capture/test_v4l2_camera.cpp)
+  capture/test_light_stages.cpp capture/test_v4l2_camera.cpp
+  capture/test_aravis_camera.cpp)
 target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main TBB::tbb opencv_core opencv_calib3d)
 target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
   BISCALE_CLI="$<TARGET_FILE:biscale>")
@@ -46,3 +47,7 @@ gtest_discover_tests(gamut_tests DISCOVERY_TIMEOUT 60)
 add_executable(mapping_tests mapping/test_effective_brdf.cpp)
 target_link_libraries(mapping_tests PRIVATE biscale_mapping GTest::gtest_main TBB::tbb)
 gtest_discover_tests(mapping_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME capture.gige_loopback
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/capture/gige_loopback.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)
+set_tests_properties(capture.gige_loopback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "biscale/capture/aravis_camera.hpp"
 #include "biscale/capture/camera_calibration.hpp"
 #include "biscale/capture/hdr.hpp"
 #include "biscale/capture/light_stages.hpp"
@@ -28,16 +29,36 @@ using namespace biscale::capture;
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_signal(int) { g_interrupted.store(true); }
 
+// --interfaces: a comma-separated subset of gige, usb3, fake.
+const CLI::Validator kInterfaces(
+    [](std::string& v) -> std::string {
+      try {
+        AravisInterfaces::parse(v);
+        return {};
+      } catch (const Error& e) {
+        return e.what();
+      }
+    },
+    "gige,usb3,fake");
+
 void add_capture(CLI::App& app, const GlobalOptions& g) {
   struct Args {
     std::string rig, camera = "virtual", stage = "virtual", stage_command, chart, out;
+    std::string interfaces = "gige,usb3", pixel_format, trigger = "software";
+    double gain = -1.0;
     double stage_timeout = 120.0;
     bool resume = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("capture", "run (or --resume) a linear-light-source capture session");
   cmd->add_option("--rig", a->rig, "rig.json: camera, pose, light, trajectory, exposures")->required();
-  cmd->add_option("--camera", a->camera, "camera backend: virtual (the virtual lab) or v4l2:/dev/videoN");
+  cmd->add_option("--camera", a->camera,
+                  "camera: virtual (the virtual lab), v4l2:/dev/videoN or aravis:ID (see 'biscale cameras')");
+  cmd->add_option("--interfaces", a->interfaces, "Aravis interfaces to search: gige,usb3,fake (default gige,usb3)")
+      ->check(kInterfaces);
+  cmd->add_option("--pixel-format", a->pixel_format, "Aravis pixel format (Mono8, Mono16, RGB8, Bayer..8)");
+  cmd->add_option("--gain", a->gain, "Aravis gain (default: as the camera is set)");
+  cmd->add_option("--trigger", a->trigger, "Aravis trigger: software (default) or a line, e.g. Line1");
   cmd->add_option("--stage", a->stage,
                   "light stage: virtual, command (runs --stage-command per position) or manual (waits for Enter); "
                   "with the virtual camera, command and manual run before the virtual stage (a dry run)")
@@ -80,6 +101,25 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
       response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
       stage = real_stage(nullptr);
       if (!a->chart.empty()) options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
+    } else if (a->camera.rfind("aravis:", 0) == 0) {
+      if (a->stage == "virtual")
+        throw UsageError("--stage: a real camera needs a real stage, --stage command or --stage manual");
+      configure_aravis_interfaces(AravisInterfaces::parse(a->interfaces));
+      AravisOptions o;
+      o.id = a->camera.substr(7);
+      o.pixel_format = a->pixel_format;
+      o.gain = a->gain;
+      o.hardware_trigger = a->trigger != "software";
+      if (o.hardware_trigger) o.trigger_source = a->trigger;
+      auto cam = std::make_unique<AravisCamera>(o);
+      if (cam->width() != rig.camera.width || cam->height() != rig.camera.height)
+        throw Error(a->camera + ": the camera delivers " + std::to_string(cam->width()) + " x " +
+                    std::to_string(cam->height()) + ", the rig's camera is " + std::to_string(rig.camera.width) +
+                    " x " + std::to_string(rig.camera.height) + "; set the rig (or the region of interest) to match");
+      camera = std::move(cam);
+      response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
+      stage = real_stage(nullptr);
+      if (!a->chart.empty()) options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
     } else if (a->camera == "virtual") {
       if (a->chart.empty())
         throw UsageError("--chart: the virtual camera needs the chart.json of the chart it renders");
@@ -94,7 +134,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
       options.virtual_truth = v->lab->truth();
     } else {
       throw UsageError("--camera: unknown backend '" + a->camera +
-                       "'; this build has: virtual, v4l2:/dev/videoN (Aravis cameras are not implemented yet)");
+                       "'; this build has: virtual, v4l2:/dev/videoN, aravis:ID");
     }
     Camera& cam = v ? static_cast<Camera&>(*v->camera) : *camera;
     const CameraResponse& resp = v ? v->response : *response;
@@ -242,14 +282,19 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
 }
 
 void add_cameras(CLI::App& app) {
+  auto interfaces = std::make_shared<std::string>("gige,usb3");
   CLI::App* cmd = app.add_subcommand("cameras", "list the cameras this machine can capture with");
-  cmd->callback([] {
-    std::printf("virtual              the virtual lab (renders a chart; needs --chart)\n");
+  cmd->add_option("--interfaces", *interfaces,
+                  "Aravis interfaces to search: gige,usb3,fake (default gige,usb3; GigE discovery broadcasts)")
+      ->check(kInterfaces);
+  cmd->callback([interfaces] {
+    configure_aravis_interfaces(AravisInterfaces::parse(*interfaces));
+    std::printf("%-24s %s\n", "virtual", "the virtual lab (renders a chart; needs --chart)");
     const auto io = libv4l2_io();
-    const std::vector<CameraListing> v4l2 = list_v4l2_cameras(*io);
-    for (const CameraListing& c : v4l2) std::printf("%-20s %s\n", c.id.c_str(), c.description.c_str());
-    if (v4l2.empty())
-      std::printf("(no V4L2 capture devices in /dev; Aravis cameras are not supported by this build)\n");
+    std::vector<CameraListing> found = list_v4l2_cameras(*io);
+    for (const CameraListing& c : list_aravis_cameras()) found.push_back(c);
+    for (const CameraListing& c : found) std::printf("%-24s %s\n", c.id.c_str(), c.description.c_str());
+    if (found.empty()) std::printf("(no V4L2 devices in /dev and no Aravis cameras on %s)\n", interfaces->c_str());
   });
 }
 

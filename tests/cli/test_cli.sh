@@ -144,7 +144,7 @@ expect 1 "capture refuses an existing session" -- "$BISCALE" capture --rig "$WOR
 check "existing session: explained" stderr_has "pass --resume"
 expect 0 "capture --resume of a complete session" -- "$BISCALE" capture --rig "$WORK/rig.json" --chart "$WORK/chart/chart.json" --out "$WORK/session" --resume
 check "nothing left to take" stdout_has "(0 taken now)"
-expect 2 "capture with an unknown camera" -- "$BISCALE" capture --rig "$WORK/rig.json" --camera aravis:x --chart "$WORK/chart/chart.json" --out "$WORK/s2"
+expect 2 "capture with an unknown camera" -- "$BISCALE" capture --rig "$WORK/rig.json" --camera firewire:x --chart "$WORK/chart/chart.json" --out "$WORK/s2"
 check "unknown camera: says what exists" stderr_has "this build has: virtual"
 echo '{"format": "biscale-rig", "version": 1}' >"$WORK/bad_rig.json"
 expect 1 "capture with a bad rig" -- "$BISCALE" capture --rig "$WORK/bad_rig.json" --chart "$WORK/chart/chart.json" --out "$WORK/s3"
@@ -187,9 +187,25 @@ check "no command: explained" stderr_has "give the command with --stage-command"
 expect 0 "capture with a manual stage" -- bash -c "yes '' | head -16 | '$BISCALE' capture --rig '$WORK/rig16.json' --chart '$WORK/chart16/chart.json' --out '$WORK/s_man' --stage manual --quiet"
 check "manual stage prompts" stderr_has "step 15: put the light's centre at x 11.9000"
 
+python3 - "$SAMPLES" "$WORK/rig_arv.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1] + "/rig/virtual_rig.json"))
+r["camera"].update(width=512, height=512, fx=1300.0, fy=1300.0, cx=255.5, cy=255.5, bit_depth=8)
+r["trajectory"]["steps"] = 2
+r["exposures_s"] = [0.0002, 0.0008]
+del r["virtual"]
+json.dump(r, open(sys.argv[2], "w"))
+PY
 # A V4L2 camera: this machine has none, which must be said clearly.
-expect 0 "cameras" -- "$BISCALE" cameras
+# Only Aravis's in-process Fake interface: GigE discovery would broadcast.
+expect 0 "cameras" -- "$BISCALE" cameras --interfaces fake
 check "cameras lists the virtual lab" stdout_has "^virtual "
+check "cameras lists the fake Aravis camera" stdout_has "^aravis:Fake_1 "
+expect 2 "cameras with an unknown interface" -- "$BISCALE" cameras --interfaces firewire
+expect 0 "capture from the fake Aravis camera" -- "$BISCALE" capture --rig "$WORK/rig_arv.json" --camera aravis:Fake_1 --interfaces fake --stage command --stage-command true --out "$WORK/s_arv" --quiet
+check "aravis session records the camera" bash -c "grep -q '\"pixel_format\": \"Mono8\"' '$WORK/s_arv/session.json'"
+expect 1 "capture from a missing Aravis camera" -- "$BISCALE" capture --rig "$WORK/rig_arv.json" --camera aravis:Basler-0 --interfaces fake --stage manual --out "$WORK/s_arv2"
+check "missing Aravis camera: says what exists" stderr_has "found: aravis:Fake_1"
 expect 1 "capture from a missing V4L2 device" -- "$BISCALE" capture --rig "$WORK/rig16.json" --camera v4l2:/dev/video99 --stage manual --out "$WORK/s_v4l2"
 check "missing device: explained" stderr_has "/dev/video99: cannot open the video device"
 check "missing device: nothing written" test ! -e "$WORK/s_v4l2"
