@@ -12,4 +12,4 @@ add_library(biscale_capture
 target_include_directories(biscale_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_capture
   PUBLIC biscale_core biscale_charts
-  PRIVATE opencv_core opencv_imgproc opencv_calib3d TBB::tbb PkgConfig::V4L2 PkgConfig::ARAVIS)
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d opencv_aruco TBB::tbb PkgConfig::V4L2 PkgConfig::ARAVIS)

@@ -24,7 +24,7 @@ add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp 
   capture/test_rig_and_inks.cpp capture/test_camera_calibration.cpp
   capture/test_light_stages.cpp capture/test_v4l2_camera.cpp
   capture/test_aravis_camera.cpp)
-target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main TBB::tbb opencv_core opencv_calib3d)
+target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main TBB::tbb opencv_core opencv_calib3d opencv_aruco)
 target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
   BISCALE_CLI="$<TARGET_FILE:biscale>")
 add_dependencies(capture_tests biscale)

@@ -176,17 +176,22 @@ std::string utc_now() {
 // biscale calibrate camera | pose: the rig's intrinsics and camera pose.
 void add_calibrate_geometry(CLI::App& calibrate, const GlobalOptions& g) {
   struct CameraArgs {
-    std::string rig, board = "9x6", out;
+    std::string rig, board = "9x6", target = "checkerboard", out;
     std::vector<std::string> images;
-    double square_mm = 0.0;
+    double square_mm = 0.0, marker_mm = 0.0;
   };
   auto a = std::make_shared<CameraArgs>();
-  CLI::App* cam = calibrate.add_subcommand("camera", "intrinsics and lens distortion from checkerboard pictures");
+  CLI::App* cam =
+      calibrate.add_subcommand("camera", "intrinsics and lens distortion from checkerboard or ChArUco pictures");
   cam->add_option("--rig", a->rig, "rig.json whose camera is calibrated")->required();
   cam->add_option("--images", a->images, "pictures of a flat checkerboard in different poses (at least 3)")
       ->required()
       ->take_all();
-  cam->add_option("--board", a->board, "inner corners per row x per column (default 9x6)");
+  cam->add_option("--target", a->target, "checkerboard (default) or charuco (ArUco DICT_4X4_50 markers)")
+      ->check(CLI::IsMember({"checkerboard", "charuco"}));
+  cam->add_option("--board", a->board,
+                  "checkerboard: inner corners per row x per column (default 9x6); charuco: squares x by y");
+  cam->add_option("--marker-mm", a->marker_mm, "charuco: side of the markers in millimetres");
   cam->add_option("--square-mm", a->square_mm, "side of one square in millimetres")
       ->required()
       ->check(CLI::PositiveNumber);
@@ -196,10 +201,16 @@ void add_calibrate_geometry(CLI::App& calibrate, const GlobalOptions& g) {
     Rig rig = read_rig(a->rig);
     std::vector<std::pair<std::string, ImageF>> images;
     for (const std::string& f : a->images) images.emplace_back(f, read_picture(f));
-    const CameraCalibration c = calibrate_camera(images, {cols, rows, a->square_mm}, rig.camera);
+    const bool charuco = a->target == "charuco";
+    if (charuco && !(a->marker_mm > 0)) throw UsageError("--marker-mm: required with --target charuco");
+    const CameraCalibration c =
+        calibrate_camera(images,
+                         {charuco ? CalibrationTarget::Kind::charuco : CalibrationTarget::Kind::checkerboard, cols,
+                          rows, a->square_mm, a->marker_mm},
+                         rig.camera);
     for (const std::string& r : c.rejected) warn("the board was not found in " + r + "; left out");
     rig.camera = c.camera;
-    rig.camera.calibration = {{"target", "checkerboard " + a->board + ", " + std::to_string(a->square_mm) + " mm"},
+    rig.camera.calibration = {{"target", a->target + " " + a->board + ", " + std::to_string(a->square_mm) + " mm"},
                               {"views", c.used},
                               {"reprojection_rms_px", c.rms_px},
                               {"date", utc_now()}};

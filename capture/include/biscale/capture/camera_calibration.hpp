@@ -1,6 +1,6 @@
 #pragma once
 // Geometric camera calibration (Zhang's method, OpenCV): intrinsics and lens
-// distortion from several views of a planar checkerboard.
+// distortion from several views of a planar checkerboard or ChArUco board.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -10,10 +10,14 @@
 
 namespace biscale::capture {
 
-struct CheckerboardTarget {
-  int inner_cols = 9;  ///< inner corners along a row
-  int inner_rows = 6;  ///< inner corners along a column
+struct CalibrationTarget {
+  enum class Kind { checkerboard, charuco };
+  Kind kind = Kind::checkerboard;
+  /// Checkerboard: inner corners along a row and a column. ChArUco: squares
+  /// along x and y.
+  int cols = 9, rows = 6;
   double square_mm = 10.0;
+  double marker_mm = 0.0;  ///< ChArUco: side of the ArUco markers (DICT_4X4_50)
 };
 
 struct CameraCalibration {
@@ -23,12 +27,13 @@ struct CameraCalibration {
   std::vector<std::string> used, rejected;  ///< image names; rejected: the board was not found
 };
 
-/// Finds the board's inner corners (sub-pixel) in each image and solves the
+/// Finds the board's corners (sub-pixel; ChArUco: interpolated from its
+/// markers, any part of the board may be hidden) in each image and solves the
 /// intrinsics and the k1, k2, p1, p2 distortion (k3 is held at 0: it only
 /// pays for wide-angle lenses and otherwise trades off against k1, k2). Throws biscale::Error
 /// when the images differ in size from `camera`, or fewer than 3 show the
-/// whole board (naming them).
+/// board (naming those that do not).
 CameraCalibration calibrate_camera(const std::vector<std::pair<std::string, ImageF>>& images,
-                                   const CheckerboardTarget& target, const CameraModel& camera);
+                                   const CalibrationTarget& target, const CameraModel& camera);
 
 }  // namespace biscale::capture
