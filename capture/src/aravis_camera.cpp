@@ -175,10 +175,13 @@ RawFrame AravisCamera::capture() {
       if (e) throw Error(id() + ": software trigger failed: " + take(e));
     }
     ArvBuffer* b = arv_stream_timeout_pop_buffer(h_->stream, guint64(options_.timeout_s * 1e6));
-    if (!b)
+    if (!b) {
+      // A lost trigger or a stalled link: trigger again before giving up.
+      if (!options_.hardware_trigger && attempt < options_.retries) continue;
       throw Error(id() + ": no frame within " + std::to_string(options_.timeout_s) + " s" +
                   (options_.hardware_trigger ? " (is the trigger on " + options_.trigger_source + " wired?)"
-                                             : " (disconnected?)"));
+                                             : " after " + std::to_string(attempt + 1) + " triggers (disconnected?)"));
+    }
     const ArvBufferStatus status = arv_buffer_get_status(b);
     if (status != ARV_BUFFER_STATUS_SUCCESS) {
       arv_stream_push_buffer(h_->stream, b);
