@@ -11,6 +11,7 @@ add_library(biscale_core
   src/merl_brdf.cpp
   src/nnls.cpp
   src/pbr_import.cpp
+  src/provenance.cpp
   src/rgl_brdf.cpp
   src/svbrdf.cpp
   src/tabulated_brdf.cpp

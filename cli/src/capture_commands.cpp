@@ -1,6 +1,5 @@
 // biscale capture, biscale calibrate response | camera | pose
 #include <csignal>
-#include <ctime>
 #include <filesystem>
 #include <optional>
 
@@ -15,6 +14,7 @@
 #include "biscale/core/brdf_slice.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
+#include "biscale/core/provenance.hpp"
 #include "biscale/reconstruct/registration.hpp"
 #include "cli_util.hpp"
 
@@ -166,13 +166,6 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
   });
 }
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 // biscale calibrate camera | pose: the rig's intrinsics and camera pose.
 void add_calibrate_geometry(CLI::App& calibrate, const GlobalOptions& g) {
   struct CameraArgs {
@@ -213,7 +206,7 @@ void add_calibrate_geometry(CLI::App& calibrate, const GlobalOptions& g) {
     rig.camera.calibration = {{"target", a->target + " " + a->board + ", " + std::to_string(a->square_mm) + " mm"},
                               {"views", c.used},
                               {"reprojection_rms_px", c.rms_px},
-                              {"date", utc_now()}};
+                              {"date", utc_timestamp()}};
     rig.validate(a->out);
     json_util::write_file(a->out, rig_to_json(rig));
     char line[256];

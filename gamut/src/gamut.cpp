@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <ctime>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -14,6 +13,7 @@
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
+#include "biscale/core/provenance.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -23,13 +23,6 @@ namespace {
 
 constexpr const char* kFormat = "biscale-gamut";
 constexpr int kVersion = 1;
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 std::string crc32_hex(const std::string& text) {
   const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()), uInt(text.size()));
@@ -220,7 +213,7 @@ Gamut build_gamut(const GamutInput& in, const GamutOptions& options) {
   d.measured_errors = fit.errors;
   d.measured_brdfs = in.brdfs.empty() ? std::vector<std::optional<CookTorrance>>(in.inks.size()) : in.brdfs;
   d.provenance = in.provenance;
-  d.provenance["date"] = utc_now();
+  d.provenance["date"] = utc_timestamp();
   d.provenance["software"] = std::string("biscale ") + BISCALE_VERSION;
   return Gamut(std::move(d));
 }

@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <ctime>
 
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
@@ -12,6 +11,7 @@
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
+#include "biscale/core/provenance.hpp"
 #include "biscale/reconstruct/geometry.hpp"
 
 namespace fs = std::filesystem;
@@ -21,13 +21,6 @@ namespace biscale::reconstruct {
 namespace {
 
 constexpr const char* kFormat = "biscale-measurements";
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 }  // namespace
 
@@ -129,7 +122,7 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
   m.times.fitting = lap();
   m.provenance = {{"session", fs::absolute(session_dir).lexically_normal().string()},
                   {"chart", fs::absolute(chart_path).lexically_normal().string()},
-                  {"date", utc_now()},
+                  {"date", utc_timestamp()},
                   {"software", std::string("biscale ") + BISCALE_VERSION},
                   {"radiometric_scale", options.fit.radiometric_scale},
                   {"fixed_f0", options.fit.fixed_f0 ? json(*options.fit.fixed_f0) : json(nullptr)},

@@ -13,15 +13,7 @@ if ! unshare -n true 2>/dev/null; then
 fi
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
-python3 - "$SAMPLES" "$WORK/rig.json" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1] + "/rig/virtual_rig.json"))
-r["camera"].update(width=512, height=512, fx=1300.0, fy=1300.0, cx=255.5, cy=255.5, bit_depth=8)
-r["trajectory"]["steps"] = 3
-r["exposures_s"] = [0.0002, 0.0008]
-del r["virtual"]
-json.dump(r, open(sys.argv[2], "w"))
-PY
+python3 "$(dirname "$0")/fake_camera_rig.py" "$SAMPLES" "$WORK/rig.json" 3
 exec unshare -n bash -s "$BISCALE" "$WORK" <<'NS'
 set -euo pipefail
 BISCALE=$1

@@ -187,15 +187,7 @@ check "no command: explained" stderr_has "give the command with --stage-command"
 expect 0 "capture with a manual stage" -- bash -c "yes '' | head -16 | '$BISCALE' capture --rig '$WORK/rig16.json' --chart '$WORK/chart16/chart.json' --out '$WORK/s_man' --stage manual --quiet"
 check "manual stage prompts" stderr_has "step 15: put the light's centre at x 11.9000"
 
-python3 - "$SAMPLES" "$WORK/rig_arv.json" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1] + "/rig/virtual_rig.json"))
-r["camera"].update(width=512, height=512, fx=1300.0, fy=1300.0, cx=255.5, cy=255.5, bit_depth=8)
-r["trajectory"]["steps"] = 2
-r["exposures_s"] = [0.0002, 0.0008]
-del r["virtual"]
-json.dump(r, open(sys.argv[2], "w"))
-PY
+python3 "$(dirname "$0")/../capture/fake_camera_rig.py" "$SAMPLES" "$WORK/rig_arv.json" 2
 # A V4L2 camera: this machine has none, which must be said clearly.
 # Only Aravis's in-process Fake interface: GigE discovery would broadcast.
 expect 0 "cameras" -- "$BISCALE" cameras --interfaces fake
