@@ -89,7 +89,9 @@ ImageF plot_isotropic_gamut(const Gamut& gamut, int width, int height) {
   char title[128];
   std::snprintf(title, sizeof title, "isotropic gamut: %zu printable samples (dots), %zu measured (rings)",
                 gamut.lookup().size(), measured.size());
-  text(img, title, cv::Point(width / 2 - 230, 24), 0.5);
+  int baseline = 0;
+  const cv::Size title_size = cv::getTextSize(title, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, &baseline);
+  text(img, title, cv::Point(width - right - title_size.width, 24), 0.5);
   return to_linear(img);
 }
 
