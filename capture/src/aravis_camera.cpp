@@ -72,7 +72,10 @@ struct AravisCamera::Handles {
   }
 };
 
-AravisCamera::AravisCamera(AravisOptions options) : h_(std::make_unique<Handles>()), options_(std::move(options)) {
+AravisCamera::AravisCamera(AravisOptions options) : options_(std::move(options)) { open(); }
+
+void AravisCamera::open() {
+  h_ = std::make_unique<Handles>();
   const std::string where = "aravis:" + options_.id;
   GError* e = nullptr;
   h_->camera = arv_camera_new(options_.id.c_str(), &e);
@@ -165,6 +168,18 @@ void AravisCamera::set_exposure(double seconds) {
   GError* e = nullptr;
   arv_camera_set_exposure_time(h_->camera, seconds * 1e6, &e);
   if (e) throw Error(id() + ": cannot set exposure " + std::to_string(seconds) + " s: " + take(e));
+  exposure_s_ = seconds;
+}
+
+bool AravisCamera::reconnect() {
+  h_.reset();  // drops the stream and the lost device
+  try {
+    open();
+    if (exposure_s_ > 0.0) set_exposure(exposure_s_);
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
 }
 
 RawFrame AravisCamera::capture() {
@@ -176,11 +191,14 @@ RawFrame AravisCamera::capture() {
     }
     ArvBuffer* b = arv_stream_timeout_pop_buffer(h_->stream, guint64(options_.timeout_s * 1e6));
     if (!b) {
-      // A lost trigger or a stalled link: trigger again before giving up.
+      // A lost trigger or a stalled link: trigger again; then, once, open
+      // the camera anew (it may have been unplugged or power-cycled).
       if (!options_.hardware_trigger && attempt < options_.retries) continue;
+      if (!options_.hardware_trigger && attempt == options_.retries && reconnect()) continue;
       throw Error(id() + ": no frame within " + std::to_string(options_.timeout_s) + " s" +
                   (options_.hardware_trigger ? " (is the trigger on " + options_.trigger_source + " wired?)"
-                                             : " after " + std::to_string(attempt + 1) + " triggers (disconnected?)"));
+                                             : " after " + std::to_string(attempt + 1) +
+                                                   " triggers and a reconnection attempt (disconnected?)"));
     }
     const ArvBufferStatus status = arv_buffer_get_status(b);
     if (status != ARV_BUFFER_STATUS_SUCCESS) {

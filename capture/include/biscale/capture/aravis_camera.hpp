@@ -43,7 +43,9 @@ struct AravisOptions {
 
 class AravisCamera : public Camera {
  public:
-  /// Throws biscale::Error for an unknown id (listing the cameras found), an
+  /// A frame that does not come is triggered again (`retries` times), then
+  /// the camera is opened anew once, with its settings, before capture()
+  /// throws. Throws biscale::Error for an unknown id (listing the cameras found), an
   /// unsupported pixel format (listing the camera's) or a failing setting.
   explicit AravisCamera(AravisOptions options);
   ~AravisCamera() override;
@@ -58,9 +60,12 @@ class AravisCamera : public Camera {
   int height() const { return height_; }
 
  private:
+  void open();       // find the camera, apply the options, start acquisition
+  bool reconnect();  // open again after a disconnect; false when it is still gone
   struct Handles;
   std::unique_ptr<Handles> h_;
   AravisOptions options_;
+  double exposure_s_ = 0.0;  // the last one set, restored on reconnection
   int width_ = 0, height_ = 0;
   std::string format_;
 };
