@@ -7,51 +7,61 @@
 namespace biscale {
 namespace {
 
-// Lawson-Hanson's active-set method, optionally on the face sum(w) = 1 of
-// the simplex: there the passive set's equality-constrained optimum comes
-// from the KKT system [G 1; 1' 0] [z; mu] = [r; 1], and a bound becomes
-// worth freeing when r_i - (G w)_i - mu > 0.
-Eigen::VectorXd active_set(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, bool on_face) {
-  const Eigen::Index n = rhs.size();
-  assert(gram.rows() == n && gram.cols() == n && n > 0);
+// Lawson-Hanson's active-set method with some groups (consecutive blocks of
+// `group` variables) held on the face sum = 1: there the passive set's
+// equality-constrained optimum comes from the KKT system
+// [G E'; E 0] [z; mu] = [r; 1] (E: one row per held group), and a bound
+// becomes worth freeing when r_i - (G w)_i - mu_g(i) > 0. `mu` returns the
+// held groups' multipliers (0 for the others).
+Eigen::VectorXd active_set(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
+                           const std::vector<bool>& held, Eigen::VectorXd& mu) {
+  const Eigen::Index n = rhs.size(), groups = n / group;
+  assert(gram.rows() == n && gram.cols() == n && n > 0 && groups * group == n);
   const double tol = 1e-12 * (gram.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());
   std::vector<bool> passive(std::size_t(n), false);
-  double mu = 0.0;
-  const auto solve_passive = [&](Eigen::VectorXd& z, double& multiplier) {
+  std::vector<Eigen::Index> faces;
+  for (Eigen::Index g = 0; g < groups; ++g)
+    if (held[std::size_t(g)]) faces.push_back(g);
+  mu = Eigen::VectorXd::Zero(groups);
+  const auto solve_passive = [&](Eigen::VectorXd& z, Eigen::VectorXd& multipliers) {
     std::vector<Eigen::Index> idx;
     for (Eigen::Index i = 0; i < n; ++i)
       if (passive[std::size_t(i)]) idx.push_back(i);
-    const Eigen::Index m = Eigen::Index(idx.size()), k = m + (on_face ? 1 : 0);
-    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(k, k);
-    Eigen::VectorXd b(k);
+    const Eigen::Index m = Eigen::Index(idx.size()), f = Eigen::Index(faces.size());
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m + f, m + f);
+    Eigen::VectorXd b(m + f);
     for (Eigen::Index p = 0; p < m; ++p) {
       b[p] = rhs[idx[std::size_t(p)]];
       for (Eigen::Index q = 0; q < m; ++q) a(p, q) = gram(idx[std::size_t(p)], idx[std::size_t(q)]);
-      if (on_face) a(p, m) = a(m, p) = 1.0;
+      for (Eigen::Index k = 0; k < f; ++k)
+        if (idx[std::size_t(p)] / group == faces[std::size_t(k)]) a(p, m + k) = a(m + k, p) = 1.0;
     }
-    if (on_face) b[m] = 1.0;
+    b.tail(f).setOnes();
     // Pivoted QR: the KKT matrix is indefinite, and G may be singular.
     const Eigen::VectorXd s = a.colPivHouseholderQr().solve(b);
     z.setZero(n);
     for (Eigen::Index p = 0; p < m; ++p) z[idx[std::size_t(p)]] = s[p];
-    multiplier = on_face ? s[m] : 0.0;
+    multipliers.setZero(groups);
+    for (Eigen::Index k = 0; k < f; ++k) multipliers[faces[std::size_t(k)]] = s[m + k];
   };
-  Eigen::VectorXd w = Eigen::VectorXd::Zero(n), z;
-  if (on_face) {  // start at the best vertex of the face
-    Eigen::Index j = 0;
-    (0.5 * gram.diagonal() - rhs).minCoeff(&j);
-    passive[std::size_t(j)] = true;
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(n), z, mu_z;
+  if (!faces.empty()) {  // start each held group at its best vertex
+    for (Eigen::Index g : faces) {
+      Eigen::Index j = 0;
+      (0.5 * gram.diagonal().segment(g * group, group) - rhs.segment(g * group, group)).minCoeff(&j);
+      passive[std::size_t(g * group + j)] = true;
+    }
     solve_passive(w, mu);
   }
   for (int outer = 0; outer < 3 * int(n) + 10; ++outer) {
-    const Eigen::VectorXd grad = rhs - gram * w - Eigen::VectorXd::Constant(n, mu);
+    Eigen::VectorXd grad = rhs - gram * w;
+    for (Eigen::Index i = 0; i < n; ++i) grad[i] -= mu[i / group];
     Eigen::Index best = -1;
     double best_grad = tol;
     for (Eigen::Index i = 0; i < n; ++i)
       if (!passive[std::size_t(i)] && grad[i] > best_grad) best = i, best_grad = grad[i];
     if (best < 0) break;
     passive[std::size_t(best)] = true;
-    double mu_z = 0.0;
     for (int inner = 0; inner <= int(n); ++inner) {
       solve_passive(z, mu_z);
       double step = 1.0;
@@ -74,13 +84,40 @@ Eigen::VectorXd active_set(const Eigen::MatrixXd& gram, const Eigen::VectorXd& r
 
 }  // namespace
 
-Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) { return active_set(gram, rhs, false); }
+Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) {
+  Eigen::VectorXd mu;
+  return active_set(gram, rhs, rhs.size(), {false}, mu);
+}
 
-Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) {
-  const Eigen::VectorXd w = nnls(gram, rhs);
-  if (w.sum() <= 1.0) return w;
-  Eigen::VectorXd face = active_set(gram, rhs, true);
-  return face / std::max(1.0, face.sum());
+Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group) {
+  const Eigen::Index n = rhs.size();
+  if (group <= 0) group = n;
+  assert(n % group == 0);
+  const Eigen::Index groups = n / group;
+  const double tol = 1e-12 * (gram.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());
+  // Which sums sit at 1: hold the groups that break their bound, release
+  // those whose multiplier says the bound does not bind, until neither.
+  std::vector<bool> held(std::size_t(groups), false);
+  Eigen::VectorXd w, mu;
+  for (int round = 0; round < 2 * int(groups) + 5; ++round) {
+    w = active_set(gram, rhs, group, held, mu);
+    bool changed = false;
+    for (Eigen::Index g = 0; g < groups; ++g)
+      if (!held[std::size_t(g)] && w.segment(g * group, group).sum() > 1.0 + 1e-12)
+        held[std::size_t(g)] = changed = true;
+    if (!changed) {
+      Eigen::Index release = -1;
+      for (Eigen::Index g = 0; g < groups; ++g)
+        if (held[std::size_t(g)] && mu[g] < -tol && (release < 0 || mu[g] < mu[release])) release = g;
+      if (release >= 0) held[std::size_t(release)] = false, changed = true;
+    }
+    if (!changed) break;
+  }
+  for (Eigen::Index g = 0; g < groups; ++g) {
+    const double s = w.segment(g * group, group).sum();
+    if (s > 1.0) w.segment(g * group, group) /= s;
+  }
+  return w;
 }
 
 }  // namespace biscale

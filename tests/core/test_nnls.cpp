@@ -72,6 +72,68 @@ TEST(Nnls, MatchesTheExhaustiveSolutionOnRandomProblems) {
   EXPECT_GT(sum_active, 30);
 }
 
+// Blocks of `group` variables each with sum <= 1: every passive set and
+// every choice of held blocks, the best feasible stationary point.
+Eigen::VectorXd brute_force_grouped(const Eigen::MatrixXd& g, const Eigen::VectorXd& r, int group) {
+  const int n = int(r.size()), groups = n / group;
+  Eigen::VectorXd best = Eigen::VectorXd::Zero(n);
+  double best_q = 0.0;
+  for (int mask = 1; mask < (1 << n); ++mask)
+    for (int faces = 0; faces < (1 << groups); ++faces) {
+      std::vector<int> idx, held;
+      for (int i = 0; i < n; ++i)
+        if (mask & (1 << i)) idx.push_back(i);
+      for (int k = 0; k < groups; ++k)
+        if (faces & (1 << k)) held.push_back(k);
+      const int m = int(idx.size()), f = int(held.size());
+      Eigen::MatrixXd k = Eigen::MatrixXd::Zero(m + f, m + f);
+      Eigen::VectorXd b = Eigen::VectorXd::Ones(m + f);
+      for (int a = 0; a < m; ++a) {
+        b[a] = r[idx[a]];
+        for (int c = 0; c < m; ++c) k(a, c) = g(idx[a], idx[c]);
+        for (int h = 0; h < f; ++h)
+          if (idx[a] / group == held[h]) k(a, m + h) = k(m + h, a) = 1.0;
+      }
+      Eigen::FullPivLU<Eigen::MatrixXd> lu(k);
+      if (lu.rank() < m + f) continue;
+      const Eigen::VectorXd s = lu.solve(b);
+      Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
+      for (int a = 0; a < m; ++a) w[idx[a]] = s[a];
+      bool ok = w.minCoeff() >= -1e-12;
+      for (int q = 0; q < groups && ok; ++q) ok = w.segment(q * group, group).sum() <= 1 + 1e-12;
+      if (ok && objective(g, r, w) < best_q) best_q = objective(g, r, w), best = w;
+    }
+  return best;
+}
+
+TEST(Nnls, GroupedBoundsMatchTheExhaustiveSolution) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal;
+  double worst = 0.0;
+  int binding = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int group = 2 + trial % 2, groups = 2 + (trial / 2) % 2, n = group * groups, rows = 2 * n;
+    Eigen::MatrixXd a(rows, n);
+    Eigen::VectorXd b(rows);
+    for (int i = 0; i < rows; ++i) {
+      b[i] = normal(rng) + 1.0;
+      for (int j = 0; j < n; ++j) a(i, j) = std::abs(normal(rng)) * 0.4;
+    }
+    const Eigen::MatrixXd g = a.transpose() * a;
+    const Eigen::VectorXd r = a.transpose() * b;
+    const Eigen::VectorXd w = bounded_weights(g, r, group), ref = brute_force_grouped(g, r, group);
+    EXPECT_GE(w.minCoeff(), 0.0);
+    for (int q = 0; q < groups; ++q) {
+      EXPECT_LE(w.segment(q * group, group).sum(), 1.0 + 1e-12);
+      binding += ref.segment(q * group, group).sum() > 1 - 1e-9;
+    }
+    worst = std::max(worst, objective(g, r, w) - objective(g, r, ref));
+  }
+  std::printf("grouped bounds: worst objective excess %.2e (%d binding group bounds)\n", worst, binding);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(binding, 50);
+}
+
 TEST(Nnls, RecoversAnExactNonNegativeMixture) {
   Eigen::MatrixXd a(5, 3);
   a << 1, 0, 2, 0, 1, 1, 3, 1, 0, 0, 0, 1, 1, 1, 1;

@@ -6,6 +6,7 @@
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
+#include "biscale/mapping/facet_weights.hpp"
 
 namespace biscale::mapping {
 namespace {
@@ -116,6 +117,39 @@ TEST(EffectiveBrdf, IsLinearInTheFacetsBasisWeights) {
   const BrdfSamples direct = effective_brdf(h, vis, domain, facets);
   const Eigen::Map<const Eigen::VectorXd> d(direct.data(), direct.size());
   EXPECT_LT((mixed - d).cwiseAbs().maxCoeff(), 1e-12 * d.cwiseAbs().maxCoeff());
+}
+
+// The weights step of BRDF mapping: a target made by known facet weights on
+// a fixed height field is matched again (the weights themselves need not be
+// unique), within the bounds w >= 0, sum <= 1 per facet.
+TEST(FacetWeights, MatchTargetsMadeFromKnownWeights) {
+  const HeightField h = random_periodic(3, 0.14, 0.1, 8);
+  const AngularDomain domain = AngularDomain::from_grid({6, 24});
+  const FacetVisibility vis(h, domain, {8});
+  const std::vector<Brdf> basis = {CookTorrance{Rgb(0.3, 0.1, 0.05), Rgb(0.1, 0.1, 0.1), 0.5, 0.9},
+                                   CookTorrance{Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.08, 0.8},
+                                   CookTorrance{Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
+  const Eigen::MatrixXd design = effective_brdf_design(h, vis, domain, basis);
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Eigen::VectorXd truth(design.cols());
+  for (int f = 0; f < h.facet_count(); ++f) {
+    const double a = u(rng), b = u(rng), c = u(rng), s = (a + b + c) * (0.8 + 0.4 * u(rng));
+    truth.segment<3>(3 * f) = Eigen::Vector3d(a, b, c) / std::max(s, a + b + c);  // sum <= 1, often = 1
+  }
+  const Eigen::VectorXd made = design * truth;
+  const BrdfSamples target = Eigen::Map<const BrdfSamples>(made.data(), made.size() / 3, 3);
+  const FacetWeights w = solve_facet_weights(design, 3, target, domain);
+  std::printf("facet weights: %d facets x 3 terms matched with relative error %.2e\n", h.facet_count(), w.error);
+  EXPECT_LT(w.error, 1e-6);
+  for (int f = 0; f < h.facet_count(); ++f) {
+    EXPECT_GE(w.weights.segment<3>(3 * f).minCoeff(), 0.0);
+    EXPECT_LE(w.weights.segment<3>(3 * f).sum(), 1.0 + 1e-12);
+  }
+  // A target brighter than any printable facet gets the best bounded answer.
+  const FacetWeights bright = solve_facet_weights(design, 3, BrdfSamples(3.0 * target), domain);
+  EXPECT_GT(bright.error, 0.3);
+  for (int f = 0; f < h.facet_count(); ++f) EXPECT_LE(bright.weights.segment<3>(3 * f).sum(), 1.0 + 1e-12);
 }
 
 TEST(HeightField, RefusesBadGeometryAndNonPeriodicTiling) {

@@ -13,9 +13,11 @@ namespace biscale {
 /// symmetric positive semi-definite; the solution is exact up to round-off.
 Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs);
 
-/// argmin q(w) subject to w >= 0 and sum(w) <= 1. When the NNLS solution
-/// breaks the sum the optimum lies on sum(w) = 1 (q is convex), where the
-/// same active-set method runs with the sum as an equality constraint.
-Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs);
+/// argmin q(w) subject to w >= 0 and, for each consecutive block of `group`
+/// variables (all of them when group <= 0), sum <= 1: the basis weights of
+/// one BRDF, or of every facet of a patch at once (paper Eq. 6). The same
+/// active-set method holds the blocks whose bound binds on sum = 1 as
+/// equality constraints (their KKT multipliers say which).
+Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group = 0);
 
 }  // namespace biscale
