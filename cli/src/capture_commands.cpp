@@ -88,35 +88,32 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
     std::unique_ptr<LightStage> stage;
     std::optional<CameraResponse> response;
     std::optional<VirtualRig> v;
-    if (a->camera.rfind("v4l2:", 0) == 0) {
+    const bool v4l2 = a->camera.rfind("v4l2:", 0) == 0, aravis = a->camera.rfind("aravis:", 0) == 0;
+    if (v4l2 || aravis) {
       if (a->stage == "virtual")
         throw UsageError("--stage: a real camera needs a real stage, --stage command or --stage manual");
-      auto cam = std::make_unique<V4l2Camera>(libv4l2_io(),
-                                              V4l2Options{a->camera.substr(5), rig.camera.width, rig.camera.height});
-      if (cam->width() != rig.camera.width || cam->height() != rig.camera.height)
-        throw Error(a->camera + ": the device delivers " + std::to_string(cam->width()) + " x " +
-                    std::to_string(cam->height()) + ", the rig's camera is " + std::to_string(rig.camera.width) +
-                    " x " + std::to_string(rig.camera.height) + "; set the rig to the device's size");
-      camera = std::move(cam);
-      response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
-      stage = real_stage(nullptr);
-      if (!a->chart.empty()) options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
-    } else if (a->camera.rfind("aravis:", 0) == 0) {
-      if (a->stage == "virtual")
-        throw UsageError("--stage: a real camera needs a real stage, --stage command or --stage manual");
-      configure_aravis_interfaces(AravisInterfaces::parse(a->interfaces));
-      AravisOptions o;
-      o.id = a->camera.substr(7);
-      o.pixel_format = a->pixel_format;
-      o.gain = a->gain;
-      o.hardware_trigger = a->trigger != "software";
-      if (o.hardware_trigger) o.trigger_source = a->trigger;
-      auto cam = std::make_unique<AravisCamera>(o);
-      if (cam->width() != rig.camera.width || cam->height() != rig.camera.height)
-        throw Error(a->camera + ": the camera delivers " + std::to_string(cam->width()) + " x " +
-                    std::to_string(cam->height()) + ", the rig's camera is " + std::to_string(rig.camera.width) +
-                    " x " + std::to_string(rig.camera.height) + "; set the rig (or the region of interest) to match");
-      camera = std::move(cam);
+      int width = 0, height = 0;
+      if (v4l2) {
+        auto cam = std::make_unique<V4l2Camera>(libv4l2_io(),
+                                                V4l2Options{a->camera.substr(5), rig.camera.width, rig.camera.height});
+        width = cam->width(), height = cam->height();
+        camera = std::move(cam);
+      } else {
+        configure_aravis_interfaces(AravisInterfaces::parse(a->interfaces));
+        AravisOptions o;
+        o.id = a->camera.substr(7);
+        o.pixel_format = a->pixel_format;
+        o.gain = a->gain;
+        o.hardware_trigger = a->trigger != "software";
+        if (o.hardware_trigger) o.trigger_source = a->trigger;
+        auto cam = std::make_unique<AravisCamera>(o);
+        width = cam->width(), height = cam->height();
+        camera = std::move(cam);
+      }
+      if (width != rig.camera.width || height != rig.camera.height)
+        throw Error(a->camera + ": the camera delivers " + std::to_string(width) + " x " + std::to_string(height) +
+                    ", the rig's camera is " + std::to_string(rig.camera.width) + " x " +
+                    std::to_string(rig.camera.height) + "; set the rig (or the camera's region of interest) to match");
       response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
       stage = real_stage(nullptr);
       if (!a->chart.empty()) options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
