@@ -3,8 +3,11 @@ add_library(biscale_mapping
   src/visibility.cpp
   src/effective_brdf.cpp
   src/facet_weights.cpp
+  src/brdf_mapping.cpp
+  src/ink_assignment.cpp
+  src/brdf_clusters.cpp
 )
 target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_mapping
   PUBLIC biscale_gamut biscale_core
-  PRIVATE TBB::tbb)
+  PRIVATE TBB::tbb Ceres::ceres opencv_core)

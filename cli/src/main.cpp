@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   add_capture_commands(app, global);
   add_reconstruct_commands(app, global);
   add_gamut_commands(app, global);
+  add_map_commands(app, global);
 
   // The command that failed, for pointing at its --help.
   auto command_path = [&] {

@@ -9,18 +9,22 @@
 
 namespace biscale {
 
+std::optional<Vec3> slice_direction(int x, int y, int size) {
+  const double u = (2.0 * x + 1.0) / size - 1.0, v = 1.0 - (2.0 * y + 1.0) / size;
+  const double r2 = u * u + v * v;
+  if (r2 >= 1.0) return std::nullopt;
+  return Vec3(u, v, std::sqrt(1.0 - r2));
+}
+
 ImageF render_slice(const CosineWeightedFunction& f, const Vec3& wo, int size) {
   if (size < 2 || size > 8192) throw Error("slice size " + std::to_string(size) + " must be in 2..8192");
   ImageF image(size, size, 3);
   tbb::parallel_for(0, size, [&](int y) {
-    const double v = 1.0 - (2.0 * y + 1.0) / size;
-    for (int x = 0; x < size; ++x) {
-      const double u = (2.0 * x + 1.0) / size - 1.0;
-      const double r2 = u * u + v * v;
-      if (r2 >= 1.0) continue;
-      const Rgb value = f(Vec3(u, v, std::sqrt(1.0 - r2)), wo);
-      for (int c = 0; c < 3; ++c) image.at(x, y, c) = float(value[c]);
-    }
+    for (int x = 0; x < size; ++x)
+      if (const auto wi = slice_direction(x, y, size)) {
+        const Rgb value = f(*wi, wo);
+        for (int c = 0; c < 3; ++c) image.at(x, y, c) = float(value[c]);
+      }
   });
   return image;
 }

@@ -1,7 +1,9 @@
 #include "biscale/core/nnls.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <vector>
 
 namespace biscale {
@@ -82,7 +84,58 @@ Eigen::VectorXd active_set(const Eigen::MatrixXd& gram, const Eigen::VectorXd& r
   return w;
 }
 
+// Euclidean projection onto {w >= 0, sum w <= 1}: clip, and when the sum
+// still exceeds 1, project onto the simplex (sort-based threshold).
+void project_onto_capped_simplex(Eigen::Ref<Eigen::VectorXd> w) {
+  w = w.cwiseMax(0.0);
+  if (w.sum() <= 1.0) return;
+  std::vector<double> v(w.data(), w.data() + w.size());
+  std::sort(v.begin(), v.end(), std::greater<>());
+  double sum = 0.0, theta = 0.0;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    sum += v[k];
+    const double t = (sum - 1.0) / double(k + 1);
+    if (v[k] - t > 0.0) theta = t;
+  }
+  w = (w.array() - theta).cwiseMax(0.0);
+}
+
 }  // namespace
+
+Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
+                                          double tolerance, int max_iterations) {
+  const Eigen::Index n = rhs.size();
+  if (group <= 0) group = n;
+  assert(n % group == 0 && gram.rows() == n && gram.cols() == n);
+  const double lipschitz =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(gram, Eigen::EigenvaluesOnly).eigenvalues().cwiseAbs().maxCoeff();
+  if (!(lipschitz > 0.0)) return Eigen::VectorXd::Zero(n);
+  const auto project = [&](Eigen::VectorXd& w) {
+    for (Eigen::Index g = 0; g < n / group; ++g) project_onto_capped_simplex(w.segment(g * group, group));
+  };
+  const auto objective = [&](const Eigen::VectorXd& w) { return 0.5 * w.dot(gram * w) - rhs.dot(w); };
+  // FISTA (Beck & Teboulle 2009) with adaptive restart (O'Donoghue & Candes 2015).
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(n), y = w;
+  double t = 1.0, q = objective(w);
+  for (int k = 0; k < max_iterations; ++k) {
+    Eigen::VectorXd next = y - (gram * y - rhs) / lipschitz;
+    project(next);
+    const double q_next = objective(next);
+    if (q_next > q) {  // momentum overshot: restart from the last iterate
+      t = 1.0;
+      y = w;
+      continue;
+    }
+    const double t_next = 0.5 * (1.0 + std::sqrt(1.0 + 4.0 * t * t));
+    y = next + ((t - 1.0) / t_next) * (next - w);
+    const bool done = q - q_next <= tolerance * (std::abs(q_next) + 1e-300);
+    w = next;
+    t = t_next;
+    q = q_next;
+    if (done && k > 10) break;
+  }
+  return w;
+}
 
 Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) {
   Eigen::VectorXd mu;
@@ -92,6 +145,7 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) {
 Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group) {
   const Eigen::Index n = rhs.size();
   if (group <= 0) group = n;
+  if (n > kExactBoundedWeightsLimit) return bounded_weights_iterative(gram, rhs, group);
   assert(n % group == 0);
   const Eigen::Index groups = n / group;
   const double tol = 1e-12 * (gram.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());

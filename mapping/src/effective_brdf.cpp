@@ -2,57 +2,83 @@
 
 #include <tbb/parallel_for.h>
 
-#include <cassert>
-
 #include "biscale/core/error.hpp"
+#include "facet_terms.hpp"
 
 namespace biscale::mapping {
 namespace {
 
-// Adds facet f's term of Eq. 2 for `brdf` into `out` (flattened samples).
-template <typename Out>
-void add_facet_term(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, int f,
-                    const Brdf& brdf, Out&& out) {
-  const Vec3 n = field.facet_normal(f);
-  const ShadingFrame frame = facet_frame(n);
-  const std::size_t ni = domain.incident.size();
-  for (std::size_t o = 0; o < domain.outgoing.size(); ++o) {
-    const Vec3& wo = domain.outgoing.directions[o];
-    const double area = vis.projected_area(o), co = n.dot(wo);
-    if (co <= 0.0 || area <= 0.0 || vis.fraction_out(f, o) == 0.0) continue;
-    const Vec3 lo = frame.to_local(wo);
-    for (std::size_t i = 0; i < ni; ++i) {
-      const Vec3& wi = domain.incident.directions[i];
-      const double ci = n.dot(wi);
-      if (ci <= 0.0) continue;
-      const double g = vis.gamma(f, i, o);
-      if (g == 0.0) continue;
-      const Rgb v = brdf.eval(frame.to_local(wi), lo) * (g * ci * co / area);
-      out.template segment<3>(3 * Eigen::Index(o * ni + i)) += v.matrix();
-    }
+void check_facets(const HeightField& field, const FacetVisibility& visibility, const AngularDomain& domain,
+                  Eigen::Index facets) {
+  if (facets != field.facet_count())
+    throw Error("effective BRDF: " + std::to_string(facets) + " facet BRDFs for " +
+                std::to_string(field.facet_count()) + " facets");
+  if (visibility.facet_count() != field.facet_count() || visibility.incident_count() != domain.incident.size() ||
+      visibility.outgoing_count() != domain.outgoing.size())
+    throw Error("effective BRDF: the visibility was computed for another patch size or domain");
+}
+
+// sum_f (facet term of Eq. 2) with the facet BRDF `eval(f, n_f, wi, wo)`
+// (directions in the patch frame), facets summed in order so that the result
+// does not depend on threads.
+template <typename Eval>
+BrdfSamples accumulate(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, Eval&& eval) {
+  const std::vector<double> area = projected_area(field, vis, domain);
+  BrdfSamples sum = BrdfSamples::Zero(Eigen::Index(domain.pair_count()), 3);
+  for (int f = 0; f < field.facet_count(); ++f) {
+    const Vec3 n = field.facet_normal(f);
+    detail::visit_facet_pairs(field, vis, domain, f,
+                              [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
+                                sum.row(Eigen::Index(p)) += (eval(f, n, wi, wo) * (scale / area[o])).transpose();
+                              });
   }
+  return sum;
 }
 
 }  // namespace
 
+std::vector<double> projected_area(const HeightField& field, const FacetVisibility& visibility,
+                                   const AngularDomain& domain) {
+  std::vector<double> area(domain.outgoing.size(), 0.0);
+  for (int f = 0; f < field.facet_count(); ++f) detail::add_projected_area(field, visibility, domain, f, area);
+  return area;
+}
+
 BrdfSamples effective_brdf(const HeightField& field, const FacetVisibility& visibility, const AngularDomain& domain,
                            std::span<const Brdf> facet_brdfs) {
-  if (int(facet_brdfs.size()) != field.facet_count())
-    throw Error("effective BRDF: " + std::to_string(facet_brdfs.size()) + " facet BRDFs for " +
-                std::to_string(field.facet_count()) + " facets");
-  Eigen::VectorXd sum = Eigen::VectorXd::Zero(3 * Eigen::Index(domain.pair_count()));
-  for (int f = 0; f < field.facet_count(); ++f)
-    add_facet_term(field, visibility, domain, f, facet_brdfs[std::size_t(f)], sum);
-  return Eigen::Map<const BrdfSamples>(sum.data(), sum.size() / 3, 3);
+  check_facets(field, visibility, domain, Eigen::Index(facet_brdfs.size()));
+  return accumulate(field, visibility, domain, [&](int f, const Vec3& n, const Vec3& wi, const Vec3& wo) {
+    const ShadingFrame frame = facet_frame(n);
+    return facet_brdfs[std::size_t(f)].eval(frame.to_local(wi), frame.to_local(wo));
+  });
+}
+
+BrdfSamples effective_brdf(const HeightField& field, const FacetVisibility& visibility, const AngularDomain& domain,
+                           std::span<const CookTorrance> basis, const Eigen::MatrixXd& weights) {
+  check_facets(field, visibility, domain, weights.rows());
+  if (weights.cols() != Eigen::Index(basis.size()))
+    throw Error("effective BRDF: " + std::to_string(weights.cols()) + " weights per facet for " +
+                std::to_string(basis.size()) + " basis BRDFs");
+  return accumulate(field, visibility, domain, [&](int f, const Vec3& n, const Vec3& wi, const Vec3& wo) {
+    return detail::basis_mixture(basis, weights.row(f), n, wi, wo);
+  });
 }
 
 Eigen::MatrixXd effective_brdf_design(const HeightField& field, const FacetVisibility& visibility,
-                                      const AngularDomain& domain, std::span<const Brdf> basis) {
+                                      const AngularDomain& domain, std::span<const CookTorrance> basis) {
+  check_facets(field, visibility, domain, field.facet_count());
   const Eigen::Index terms = Eigen::Index(basis.size());
+  const std::vector<double> area = projected_area(field, visibility, domain);
   Eigen::MatrixXd design = Eigen::MatrixXd::Zero(3 * Eigen::Index(domain.pair_count()), field.facet_count() * terms);
   tbb::parallel_for(0, field.facet_count(), [&](int f) {
-    for (Eigen::Index m = 0; m < terms; ++m)
-      add_facet_term(field, visibility, domain, f, basis[std::size_t(m)], design.col(f * terms + m));
+    const Vec3 n = field.facet_normal(f);
+    detail::visit_facet_pairs(field, visibility, domain, f,
+                              [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
+                                const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
+                                for (Eigen::Index m = 0; m < terms; ++m)
+                                  design.col(f * terms + m).segment<3>(3 * Eigen::Index(p)) +=
+                                      (basis[std::size_t(m)].eval(pair) * (scale / area[o])).matrix();
+                              });
   });
   return design;
 }

@@ -19,9 +19,14 @@ FacetWeights solve_facet_weights(const Eigen::MatrixXd& design, int terms, const
     for (std::size_t i = 0; i < ni; ++i)
       d.segment<3>(3 * Eigen::Index(o * ni + i)).setConstant(domain.pair_weight(i, o));
   const Eigen::Map<const Eigen::VectorXd> y(target.data(), rows);
-  const Eigen::MatrixXd dd = design.transpose() * d.asDiagonal();
+  // Normal equations by one symmetric rank update of the weighted design
+  // (the design is large: 3 pairs x facets terms).
+  const Eigen::MatrixXd scaled = d.cwiseSqrt().asDiagonal() * design;
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(design.cols(), design.cols());
+  gram.selfadjointView<Eigen::Lower>().rankUpdate(scaled.transpose());
+  gram = gram.selfadjointView<Eigen::Lower>();
   FacetWeights out;
-  out.weights = bounded_weights(dd * design, dd * y, terms);
+  out.weights = bounded_weights(gram, scaled.transpose() * (d.cwiseSqrt().asDiagonal() * y), terms);
   const Eigen::VectorXd fit = design * out.weights;
   const BrdfSamples fitted = Eigen::Map<const BrdfSamples>(fit.data(), target.rows(), 3);
   out.error = relative_brdf_error(target, fitted, domain);

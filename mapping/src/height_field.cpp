@@ -35,11 +35,20 @@ bool HeightField::is_periodic() const {
   return true;
 }
 
-std::array<Vec3, 3> HeightField::facet_vertices(int facet) const {
+std::array<std::array<int, 2>, 3> HeightField::facet_vertex_indices(int facet) const {
   const int cell = facet / 2, i = cell % n(), j = cell / n();
-  const auto v = [&](int a, int b) { return Vec3(a * pitch(), b * pitch(), height(a, b)); };
-  if (facet % 2 == 0) return {v(i, j), v(i + 1, j), v(i + 1, j + 1)};
-  return {v(i, j), v(i + 1, j + 1), v(i, j + 1)};
+  if (facet % 2 == 0) return {{{i, j}, {i + 1, j}, {i + 1, j + 1}}};
+  return {{{i, j}, {i + 1, j + 1}, {i, j + 1}}};
+}
+
+std::array<Vec3, 3> HeightField::facet_vertices(int facet) const {
+  std::array<Vec3, 3> out;
+  const auto idx = facet_vertex_indices(facet);
+  for (int k = 0; k < 3; ++k) {
+    const auto [a, b] = idx[std::size_t(k)];
+    out[std::size_t(k)] = Vec3(a * pitch(), b * pitch(), height(a, b));
+  }
+  return out;
 }
 
 Vec3 HeightField::facet_normal(int facet) const {

@@ -30,16 +30,24 @@ int wrap(int k, int n) { return ((k % n) + n) % n; }
 
 }  // namespace
 
-PeriodicRayCaster::PeriodicRayCaster(const HeightField& field) : field_(field), top_(field.max_height()) {
+PeriodicRayCaster::PeriodicRayCaster(const HeightField& field)
+    : n_(field.n()), pitch_(field.pitch()), size_(field.size_mm()), top_(field.max_height()) {
   if (!field.is_periodic()) throw Error("visibility: a periodically tiled patch needs equal heights on opposite edges");
+  for (int f = 0; f < field.facet_count(); ++f) triangles_.push_back(field.facet_vertices(f));
+  for (int c = 0; c < n_ * n_; ++c) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 2; ++k)
+      for (const Vec3& v : triangles_[std::size_t(2 * c + k)]) top = std::max(top, v.z());
+    cell_top_.push_back(top);
+  }
 }
 
 bool PeriodicRayCaster::visible(const Vec3& p, const Vec3& w) const {
   if (w.z() <= 0.0) return false;
   const double t_exit = (top_ - p.z()) / w.z();
   if (t_exit <= 0.0) return true;
-  const int n = field_.n();
-  const double pitch = field_.pitch(), t_min = 1e-9 * field_.size_mm();
+  const int n = n_;
+  const double pitch = pitch_, t_min = 1e-9 * size_;
   // 2D DDA over the cells the ray's ground track crosses, up to t_exit.
   int ci = int(std::floor(p.x() / pitch)), cj = int(std::floor(p.y() / pitch));
   const int si = w.x() > 0 ? 1 : -1, sj = w.y() > 0 ? 1 : -1;
@@ -50,11 +58,14 @@ bool PeriodicRayCaster::visible(const Vec3& p, const Vec3& w) const {
   double ty = std::abs(w.y()) > 1e-15 ? ((cj + (sj > 0)) * pitch - p.y()) / w.y() : inf;
   for (double t_cell = 0.0; t_cell <= t_exit;) {
     const int i = wrap(ci, n), j = wrap(cj, n);
-    const Vec3 shift((ci - i) * pitch, (cj - j) * pitch, 0.0);
-    for (int k = 0; k < 2; ++k) {
-      const auto v = field_.facet_vertices(2 * (j * n + i) + k);
-      const double t = intersect(p, w, v[0] + shift, v[1] + shift, v[2] + shift);
-      if (t > t_min && t <= t_exit) return false;
+    // The ray rises, so it cannot hit a cell it enters above the cell's top.
+    if (p.z() + t_cell * w.z() <= cell_top_[std::size_t(j * n + i)]) {
+      const Vec3 shift((ci - i) * pitch, (cj - j) * pitch, 0.0);
+      for (int k = 0; k < 2; ++k) {
+        const auto& v = triangles_[std::size_t(2 * (j * n + i) + k)];
+        const double t = intersect(p, w, v[0] + shift, v[1] + shift, v[2] + shift);
+        if (t > t_min && t <= t_exit) return false;
+      }
     }
     if (tx < ty) {
       t_cell = tx;
@@ -73,6 +84,8 @@ FacetVisibility::FacetVisibility(const HeightField& field, const AngularDomain& 
                                  const VisibilityOptions& options) {
   const int k = options.subdivisions;
   if (k < 1 || k > 64) throw Error("visibility: subdivisions must be 1 to 64, not " + std::to_string(k));
+  if (domain.pair_count() > std::numeric_limits<std::uint32_t>::max())
+    throw Error("visibility: the domain has too many pairs");
   const PeriodicRayCaster caster(field);
   facets_ = field.facet_count();
   samples_ = k * k;
@@ -82,6 +95,7 @@ FacetVisibility::FacetVisibility(const HeightField& field, const AngularDomain& 
   in_.assign(std::size_t(facets_) * in_count_, Mask(words, 0));
   out_.assign(std::size_t(facets_) * out_count_, Mask(words, 0));
   area_.resize(std::size_t(facets_));
+  pairs_.resize(std::size_t(facets_));
   tbb::parallel_for(0, facets_, [&](int f) {
     const auto v = field.facet_vertices(f);
     const Vec3 n = field.facet_normal(f);
@@ -106,12 +120,39 @@ FacetVisibility::FacetVisibility(const HeightField& field, const AngularDomain& 
     };
     fill(domain.incident, in_, in_count_);
     fill(domain.outgoing, out_, out_count_);
+    auto& list = pairs_[std::size_t(f)];
+    for (std::size_t o = 0; o < out_count_; ++o)
+      for (std::size_t i = 0; i < in_count_; ++i)
+        if (const double g = gamma(f, i, o); g > 0.0)
+          list.push_back({std::uint32_t(o * in_count_ + i), float(g / area_[std::size_t(f)])});
   });
   projected_area_.assign(out_count_, 0.0);
   for (std::size_t o = 0; o < out_count_; ++o)
     for (int f = 0; f < facets_; ++f)
       projected_area_[o] += area_[std::size_t(f)] * fraction_out(f, o) *
                             std::max(0.0, field.facet_normal(f).dot(domain.outgoing.directions[o]));
+}
+
+FacetVisibility FacetVisibility::unoccluded(const HeightField& field, const AngularDomain& domain) {
+  if (domain.pair_count() > std::numeric_limits<std::uint32_t>::max())
+    throw Error("visibility: the domain has too many pairs");
+  FacetVisibility v;
+  v.facets_ = field.facet_count();
+  v.samples_ = 1;
+  v.in_count_ = domain.incident.size();
+  v.out_count_ = domain.outgoing.size();
+  v.in_.assign(std::size_t(v.facets_) * v.in_count_, Mask(1, 1));
+  v.out_.assign(std::size_t(v.facets_) * v.out_count_, Mask(1, 1));
+  std::vector<VisiblePair> all(domain.pair_count());
+  for (std::size_t p = 0; p < all.size(); ++p) all[p] = {std::uint32_t(p), 1.0f};
+  v.pairs_.assign(std::size_t(v.facets_), all);
+  v.projected_area_.assign(v.out_count_, 0.0);
+  for (int f = 0; f < v.facets_; ++f) {
+    v.area_.push_back(field.facet_area(f));
+    for (std::size_t o = 0; o < v.out_count_; ++o)
+      v.projected_area_[o] += v.area_.back() * std::max(0.0, field.facet_normal(f).dot(domain.outgoing.directions[o]));
+  }
+  return v;
 }
 
 double FacetVisibility::gamma(int facet, std::size_t i, std::size_t o) const {

@@ -41,7 +41,7 @@ expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
-  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot"; do
+  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map patch"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -236,6 +236,19 @@ check "truncated: explained" stderr_has "truncated or damaged"
 check "truncated: one line" one_line_stderr
 expect 1 "gamut build from a missing file" -- "$BISCALE" gamut build --measurements "$WORK/nothing" --out "$WORK/x.gamut"
 check "missing measurements: explained" stderr_has "file not found"
+
+# BRDF mapping of one BRDF onto that small gamut (a 2 x 2 patch, one round).
+CT='{"model":"cook-torrance","kd":[0.1,0.05,0.02],"ks":0.2,"alpha":0.3,"f0":0.66}'
+expect 0 "map patch" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch" --nh 2 --fit-grid 3x8 --rounds 1 --slice-size 32
+check "map patch reports both errors" stdout_has "mapped"
+check "map patch files" test -s "$WORK/patch/patch.json" -a -s "$WORK/patch/slices.png" -a -s "$WORK/patch/slices.exr"
+check "patch file: heights and inks" bash -c "grep -q biscale-patch '$WORK/patch/patch.json' && grep -q heights_mm '$WORK/patch/patch.json' && grep -q '\"ink\"' '$WORK/patch/patch.json'"
+expect 1 "map patch refuses an existing folder" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch" --nh 2
+check "existing patch folder: explained" stderr_has "pass --overwrite"
+expect 1 "map patch: truncated gamut" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/cut.gamut" --out "$WORK/patch2" --nh 2
+check "no half-written patch folder" test ! -e "$WORK/patch2"
+expect 2 "map patch: bad slope" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --max-slope 95
+expect 2 "map patch: bad fit grid" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --fit-grid 0x8
 
 # Response calibration from an exposure stack of PNGs (the slice pictures of
 # a Lambertian at four exposures are a smooth, static scene).

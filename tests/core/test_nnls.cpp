@@ -134,6 +134,33 @@ TEST(Nnls, GroupedBoundsMatchTheExhaustiveSolution) {
   EXPECT_GT(binding, 50);
 }
 
+// The iterative solver (used above kExactBoundedWeightsLimit variables)
+// against the exact active set, on problems both can take: 10 blocks of 6,
+// like 10 facets' basis weights, many blocks binding.
+TEST(Nnls, IterativeBoundedWeightsMatchTheExactSolution) {
+  std::mt19937_64 rng(12);
+  std::normal_distribution<double> normal;
+  double worst = 0.0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const int group = 6, n = 60, rows = 3 * n;
+    Eigen::MatrixXd a(rows, n);
+    Eigen::VectorXd b(rows);
+    for (int i = 0; i < rows; ++i) {
+      b[i] = 2.0 * (normal(rng) + 1.0);
+      for (int j = 0; j < n; ++j) a(i, j) = std::abs(normal(rng)) * 0.3;
+    }
+    const Eigen::MatrixXd g = a.transpose() * a;
+    const Eigen::VectorXd r = a.transpose() * b;
+    const Eigen::VectorXd exact = bounded_weights(g, r, group), w = bounded_weights_iterative(g, r, group);
+    EXPECT_GE(w.minCoeff(), 0.0);
+    for (int q = 0; q < n / group; ++q) EXPECT_LE(w.segment(q * group, group).sum(), 1.0 + 1e-12);
+    const double q_exact = objective(g, r, exact);
+    worst = std::max(worst, (objective(g, r, w) - q_exact) / std::abs(q_exact));
+  }
+  std::printf("iterative bounded weights: worst relative objective excess %.2e\n", worst);
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(Nnls, RecoversAnExactNonNegativeMixture) {
   Eigen::MatrixXd a(5, 3);
   a << 1, 0, 2, 0, 1, 1, 3, 1, 0, 0, 0, 1, 1, 1, 1;

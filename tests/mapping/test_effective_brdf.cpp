@@ -101,8 +101,7 @@ TEST(EffectiveBrdf, IsLinearInTheFacetsBasisWeights) {
   const FacetVisibility vis(h, domain, {8});
   const std::vector<CookTorrance> basis = {{Rgb(0.3, 0.1, 0.1), Rgb(0.2, 0.2, 0.2), 0.4, 0.9},
                                            {Rgb(0.01, 0.01, 0.01), Rgb(0.9, 0.9, 0.8), 0.1, 0.7}};
-  const std::vector<Brdf> basis_brdfs(basis.begin(), basis.end());
-  const Eigen::MatrixXd design = effective_brdf_design(h, vis, domain, basis_brdfs);
+  const Eigen::MatrixXd design = effective_brdf_design(h, vis, domain, basis);
   ASSERT_EQ(design.cols(), 2 * h.facet_count());
   Eigen::VectorXd w = Eigen::VectorXd::Zero(design.cols());
   std::vector<Brdf> facets;
@@ -126,9 +125,9 @@ TEST(FacetWeights, MatchTargetsMadeFromKnownWeights) {
   const HeightField h = random_periodic(3, 0.14, 0.1, 8);
   const AngularDomain domain = AngularDomain::from_grid({6, 24});
   const FacetVisibility vis(h, domain, {8});
-  const std::vector<Brdf> basis = {CookTorrance{Rgb(0.3, 0.1, 0.05), Rgb(0.1, 0.1, 0.1), 0.5, 0.9},
-                                   CookTorrance{Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.08, 0.8},
-                                   CookTorrance{Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
+  const std::vector<CookTorrance> basis = {{Rgb(0.3, 0.1, 0.05), Rgb(0.1, 0.1, 0.1), 0.5, 0.9},
+                                           {Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.08, 0.8},
+                                           {Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
   const Eigen::MatrixXd design = effective_brdf_design(h, vis, domain, basis);
   std::mt19937_64 rng(2);
   std::uniform_real_distribution<double> u(0.0, 1.0);

@@ -67,21 +67,53 @@ struct CookTorrance {
     return cook_torrance(v, wi, wo);
   }
 
+  /// What the model needs of a direction pair whatever its parameters, so
+  /// that lobes of a mixture (the ink basis on one facet) share it.
+  struct PairGeometry {
+    bool lit = false;  ///< both directions above the surface
+    double nh2 = 0.0, tan2 = 0.0, oh = 0.0;
+    double g_over_4cc = 0.0;  ///< G / (4 cos(theta_i) cos(theta_o))
+
+    static PairGeometry of(const Vec3& wi, const Vec3& wo) { return about(Vec3::UnitZ(), wi, wo); }
+
+    /// The same for a surface of normal `n`, directions in any frame: the
+    /// isotropic model depends on the frame only through these dot products.
+    static PairGeometry about(const Vec3& n, const Vec3& wi, const Vec3& wo) {
+      PairGeometry p;
+      const double ci = n.dot(wi), co = n.dot(wo);
+      if (ci <= 0.0 || co <= 0.0) return p;
+      const Vec3 h = (wi + wo).normalized();
+      const double nh = n.dot(h);
+      p.lit = true;
+      p.oh = wo.dot(h);
+      p.nh2 = nh * nh;
+      p.tan2 = (1.0 - p.nh2) / p.nh2;
+      p.g_over_4cc = std::min({1.0, 2.0 * nh * co / p.oh, 2.0 * nh * ci / p.oh}) / (4.0 * ci * co);
+      return p;
+    }
+  };
+
+  /// D F G / (4 cos cos), the factor of ks, for parameters of any scalar type.
+  template <typename T>
+  static T specular(const T& alpha, const T& f0, const PairGeometry& p) {
+    using std::exp;
+    const T a2 = alpha * alpha;
+    const T d = exp(-p.tan2 / a2) / (kPi * a2 * p.nh2 * p.nh2);  // Beckmann, normalized
+    return d * schlick_fresnel(f0, p.oh) * p.g_over_4cc;
+  }
+
+  Rgb eval(const PairGeometry& p) const {
+    if (!p.lit) return Rgb::Zero();
+    return kd * kInvPi + ks * specular(alpha, f0, p);
+  }
+
   /// The model for parameters of any scalar type (e.g. Ceres jets, for
   /// fitting) in the order kd (3), ks (3), alpha, f0; directions fixed.
   template <typename T>
   static Eigen::Array<T, 3, 1> cook_torrance(const T* v, const Vec3& wi, const Vec3& wo) {
-    using std::exp;
-    const double ci = wi.z(), co = wo.z();
-    if (ci <= 0.0 || co <= 0.0) return Eigen::Array<T, 3, 1>::Constant(T(0.0));
-    const Vec3 h = (wi + wo).normalized();
-    const double nh = h.z(), oh = wo.dot(h);
-    const double g = std::min({1.0, 2.0 * nh * co / oh, 2.0 * nh * ci / oh});
-    const double nh2 = nh * nh, tan2 = (1.0 - nh2) / nh2;
-    const T a2 = v[6] * v[6];
-    const T d = exp(-tan2 / a2) / (kPi * a2 * nh2 * nh2);  // Beckmann, normalized
-    const T f = schlick_fresnel(v[7], oh);
-    const T spec = d * f * (g / (4.0 * ci * co));
+    const PairGeometry p = PairGeometry::of(wi, wo);
+    if (!p.lit) return Eigen::Array<T, 3, 1>::Constant(T(0.0));
+    const T spec = specular(v[6], v[7], p);
     Eigen::Array<T, 3, 1> out;
     for (int c = 0; c < 3; ++c) out[c] = v[c] * kInvPi + v[3 + c] * spec;
     return out;

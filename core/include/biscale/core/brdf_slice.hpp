@@ -2,6 +2,7 @@
 // 2D slices of a BRDF for looking at: a fixed view direction and every light
 // direction of the hemisphere, as in paper Figs. 3 and 9.
 #include <functional>
+#include <optional>
 
 #include "biscale/core/geometry.hpp"
 #include "biscale/core/image_io.hpp"
@@ -18,6 +19,10 @@ using CosineWeightedFunction = std::function<Rgb(const Vec3& wi, const Vec3& wo)
 /// (+Y up). Pixels outside the disk are zero. Rows are evaluated in parallel
 /// (TBB); the result does not depend on the thread count.
 ImageF render_slice(const CosineWeightedFunction& f, const Vec3& wo, int size);
+
+/// The light direction pixel (x, y) of a size x size slice shows, as above;
+/// nothing for pixels outside the disk.
+std::optional<Vec3> slice_direction(int x, int y, int size);
 
 /// The exposure that maps the 99th percentile of the non-zero pixels'
 /// largest channel to 1, for PNGs that show diffuse parts unclipped and in

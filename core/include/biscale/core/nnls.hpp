@@ -18,6 +18,16 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs);
 /// one BRDF, or of every facet of a patch at once (paper Eq. 6). The same
 /// active-set method holds the blocks whose bound binds on sum = 1 as
 /// equality constraints (their KKT multipliers say which).
+/// Up to kExactBoundedWeightsLimit variables the solution is exact; above it
+/// (a patch's facets: each held block restarts the active set, an O(n^3)
+/// solve per step) bounded_weights_iterative solves the same problem.
 Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group = 0);
+inline constexpr Eigen::Index kExactBoundedWeightsLimit = 64;
+
+/// The problem of bounded_weights by accelerated projected gradient (FISTA
+/// with adaptive restart; each block projected exactly onto w >= 0, sum <= 1),
+/// until an iteration lowers q by less than `tolerance` of |q|.
+Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
+                                          double tolerance = 1e-12, int max_iterations = 20000);
 
 }  // namespace biscale

@@ -44,6 +44,8 @@ class HeightField {
   bool is_periodic() const;
 
   int facet_count() const { return 2 * n() * n(); }
+  /// The grid indices (i, j) of the facet's vertices, in facet_vertices' order.
+  std::array<std::array<int, 2>, 3> facet_vertex_indices(int facet) const;
   /// Vertices in millimetres, counter-clockwise from +z.
   std::array<Vec3, 3> facet_vertices(int facet) const;
   Vec3 facet_normal(int facet) const;

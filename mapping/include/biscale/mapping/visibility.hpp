@@ -2,6 +2,7 @@
 // Visibility on a bi-scale patch (paper Eqs. 3, 4 and 12-14): V(p, w) by exact
 // ray / height-field intersection, the bidirectional facet visibility
 // function (BFVF) gamma_f(wi, wo) and the visible projected area A(wo).
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -22,8 +23,10 @@ class PeriodicRayCaster {
   bool visible(const Vec3& p, const Vec3& w) const;
 
  private:
-  const HeightField& field_;
-  double top_;
+  int n_;
+  double pitch_, size_, top_;
+  std::vector<std::array<Vec3, 3>> triangles_;  // facet_vertices, cached for the inner loop
+  std::vector<double> cell_top_;                // highest vertex of each cell
 };
 
 struct VisibilityOptions {
@@ -32,11 +35,24 @@ struct VisibilityOptions {
   int subdivisions = 24;
 };
 
+/// A pair (wi, wo) of a domain that some of a facet's sample points see in
+/// both directions: `pair` indexes the domain (o * Ni + i), `fraction` is
+/// gamma_f / A(f) there.
+struct VisiblePair {
+  std::uint32_t pair;
+  float fraction;
+};
+
 /// The facets' sample points and which of them see each direction of a
 /// domain; what depends only on the geometry, computed once per height field.
 class FacetVisibility {
  public:
   FacetVisibility(const HeightField& field, const AngularDomain& domain, const VisibilityOptions& options = {});
+  /// Visibility that ignores shadowing and masking: every sample point sees
+  /// every direction and pair, all fractions are 1 (back-facing ones drop out
+  /// by the cosines of Eq. 2, whatever the heights), as the initialization of
+  /// BRDF mapping assumes.
+  static FacetVisibility unoccluded(const HeightField& field, const AngularDomain& domain);
 
   /// Eq. 4: the area of facet f (mm^2) visible along both incident direction
   /// i and outgoing direction o of the domain.
@@ -49,13 +65,20 @@ class FacetVisibility {
   double fraction_in(int facet, std::size_t i) const;
   double fraction_out(int facet, std::size_t o) const;
   int samples_per_facet() const { return samples_; }
+  int facet_count() const { return facets_; }
+  std::size_t incident_count() const { return in_count_; }
+  std::size_t outgoing_count() const { return out_count_; }
+  /// The pairs facet f sees (gamma_f > 0), in increasing pair order.
+  const std::vector<VisiblePair>& visible_pairs(int facet) const { return pairs_[std::size_t(facet)]; }
 
  private:
+  FacetVisibility() = default;
   using Mask = std::vector<std::uint64_t>;  // one bit per sample point
   int facets_ = 0, samples_ = 0;
   std::size_t in_count_ = 0, out_count_ = 0;
   std::vector<Mask> in_, out_;  // [facet * count + direction]
   std::vector<double> area_, projected_area_;
+  std::vector<std::vector<VisiblePair>> pairs_;
 };
 
 }  // namespace biscale::mapping

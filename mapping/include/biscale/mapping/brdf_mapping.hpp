@@ -1,0 +1,119 @@
+#pragma once
+// BRDF mapping (paper Sec. 4.1): the bi-scale patch -- heights and per-facet
+// basis weights -- whose effective BRDF (Eq. 2) best matches one input BRDF
+// under the core relative error (Eq. 8).
+//
+//  1. Initialization: shadowing and masking ignored, every quad planar and
+//     the patch a symmetric pyramid, so the facet normals are fixed by
+//     floor(N_h / 2) slopes; all facets share one ink BRDF. The slopes are
+//     searched on a grid, then refined with L-BFGS; for each slope set the
+//     shared weights are solved exactly (bounded least squares), which
+//     subsumes the paper's start from the average printable BRDF.
+//  2. Alternation, all constraints of step 1 removed and the BFVF included:
+//     facet weights by bounded least squares (w >= 0, sum_m w_fm <= 1) with
+//     the heights fixed; heights by L-BFGS with the weights and the BFVF
+//     fixed (the BFVF is recomputed exactly after each height step, and a step
+//     that the exact error rejects is halved, then dropped); until a round
+//     lowers the error by less than `min_reduction` of itself.
+//
+// Heights are in millimetres; the patch is tiled periodically (an area of one
+// BRDF), so opposite edges share heights: N_h^2 free heights, one of them
+// fixed at 0 (a constant offset changes nothing).
+#include <Eigen/Core>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "biscale/core/angular_domain.hpp"
+#include "biscale/core/brdf_error.hpp"
+#include "biscale/core/brdf_models.hpp"
+#include "biscale/mapping/height_field.hpp"
+
+namespace biscale::mapping {
+
+/// What the 3D printer can build.
+struct ManufacturingLimits {
+  double max_height_range_mm = 0.5;  ///< highest vertex minus lowest
+  double max_slope_rad = 1.2217;     ///< steepest facet against the base plane (70 degrees)
+};
+
+struct BrdfMappingOptions {
+  PatchGeometry geometry;  ///< N_h and pitch
+  ManufacturingLimits limits;
+  ThetaPhiGrid init_grid{3, 12};  ///< domain of the initialization
+  /// Domain of the alternation: the paper's theta rows (grazing directions
+  /// matter to a height field's shadowing), fewer phi columns.
+  ThetaPhiGrid fit_grid{10, 12};
+  ThetaPhiGrid error_grid = ThetaPhiGrid::paper();  ///< domain of the reported error
+  int fit_subdivisions = 10;                        ///< visibility sample points per facet edge during the fit
+  int error_subdivisions = 24;                      ///< and for the reported error (576 points per facet)
+  double min_reduction = 0.01;  ///< stop when a round lowers the error by less than this fraction of it
+  int max_rounds = 8;
+  int height_iterations = 10;  ///< L-BFGS iterations per height step
+  /// Called after each round of the alternation with (round, max_rounds).
+  std::function<void(int, int)> on_round;
+
+  /// Throws biscale::Error naming the option that is out of range.
+  void validate() const;
+};
+
+/// The angular domains of mapping, built once per options.
+struct MappingDomains {
+  explicit MappingDomains(const BrdfMappingOptions& options);
+  AngularDomain init, fit, error;
+};
+
+/// One input BRDF sampled (cosine-weighted) on each domain of mapping.
+struct MappingTarget {
+  BrdfSamples init, fit, error;
+};
+
+template <typename CosineWeighted>
+MappingTarget sample_target(const CosineWeighted& brdf, const MappingDomains& domains) {
+  return {sample_brdf(brdf, domains.init), sample_brdf(brdf, domains.fit), sample_brdf(brdf, domains.error)};
+}
+
+/// A bi-scale patch: the height field and each facet's basis weights
+/// (row f of `weights`, facets x terms; Eq. 6).
+struct BiscalePatch {
+  HeightField field = HeightField::flat({});
+  Eigen::MatrixXd weights;
+};
+
+enum class MappingStop { converged, max_rounds, no_progress };
+std::string to_string(MappingStop stop);
+
+struct BrdfMappingResult {
+  BiscalePatch patch;
+  double initial_error = 0.0;  ///< of the start, on the fit domain
+  double fit_error = 0.0;      ///< at the end, on the fit domain
+  double error = 0.0;          ///< at the end, on the error domain: the reported figure
+  int rounds = 0;
+  MappingStop stop = MappingStop::converged;
+  std::vector<double> round_errors;  ///< fit-domain error after each round
+};
+
+/// Step 1 above. `basis`: the ink basis BRDFs.
+BiscalePatch initial_patch(const MappingTarget& target, std::span<const CookTorrance> basis,
+                           const BrdfMappingOptions& options, const MappingDomains& domains);
+
+/// Step 2 above, from any start with the options' geometry (e.g. the patch of
+/// a similar BRDF, as subsampling does).
+BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, std::span<const CookTorrance> basis,
+                               const BrdfMappingOptions& options, const MappingDomains& domains);
+
+/// initial_patch, then refine_patch.
+BrdfMappingResult map_brdf(const MappingTarget& target, std::span<const CookTorrance> basis,
+                           const BrdfMappingOptions& options, const MappingDomains& domains);
+
+/// The core relative error of the patch's effective BRDF, visibility exact
+/// with `subdivisions`, against `target` sampled on `domain`.
+double patch_error(const BiscalePatch& patch, std::span<const CookTorrance> basis, const BrdfSamples& target,
+                   const AngularDomain& domain, int subdivisions);
+
+/// The patch's effective BRDF on `domain`, visibility exact with `subdivisions`.
+BrdfSamples patch_brdf(const BiscalePatch& patch, std::span<const CookTorrance> basis, const AngularDomain& domain,
+                       int subdivisions);
+
+}  // namespace biscale::mapping

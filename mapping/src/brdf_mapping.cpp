@@ -1,0 +1,459 @@
+#include "biscale/mapping/brdf_mapping.hpp"
+
+#include <ceres/ceres.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "biscale/core/error.hpp"
+#include "biscale/core/nnls.hpp"
+#include "biscale/mapping/effective_brdf.hpp"
+#include "biscale/mapping/facet_weights.hpp"
+#include "facet_terms.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// ---- The periodic height parameterization: u(i, j), 0 <= i, j < N_h, with
+// u(0, 0) = 0 fixed and vertex (a, b) at u(a mod N_h, b mod N_h).
+
+HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights) {
+  const int n = g.n_h;
+  std::vector<double> h(std::size_t((n + 1) * (n + 1)));
+  for (int b = 0; b <= n; ++b)
+    for (int a = 0; a <= n; ++a) {
+      const int u = (b % n) * n + (a % n);
+      h[std::size_t(b * (n + 1) + a)] = u == 0 ? 0.0 : free_heights[std::size_t(u - 1)];
+    }
+  return {g, std::move(h)};
+}
+
+std::vector<double> free_heights_of(const HeightField& field) {
+  const int n = field.n();
+  std::vector<double> x;
+  for (int u = 1; u < n * n; ++u) x.push_back(field.height(u % n, u / n) - field.height(0, 0));
+  return x;
+}
+
+double facet_slope_tan(const HeightField& field, int f) {
+  const Vec3 n = field.facet_normal(f);
+  return std::hypot(n.x(), n.y()) / n.z();
+}
+
+// Scales the heights about their mean just enough to meet both limits: the
+// range and every facet's slope tangent scale linearly with the heights.
+HeightField within_limits(const HeightField& field, const ManufacturingLimits& limits) {
+  double steepest = 0.0;
+  for (int f = 0; f < field.facet_count(); ++f) steepest = std::max(steepest, facet_slope_tan(field, f));
+  const double range = field.max_height() - field.min_height();
+  double s = 1.0;
+  if (range > limits.max_height_range_mm) s = std::min(s, limits.max_height_range_mm / range);
+  if (steepest > std::tan(limits.max_slope_rad)) s = std::min(s, std::tan(limits.max_slope_rad) / steepest);
+  if (s >= 1.0) return field;
+  const std::vector<double>& h = field.heights();
+  double mean = 0.0;
+  for (double v : h) mean += v / double(h.size());
+  std::vector<double> out(h.size());
+  for (std::size_t k = 0; k < h.size(); ++k) out[k] = mean + s * (h[k] - mean);
+  return {field.geometry(), std::move(out)};
+}
+
+// A smooth penalty on limit violations, which keeps L-BFGS near the feasible
+// set; within_limits then enforces the limits exactly.
+double limit_penalty(const HeightField& field, const ManufacturingLimits& limits) {
+  constexpr double kStiffness = 10.0;
+  double p = 0.0;
+  const double t = std::tan(limits.max_slope_rad);
+  for (int f = 0; f < field.facet_count(); ++f) p += std::pow(std::max(0.0, facet_slope_tan(field, f) - t), 2);
+  const std::vector<double>& h = field.heights();
+  const double r = limits.max_height_range_mm;
+  for (std::size_t a = 0; a < h.size(); ++a)
+    for (std::size_t b = a + 1; b < h.size(); ++b) p += std::pow(std::max(0.0, std::abs(h[a] - h[b]) - r) / r, 2);
+  return kStiffness * p;
+}
+
+Eigen::VectorXd pair_weights(const AngularDomain& domain) {
+  Eigen::VectorXd w(Eigen::Index(domain.pair_count()));
+  const std::size_t ni = domain.incident.size();
+  for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
+    for (std::size_t i = 0; i < ni; ++i) w[Eigen::Index(o * ni + i)] = domain.pair_weight(i, o);
+  return w;
+}
+
+RowMatrix weights_matrix(const Eigen::VectorXd& stacked, Eigen::Index terms) {
+  return Eigen::Map<const RowMatrix>(stacked.data(), stacked.size() / terms, terms);
+}
+
+// The height step's objective: the squared relative error of Eq. 2 with the
+// BFVF and facet weights fixed, plus the limit penalty, as a function of the
+// free heights. Its gradient is by forward differences, each free height
+// moving only the facets around it, so a gradient costs about as much as
+// three evaluations rather than N_h^2.
+class HeightStep final : public ceres::FirstOrderFunction {
+ public:
+  HeightStep(const PatchGeometry& geometry, const ManufacturingLimits& limits, const FacetVisibility& vis,
+             const AngularDomain& domain, std::span<const CookTorrance> basis, const Eigen::MatrixXd& weights,
+             const BrdfSamples& target)
+      : geometry_(geometry),
+        limits_(limits),
+        vis_(vis),
+        domain_(domain),
+        basis_(basis),
+        weights_(weights),
+        target_(target),
+        pair_weight_(pair_weights(domain)) {
+    norm2_ = (target.rowwise().squaredNorm().matrix().array() * pair_weight_.array()).sum();
+    const int n = geometry.n_h;
+    around_.resize(std::size_t(n * n - 1));
+    const HeightField flat = HeightField::flat(geometry);
+    for (int f = 0; f < flat.facet_count(); ++f)
+      for (const auto& [a, b] : flat.facet_vertex_indices(f))
+        if (const int u = (b % n) * n + (a % n); u > 0) {
+          auto& list = around_[std::size_t(u - 1)];
+          if (list.empty() || list.back() != f) list.push_back(f);
+        }
+  }
+
+  int NumParameters() const override { return geometry_.n_h * geometry_.n_h - 1; }
+
+  bool Evaluate(const double* x, double* cost, double* gradient) const override {
+    const std::span<const double> free(x, std::size_t(NumParameters()));
+    const HeightField field = field_from(geometry_, free);
+    std::vector<FacetTerms> terms(std::size_t(field.facet_count()));
+    tbb::parallel_for(0, field.facet_count(), [&](int f) { terms[std::size_t(f)] = facet_terms(field, f); });
+    BrdfSamples sum = BrdfSamples::Zero(target_.rows(), 3);
+    std::vector<double> area(domain_.outgoing.size(), 0.0);
+    for (const FacetTerms& t : terms) add(t, 1.0, sum, area);
+    *cost = loss(sum, area) + limit_penalty(field, limits_);
+    if (gradient == nullptr) return true;
+    constexpr double kStep = 1e-7;  // mm; forward differences, well inside the loss' smooth range
+    tbb::parallel_for(0, NumParameters(), [&](int k) {
+      std::vector<double> moved(free.begin(), free.end());
+      moved[std::size_t(k)] += kStep;
+      const HeightField field_s = field_from(geometry_, moved);
+      BrdfSamples sum_s = sum;
+      std::vector<double> area_s = area;
+      for (int f : around_[std::size_t(k)]) {
+        add(terms[std::size_t(f)], -1.0, sum_s, area_s);
+        add(facet_terms(field_s, f), 1.0, sum_s, area_s);
+      }
+      gradient[k] = (loss(sum_s, area_s) + limit_penalty(field_s, limits_) - *cost) / kStep;
+    });
+    return true;
+  }
+
+ private:
+  // One facet's terms of Eq. 2 before the division by A(wo).
+  struct FacetTerms {
+    std::vector<std::uint32_t> pair;
+    std::vector<Rgb> value;
+    std::vector<double> area;  // its share of A(wo)
+  };
+
+  FacetTerms facet_terms(const HeightField& field, int f) const {
+    FacetTerms t;
+    t.area.assign(domain_.outgoing.size(), 0.0);
+    t.pair.reserve(vis_.visible_pairs(f).size());
+    t.value.reserve(vis_.visible_pairs(f).size());
+    const Vec3 n = field.facet_normal(f);
+    detail::visit_facet_pairs(field, vis_, domain_, f,
+                              [&](std::size_t p, std::size_t, double scale, const Vec3& wi, const Vec3& wo) {
+                                t.pair.push_back(std::uint32_t(p));
+                                t.value.push_back(detail::basis_mixture(basis_, weights_.row(f), n, wi, wo) * scale);
+                              });
+    detail::add_projected_area(field, vis_, domain_, f, t.area);
+    return t;
+  }
+
+  static void add(const FacetTerms& t, double sign, BrdfSamples& sum, std::vector<double>& area) {
+    for (std::size_t k = 0; k < t.pair.size(); ++k) sum.row(Eigen::Index(t.pair[k])) += sign * t.value[k].transpose();
+    for (std::size_t o = 0; o < area.size(); ++o) area[o] += sign * t.area[o];
+  }
+
+  double loss(const BrdfSamples& sum, const std::vector<double>& area) const {
+    const std::size_t ni = domain_.incident.size();
+    double e = 0.0;
+    for (Eigen::Index p = 0; p < sum.rows(); ++p) {
+      const double a = area[std::size_t(p) / ni];
+      const Eigen::Array3d fit = a > 0.0 ? Eigen::Array3d(sum.row(p).transpose() / a) : Eigen::Array3d::Zero();
+      e += pair_weight_[p] * (fit - target_.row(p).transpose()).matrix().squaredNorm();
+    }
+    return e / norm2_;
+  }
+
+  PatchGeometry geometry_;
+  ManufacturingLimits limits_;
+  const FacetVisibility& vis_;
+  const AngularDomain& domain_;
+  std::span<const CookTorrance> basis_;
+  const Eigen::MatrixXd& weights_;
+  const BrdfSamples& target_;
+  Eigen::VectorXd pair_weight_;
+  double norm2_ = 1.0;
+  std::vector<std::vector<int>> around_;  // facets touching each free height
+};
+
+// L-BFGS (Nocedal 1980) on a smooth objective of few variables, as Ceres runs it.
+void minimize(ceres::FirstOrderFunction* objective, std::vector<double>& x, int iterations) {
+  ceres::GradientProblem problem(objective);
+  ceres::GradientProblemSolver::Options options;
+  options.line_search_direction_type = ceres::LBFGS;
+  options.max_num_iterations = iterations;
+  options.logging_type = ceres::SILENT;
+  options.function_tolerance = 1e-7;
+  options.gradient_tolerance = 1e-12;
+  ceres::GradientProblemSolver::Summary summary;
+  ceres::Solve(options, problem, x.data(), &summary);
+}
+
+// ---- Initialization: planar quads on a symmetric pyramid. Column i of the
+// grid rises with slope tangent sigma_i, row j with sigma_j; sigma is
+// (t_0, ..., t_{K-1}, [0,] -t_{K-1}, ..., -t_0), K = floor(N_h / 2), so
+// h(a, b) = P(a) + P(b) with P the running sum, which closes periodically.
+HeightField pyramid(const PatchGeometry& g, std::span<const double> slope_angles) {
+  const int n = g.n_h, k = int(slope_angles.size());
+  std::vector<double> sigma(std::size_t(n), 0.0);
+  for (int i = 0; i < k; ++i) {
+    sigma[std::size_t(i)] = std::tan(slope_angles[std::size_t(i)]);
+    sigma[std::size_t(n - 1 - i)] = -sigma[std::size_t(i)];
+  }
+  std::vector<double> p(std::size_t(n + 1), 0.0);
+  for (int i = 0; i < n; ++i) p[std::size_t(i + 1)] = p[std::size_t(i)] + g.pitch_mm * sigma[std::size_t(i)];
+  std::vector<double> h;
+  for (int b = 0; b <= n; ++b)
+    for (int a = 0; a <= n; ++a) h.push_back(p[std::size_t(a)] + p[std::size_t(b)]);
+  return {g, std::move(h)};
+}
+
+// The unshadowed model of a pyramid, all facets sharing one mixture whose
+// weights are solved exactly: the shared weights and the squared error.
+class PyramidFit final : public ceres::FirstOrderFunction {
+ public:
+  PyramidFit(const BrdfMappingOptions& options, const AngularDomain& domain, std::span<const CookTorrance> basis,
+             const BrdfSamples& target)
+      : options_(options),
+        domain_(domain),
+        basis_(basis),
+        target_(target),
+        vis_(FacetVisibility::unoccluded(HeightField::flat(options.geometry), domain)),
+        sqrt_w_(pair_weights(domain).cwiseSqrt()) {}
+
+  int NumParameters() const override { return options_.geometry.n_h / 2; }
+
+  struct Fit {
+    Eigen::VectorXd weights;
+    double loss = 0.0;
+  };
+
+  Fit fit(std::span<const double> angles) const {
+    const HeightField field = pyramid(options_.geometry, angles);
+    const Eigen::MatrixXd design = effective_brdf_design(field, vis_, domain_, basis_);
+    const Eigen::Index terms = Eigen::Index(basis_.size());
+    Eigen::MatrixXd shared = Eigen::MatrixXd::Zero(design.rows(), terms);
+    for (int f = 0; f < field.facet_count(); ++f) shared += design.middleCols(f * terms, terms);
+    const Eigen::VectorXd row_w = sqrt_w_.replicate(1, 3).transpose().reshaped();
+    const Eigen::MatrixXd a = row_w.asDiagonal() * shared;
+    const Eigen::VectorXd y = row_w.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(target_.data(), target_.size()));
+    Fit out;
+    out.weights = bounded_weights(a.transpose() * a, a.transpose() * y);
+    out.loss = (a * out.weights - y).squaredNorm() / y.squaredNorm() + limit_penalty(field, options_.limits);
+    return out;
+  }
+
+  bool Evaluate(const double* x, double* cost, double* gradient) const override {
+    const std::span<const double> angles(x, std::size_t(NumParameters()));
+    *cost = fit(angles).loss;
+    if (gradient == nullptr) return true;
+    constexpr double kStep = 1e-5;  // rad
+    for (int k = 0; k < NumParameters(); ++k) {
+      std::vector<double> a(angles.begin(), angles.end()), b = a;
+      a[std::size_t(k)] += kStep;
+      b[std::size_t(k)] -= kStep;
+      gradient[k] = (fit(a).loss - fit(b).loss) / (2.0 * kStep);
+    }
+    return true;
+  }
+
+ private:
+  const BrdfMappingOptions& options_;
+  const AngularDomain& domain_;
+  std::span<const CookTorrance> basis_;
+  const BrdfSamples& target_;
+  FacetVisibility vis_;
+  Eigen::VectorXd sqrt_w_;
+};
+
+// Non-increasing sequences of `k` levels (a convex pyramid: steeper at its base).
+void convex_starts(int k, std::span<const double> levels, std::vector<double>& prefix,
+                   std::vector<std::vector<double>>& out) {
+  if (int(prefix.size()) == k) {
+    out.push_back(prefix);
+    return;
+  }
+  for (double l : levels)
+    if (prefix.empty() || l <= prefix.back()) {
+      prefix.push_back(l);
+      convex_starts(k, levels, prefix, out);
+      prefix.pop_back();
+    }
+}
+
+void check_basis(std::span<const CookTorrance> basis) {
+  if (basis.empty()) throw Error("BRDF mapping: the ink basis is empty");
+}
+
+}  // namespace
+
+std::string to_string(MappingStop stop) {
+  switch (stop) {
+    case MappingStop::converged:
+      return "converged";
+    case MappingStop::max_rounds:
+      return "max_rounds";
+    case MappingStop::no_progress:
+      return "no_progress";
+  }
+  return "unknown";
+}
+
+void BrdfMappingOptions::validate() const {
+  HeightField::flat(geometry);  // checks N_h and the pitch
+  if (!(limits.max_height_range_mm > 0.0)) throw Error("BRDF mapping: the maximum height range must be positive (mm)");
+  if (!(limits.max_slope_rad > 0.0 && limits.max_slope_rad < 0.5 * kPi))
+    throw Error("BRDF mapping: the maximum facet slope must lie between 0 and 90 degrees");
+  init_grid.validate("BRDF mapping: init grid");
+  fit_grid.validate("BRDF mapping: fit grid");
+  error_grid.validate("BRDF mapping: error grid");
+  for (int s : {fit_subdivisions, error_subdivisions})
+    if (s < 1 || s > 64) throw Error("BRDF mapping: visibility subdivisions must be 1 to 64, not " + std::to_string(s));
+  if (!(min_reduction >= 0.0 && min_reduction < 1.0))
+    throw Error("BRDF mapping: the minimum error reduction must be in [0, 1)");
+  if (max_rounds < 1) throw Error("BRDF mapping: at least one round is needed");
+  if (height_iterations < 1) throw Error("BRDF mapping: at least one height iteration is needed");
+}
+
+MappingDomains::MappingDomains(const BrdfMappingOptions& options)
+    : init(AngularDomain::from_grid(options.init_grid)),
+      fit(AngularDomain::from_grid(options.fit_grid)),
+      error(AngularDomain::from_grid(options.error_grid)) {}
+
+BrdfSamples patch_brdf(const BiscalePatch& patch, std::span<const CookTorrance> basis, const AngularDomain& domain,
+                       int subdivisions) {
+  const FacetVisibility vis(patch.field, domain, {subdivisions});
+  return effective_brdf(patch.field, vis, domain, basis, patch.weights);
+}
+
+double patch_error(const BiscalePatch& patch, std::span<const CookTorrance> basis, const BrdfSamples& target,
+                   const AngularDomain& domain, int subdivisions) {
+  return relative_brdf_error(target, patch_brdf(patch, basis, domain, subdivisions), domain);
+}
+
+BiscalePatch initial_patch(const MappingTarget& target, std::span<const CookTorrance> basis,
+                           const BrdfMappingOptions& options, const MappingDomains& domains) {
+  options.validate();
+  check_basis(basis);
+  const int k = options.geometry.n_h / 2;
+  auto* fit = new PyramidFit(options, domains.init, basis, target.init);
+  ceres::GradientProblem problem(fit);  // owns `fit`
+  std::vector<double> best(std::size_t(k), 0.0);
+  if (k > 0) {
+    std::vector<double> levels;
+    for (double deg : {0.0, 15.0, 30.0, 45.0, 60.0})
+      if (deg * kPi / 180 <= options.limits.max_slope_rad) levels.push_back(deg * kPi / 180);
+    std::vector<std::vector<double>> starts;
+    std::vector<double> prefix;
+    convex_starts(k, levels, prefix, starts);
+    double best_loss = std::numeric_limits<double>::infinity();
+    for (const auto& s : starts)
+      if (const double l = fit->fit(s).loss; l < best_loss) {
+        best_loss = l;
+        best = s;
+      }
+    ceres::GradientProblemSolver::Options o;
+    o.line_search_direction_type = ceres::LBFGS;
+    o.max_num_iterations = 30;
+    o.logging_type = ceres::SILENT;
+    ceres::GradientProblemSolver::Summary summary;
+    ceres::Solve(o, problem, best.data(), &summary);
+    // Without shadowing only the slopes' magnitudes matter; order them into
+    // a convex pyramid.
+    for (double& a : best) a = std::abs(a);
+    std::sort(best.begin(), best.end(), std::greater<>());
+  }
+  const Eigen::VectorXd shared = fit->fit(best).weights;
+  BiscalePatch patch{within_limits(pyramid(options.geometry, best), options.limits), {}};
+  patch.weights = shared.transpose().replicate(patch.field.facet_count(), 1);
+  return patch;
+}
+
+BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, std::span<const CookTorrance> basis,
+                               const BrdfMappingOptions& options, const MappingDomains& domains) {
+  options.validate();
+  check_basis(basis);
+  const Eigen::Index terms = Eigen::Index(basis.size());
+  if (start.field.n() != options.geometry.n_h || start.weights.rows() != start.field.facet_count() ||
+      start.weights.cols() != terms)
+    throw Error("BRDF mapping: the start patch does not match the options' geometry and the basis");
+  const AngularDomain& domain = domains.fit;
+  const VisibilityOptions vis_options{options.fit_subdivisions};
+  const auto exact_error = [&](const HeightField& field, const FacetVisibility& vis, const Eigen::MatrixXd& w) {
+    return relative_brdf_error(target.fit, effective_brdf(field, vis, domain, basis, w), domain);
+  };
+
+  HeightField field = field_from(options.geometry, free_heights_of(within_limits(start.field, options.limits)));
+  Eigen::MatrixXd weights = start.weights;
+  auto vis = std::make_unique<FacetVisibility>(field, domain, vis_options);
+  BrdfMappingResult result;
+  result.patch = {field, weights};
+  result.initial_error = exact_error(field, *vis, weights);
+  double error = result.initial_error;
+  result.stop = MappingStop::max_rounds;
+  for (int round = 1; round <= options.max_rounds; ++round) {
+    result.rounds = round;
+    const FacetWeights fw =
+        solve_facet_weights(effective_brdf_design(field, *vis, domain, basis), int(terms), target.fit, domain);
+    weights = weights_matrix(fw.weights, terms);
+    double next = fw.error;
+
+    std::vector<double> x = free_heights_of(field);
+    minimize(new HeightStep(options.geometry, options.limits, *vis, domain, basis, weights, target.fit), x,
+             options.height_iterations);
+    HeightField candidate = within_limits(field_from(options.geometry, x), options.limits);
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      auto candidate_vis = std::make_unique<FacetVisibility>(candidate, domain, vis_options);
+      if (const double e = exact_error(candidate, *candidate_vis, weights); e < next) {
+        next = e;
+        field = candidate;
+        vis = std::move(candidate_vis);
+        break;
+      }
+      // The exact error (visibility recomputed) rejects the step: halve it.
+      std::vector<double> half(field.heights().size());
+      for (std::size_t v = 0; v < half.size(); ++v) half[v] = 0.5 * (field.heights()[v] + candidate.heights()[v]);
+      candidate = HeightField(options.geometry, std::move(half));
+    }
+    result.round_errors.push_back(next);
+    if (options.on_round) options.on_round(round, options.max_rounds);
+    const double reduction = error > 0.0 ? (error - next) / error : 0.0;
+    error = std::min(error, next);
+    if (next <= error) result.patch = {field, weights};
+    if (reduction < options.min_reduction) {
+      result.stop = reduction < 0.0 ? MappingStop::no_progress : MappingStop::converged;
+      break;
+    }
+  }
+  result.fit_error = error;
+  result.error = patch_error(result.patch, basis, target.error, domains.error, options.error_subdivisions);
+  return result;
+}
+
+BrdfMappingResult map_brdf(const MappingTarget& target, std::span<const CookTorrance> basis,
+                           const BrdfMappingOptions& options, const MappingDomains& domains) {
+  return refine_patch(initial_patch(target, basis, options, domains), target, basis, options, domains);
+}
+
+}  // namespace biscale::mapping

@@ -1,0 +1,58 @@
+#pragma once
+// The one loop over Eq. 2's terms: every pair a facet sees, with the facet's
+// normal, area and cosines taken from `field` and its visibility fractions
+// from `vis`. When `field` is the height field `vis` was computed for, this is
+// Eq. 2 exactly; when the heights have moved, it is the effective BRDF with
+// the BFVF held fixed, the model the height step of BRDF mapping optimizes.
+#include <span>
+#include <vector>
+
+#include "biscale/core/angular_domain.hpp"
+#include "biscale/core/brdf_models.hpp"
+#include "biscale/mapping/height_field.hpp"
+#include "biscale/mapping/visibility.hpp"
+
+namespace biscale::mapping::detail {
+
+/// Calls visit(p, o, scale, wi, wo) for every pair p = o Ni + i facet f sees
+/// with both cosines positive, scale = A(f) (gamma_f / A(f)) (n_f . wi)
+/// (n_f . wo), directions in the patch frame: multiplied by the facet's BRDF
+/// (turned to n_f) and divided by A(wo), it is the facet's term of Eq. 2.
+template <typename Visit>
+void visit_facet_pairs(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, int f,
+                       Visit&& visit) {
+  const Vec3 n = field.facet_normal(f);
+  const double area = field.facet_area(f);
+  const std::size_t ni = domain.incident.size();
+  for (const VisiblePair& vp : vis.visible_pairs(f)) {
+    const std::size_t o = vp.pair / ni, i = vp.pair % ni;
+    const Vec3& wi = domain.incident.directions[i];
+    const Vec3& wo = domain.outgoing.directions[o];
+    const double ci = n.dot(wi), co = n.dot(wo);
+    if (ci <= 0.0 || co <= 0.0) continue;
+    visit(std::size_t(vp.pair), o, area * vp.fraction * ci * co, wi, wo);
+  }
+}
+
+/// Eq. 6: the facet BRDF sum_m w_m rho_m on a facet of normal n, directions
+/// in the patch frame, the pair's geometry computed once for all terms.
+template <typename Weights>
+Rgb basis_mixture(std::span<const CookTorrance> basis, const Weights& w, const Vec3& n, const Vec3& wi,
+                  const Vec3& wo) {
+  const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
+  Rgb v = Rgb::Zero();
+  for (std::size_t m = 0; m < basis.size(); ++m)
+    if (w[Eigen::Index(m)] != 0.0) v += w[Eigen::Index(m)] * basis[m].eval(pair);
+  return v;
+}
+
+/// Facet f's share of Eq. 3's A(wo) for every outgoing direction, added to `area`.
+inline void add_projected_area(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, int f,
+                               std::span<double> area) {
+  const Vec3 n = field.facet_normal(f);
+  const double a = field.facet_area(f);
+  for (std::size_t o = 0; o < area.size(); ++o)
+    if (const double co = n.dot(domain.outgoing.directions[o]); co > 0.0) area[o] += a * vis.fraction_out(f, o) * co;
+}
+
+}  // namespace biscale::mapping::detail

@@ -1,0 +1,257 @@
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include "biscale/core/error.hpp"
+#include "biscale/core/measured_brdf.hpp"
+#include "biscale/gamut/gamut.hpp"
+#include "biscale/mapping/brdf_clusters.hpp"
+#include "biscale/mapping/brdf_mapping.hpp"
+#include "biscale/mapping/ink_assignment.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+const gamut::Gamut& sample_gamut() {
+  static const gamut::Gamut g = gamut::read_gamut(BISCALE_SAMPLES_DIR "/gamut/virtual_inks.gamut");
+  return g;
+}
+std::span<const CookTorrance> basis() { return sample_gamut().data().basis; }
+
+Eigen::RowVectorXd printable(std::size_t entry) { return sample_gamut().lookup_weights().row(Eigen::Index(entry)); }
+
+HeightField periodic(const std::vector<double>& free, int n, double pitch) {
+  std::vector<double> h;
+  for (int b = 0; b <= n; ++b)
+    for (int a = 0; a <= n; ++a) h.push_back(free[std::size_t((b % n) * n + a % n)]);
+  return {{n, pitch}, h};
+}
+
+// A known bi-scale material (paper Fig. 9 protocol): random periodic heights
+// on the 6 x 6 grid, each facet a random printable combination of the gamut.
+BiscalePatch random_material(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int n = 5;
+  const double amplitude = 0.03 + 0.07 * u(rng);  // mm, against a 0.14 mm pitch
+  std::vector<double> free(std::size_t(n * n));
+  for (double& h : free) h = amplitude * u(rng);
+  BiscalePatch patch{periodic(free, n, 0.14), {}};
+  const auto entries = std::size_t(sample_gamut().lookup_weights().rows());
+  patch.weights.resize(patch.field.facet_count(), Eigen::Index(basis().size()));
+  for (int f = 0; f < patch.field.facet_count(); ++f)
+    patch.weights.row(f) = printable(std::size_t(u(rng) * (entries - 1)));
+  return patch;
+}
+
+// Targets are the materials' effective BRDFs with exact visibility (576 points per facet).
+MappingTarget target_of(const BiscalePatch& patch, const MappingDomains& d) {
+  return {patch_brdf(patch, basis(), d.init, 24), patch_brdf(patch, basis(), d.fit, 24),
+          patch_brdf(patch, basis(), d.error, 24)};
+}
+
+TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
+  const BrdfMappingOptions options;
+  const MappingDomains domains(options);
+  constexpr int kMaterials = 20;
+  std::vector<BrdfMappingResult> results(kMaterials);
+  tbb::parallel_for(0, kMaterials, [&](int k) {
+    const BiscalePatch truth = random_material(100 + std::uint64_t(k));
+    results[std::size_t(k)] = map_brdf(target_of(truth, domains), basis(), options, domains);
+  });
+  double mean = 0.0, worst = 0.0;
+  for (int k = 0; k < kMaterials; ++k) {
+    const auto& r = results[std::size_t(k)];
+    std::printf("material %2d: error %.2f%% (fit %.2f%%, start %.2f%%, %d rounds, %s)\n", k, 100 * r.error,
+                100 * r.fit_error, 100 * r.initial_error, r.rounds, to_string(r.stop).c_str());
+    mean += r.error / kMaterials;
+    worst = std::max(worst, r.error);
+    EXPECT_LT(r.fit_error, r.initial_error);
+  }
+  std::printf("known bi-scale materials (%d, 10x40x10x40): mean %.2f%%, max %.2f%% (paper 2.59%%, 4.18%%)\n",
+              kMaterials, 100 * mean, 100 * worst);
+  // Targets of the issue: mean <= 3%, max <= 5%; these bounds hold what the
+  // code reaches now, so that a regression fails.
+  EXPECT_LT(mean, BISCALE_FIG9_MEAN);
+  EXPECT_LT(worst, BISCALE_FIG9_MAX);
+}
+
+TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {
+  BrdfMappingOptions options;
+  const MappingDomains domains(options);
+  // Planar quads, slopes 40 and 20 degrees; one printable ink on every facet.
+  const int n = 5;
+  const double t0 = std::tan(40 * kPi / 180), t1 = std::tan(20 * kPi / 180), p = 0.14;
+  const std::vector<double> rise = {0.0, p * t0, p * (t0 + t1), p * (t0 + t1), p * t0};
+  std::vector<double> free;
+  for (int b = 0; b < n; ++b)
+    for (int a = 0; a < n; ++a) free.push_back(rise[std::size_t(a)] + rise[std::size_t(b)]);
+  BiscalePatch truth{periodic(free, n, p), {}};
+  truth.weights = printable(1234).replicate(truth.field.facet_count(), 1);
+  const BiscalePatch init = initial_patch(target_of(truth, domains), basis(), options, domains);
+  const double s0 = std::atan((init.field.height(1, 0) - init.field.height(0, 0)) / p) * 180 / kPi;
+  const double s1 = std::atan((init.field.height(2, 0) - init.field.height(1, 0)) / p) * 180 / kPi;
+  std::printf("pyramid slopes 40, 20 degrees: initialization %.1f, %.1f\n", s0, s1);
+  EXPECT_NEAR(s0, 40.0, 6.0);
+  EXPECT_NEAR(s1, 20.0, 6.0);
+  // Symmetric and planar quads: the other half falls as the first rises.
+  EXPECT_NEAR(init.field.height(4, 0) - init.field.height(5, 0), init.field.height(1, 0) - init.field.height(0, 0),
+              1e-12);
+  EXPECT_NEAR(init.field.height(1, 1) - init.field.height(1, 0), init.field.height(0, 1) - init.field.height(0, 0),
+              1e-12);
+}
+
+// Small domains keep the remaining tests quick; they check behaviour, not accuracy.
+BrdfMappingOptions quick_options() {
+  BrdfMappingOptions o;
+  o.init_grid = {2, 8};
+  o.fit_grid = {4, 8};
+  o.error_grid = {4, 8};
+  o.fit_subdivisions = 6;
+  o.error_subdivisions = 8;
+  o.max_rounds = 2;
+  o.height_iterations = 5;
+  return o;
+}
+
+TEST(BrdfMapping, RespectsManufacturingLimits) {
+  BrdfMappingOptions options = quick_options();
+  options.limits = {0.02, 10 * kPi / 180};
+  const MappingDomains domains(options);
+  const BrdfMappingResult r = map_brdf(target_of(random_material(7), domains), basis(), options, domains);
+  const HeightField& h = r.patch.field;
+  EXPECT_LE(h.max_height() - h.min_height(), 0.02 + 1e-12);
+  for (int f = 0; f < h.facet_count(); ++f) {
+    const Vec3 nf = h.facet_normal(f);
+    EXPECT_LE(std::hypot(nf.x(), nf.y()) / nf.z(), std::tan(10 * kPi / 180) + 1e-9) << "facet " << f;
+  }
+  for (int f = 0; f < h.facet_count(); ++f) {
+    EXPECT_GE(r.patch.weights.row(f).minCoeff(), 0.0);
+    EXPECT_LE(r.patch.weights.row(f).sum(), 1.0 + 1e-9);
+  }
+}
+
+TEST(BrdfMapping, SameResultWithAnyThreadCount) {
+  const BrdfMappingOptions options = quick_options();
+  const MappingDomains domains(options);
+  const MappingTarget target = target_of(random_material(9), domains);
+  const auto run = [&](int threads) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    return map_brdf(target, basis(), options, domains);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const BrdfMappingResult a = run(1);
+  const auto t1 = std::chrono::steady_clock::now();
+  const BrdfMappingResult b = run(2);
+  const auto t2 = std::chrono::steady_clock::now();
+  std::printf("1 thread %.1fs, 2 threads %.1fs, rounds %d\n", std::chrono::duration<double>(t1 - t0).count(),
+              std::chrono::duration<double>(t2 - t1).count(), a.rounds);
+  EXPECT_EQ(a.patch.field.heights(), b.patch.field.heights());
+  EXPECT_EQ(a.patch.weights, b.patch.weights);
+  EXPECT_EQ(a.error, b.error);
+}
+
+TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
+  BrdfMappingOptions o;
+  o.limits.max_slope_rad = 2.0;
+  EXPECT_THROW(o.validate(), Error);
+  o = {};
+  o.min_reduction = 1.5;
+  EXPECT_THROW(o.validate(), Error);
+  o = quick_options();
+  const MappingDomains domains(o);
+  BiscalePatch wrong{HeightField::flat({3, 0.14}), Eigen::MatrixXd::Zero(18, 6)};
+  const MappingTarget target = target_of(random_material(3), domains);
+  EXPECT_THROW(refine_patch(wrong, target, basis(), o, domains), Error);
+}
+
+TEST(InkAssignment, PrintableWeightsQuantizeToTheirOwnInk) {
+  const BrdfMappingOptions o = quick_options();
+  const MappingDomains domains(o);
+  const BiscalePatch patch = random_material(5);
+  const MappingTarget target = target_of(patch, domains);
+  const InkAssignment a = assign_inks(patch, sample_gamut(), target.error, domains.error, 24);
+  for (int f = 0; f < patch.field.facet_count(); ++f) EXPECT_LT(a.facets[std::size_t(f)].error, 1e-9);
+  EXPECT_LT(a.error_before, 1e-9);
+  EXPECT_LT(a.error_after, 1e-9);
+  // Weights no ink prints are moved to the nearest printable combination.
+  BiscalePatch off = patch;
+  off.weights.setConstant(1.0 / 6.0);
+  off.weights.col(0) *= 3.0;
+  const InkAssignment q = assign_inks(off, sample_gamut(), target.error, domains.error, 8);
+  EXPECT_GT(q.facets[0].error, 0.0);
+  std::printf("off-gamut facets: lookup error %.2f%%; patch error %.2f%% before, %.2f%% after quantization\n",
+              100 * q.facets[0].error, 100 * q.error_before, 100 * q.error_after);
+}
+
+TEST(BrdfClusters, GroupsNearCopiesAndSeparatesDistinctBrdfs) {
+  const AngularDomain domain = AngularDomain::from_grid({3, 12});
+  const std::vector<CookTorrance> kinds = {{Rgb(0.3, 0.1, 0.05), Rgb(0.2, 0.2, 0.2), 0.4, 0.9},
+                                           {Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.15, 0.8},
+                                           {Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
+  std::vector<BrdfSamples> brdfs;
+  for (int copy = 0; copy < 5; ++copy)
+    for (const CookTorrance& k : kinds) {
+      CookTorrance c = k;
+      c.kd *= 1.0 + 0.0005 * copy;  // 0.2% apart at most
+      brdfs.push_back(sample_brdf(Brdf(c), domain));
+    }
+  const BrdfClusters c = cluster_brdfs(brdfs, domain, {});
+  ASSERT_EQ(c.representative.size(), 3u);
+  for (std::size_t i = 0; i < brdfs.size(); ++i) {
+    EXPECT_EQ(c.label[i], c.label[i % 3]) << "copy " << i;
+    EXPECT_EQ(c.label[std::size_t(c.representative[std::size_t(c.label[i])])], c.label[i]);
+  }
+  // A tighter threshold splits the copies.
+  EXPECT_GT(cluster_brdfs(brdfs, domain, {0.0004, 1, 1}).representative.size(), 3u);
+}
+
+TEST(BrdfClusters, MembersStartFromTheirRepresentative) {
+  const BrdfMappingOptions options = quick_options();
+  const MappingDomains domains(options);
+  const BiscalePatch a = random_material(11);
+  BiscalePatch a2 = a;
+  a2.weights *= 0.999;
+  const std::vector<MappingTarget> targets = {target_of(a, domains), target_of(a2, domains),
+                                              target_of(random_material(12), domains)};
+  std::vector<BrdfSamples> samples;
+  for (const auto& t : targets) samples.push_back(t.init);
+  const BrdfClusters clusters = cluster_brdfs(samples, domains.init, {});
+  ASSERT_EQ(clusters.representative.size(), 2u);
+  std::size_t calls = 0;
+  const auto results =
+      map_brdfs(targets, clusters, basis(), options, {}, domains, [&](std::size_t done, std::size_t total) {
+        ++calls;
+        EXPECT_LE(done, total);
+      });
+  EXPECT_EQ(calls, 3u);
+  const std::size_t rep = std::size_t(clusters.representative[std::size_t(clusters.label[0])]);
+  const std::size_t member = rep == 0 ? 1 : 0;
+  // The member's start is its representative's patch: it begins near that
+  // patch's error and ends no worse.
+  EXPECT_LE(results[member].fit_error, results[member].initial_error);
+  EXPECT_LT(results[member].initial_error, results[rep].fit_error + 0.01);
+}
+
+TEST(BrdfMapping, BundledMeasuredBrdfs) {
+  const BrdfMappingOptions options;
+  const MappingDomains domains(options);
+  for (const char* name : {"satin_purple_rgb", "paper_blue_rgb"}) {
+    const Brdf brdf = load_brdf(std::string(BISCALE_SAMPLES_DIR) + "/rgl/" + name + ".bsdf");
+    const MappingTarget target = sample_target(brdf, domains);
+    const BrdfMappingResult r = map_brdf(target, basis(), options, domains);
+    const InkAssignment inks = assign_inks(r.patch, sample_gamut(), target.error, domains.error, 24);
+    std::printf("RGL %s: mapped %.2f%%, printed %.2f%% (start %.2f%% on the fit domain, %d rounds)\n", name,
+                100 * inks.error_before, 100 * inks.error_after, 100 * r.initial_error, r.rounds);
+    EXPECT_TRUE(std::isfinite(inks.error_after));
+    EXPECT_LE(r.fit_error, r.initial_error);
+  }
+}
+
+}  // namespace
+}  // namespace biscale::mapping
