@@ -322,6 +322,7 @@ std::string to_string(MappingStop stop) {
 
 void BrdfMappingOptions::validate() const {
   HeightField::flat(geometry);  // checks N_h and the pitch
+  if (geometry.n_h < 2) throw Error("BRDF mapping: N_h must be at least 2 (one periodic cell is flat)");
   if (!(limits.max_height_range_mm > 0.0)) throw Error("BRDF mapping: the maximum height range must be positive (mm)");
   if (!(limits.max_slope_rad > 0.0 && limits.max_slope_rad < 0.5 * kPi))
     throw Error("BRDF mapping: the maximum facet slope must lie between 0 and 90 degrees");

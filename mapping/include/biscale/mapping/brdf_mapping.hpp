@@ -47,7 +47,7 @@ struct BrdfMappingOptions {
   ThetaPhiGrid fit_grid{10, 12};
   ThetaPhiGrid error_grid = ThetaPhiGrid::paper();  ///< domain of the reported error
   int fit_subdivisions = 10;                        ///< visibility sample points per facet edge during the fit
-  int error_subdivisions = 24;                      ///< and for the reported error (576 points per facet)
+  int error_subdivisions = 16;  ///< and for the reported error (256 points per facet: BFVF within 0.5%)
   double min_reduction = 0.01;  ///< stop when a round lowers the error by less than this fraction of it
   int max_rounds = 8;
   int height_iterations = 10;  ///< L-BFGS iterations per height step
