@@ -30,9 +30,10 @@ int wrap(int k, int n) { return ((k % n) + n) % n; }
 
 }  // namespace
 
-PeriodicRayCaster::PeriodicRayCaster(const HeightField& field)
-    : n_(field.n()), pitch_(field.pitch()), size_(field.size_mm()), top_(field.max_height()) {
-  if (!field.is_periodic()) throw Error("visibility: a periodically tiled patch needs equal heights on opposite edges");
+RayCaster::RayCaster(const HeightField& field, Boundary boundary)
+    : boundary_(boundary), n_(field.n()), pitch_(field.pitch()), size_(field.size_mm()), top_(field.max_height()) {
+  if (boundary == Boundary::periodic && !field.is_periodic())
+    throw Error("visibility: a periodically tiled patch needs equal heights on opposite edges");
   for (int f = 0; f < field.facet_count(); ++f) triangles_.push_back(field.facet_vertices(f));
   for (int c = 0; c < n_ * n_; ++c) {
     double top = -std::numeric_limits<double>::infinity();
@@ -42,7 +43,7 @@ PeriodicRayCaster::PeriodicRayCaster(const HeightField& field)
   }
 }
 
-bool PeriodicRayCaster::visible(const Vec3& p, const Vec3& w) const {
+bool RayCaster::visible(const Vec3& p, const Vec3& w) const {
   if (w.z() <= 0.0) return false;
   const double t_exit = (top_ - p.z()) / w.z();
   if (t_exit <= 0.0) return true;
@@ -57,6 +58,7 @@ bool PeriodicRayCaster::visible(const Vec3& p, const Vec3& w) const {
   double tx = std::abs(w.x()) > 1e-15 ? ((ci + (si > 0)) * pitch - p.x()) / w.x() : inf;
   double ty = std::abs(w.y()) > 1e-15 ? ((cj + (sj > 0)) * pitch - p.y()) / w.y() : inf;
   for (double t_cell = 0.0; t_cell <= t_exit;) {
+    if (boundary_ == Boundary::open && (ci < 0 || cj < 0 || ci >= n || cj >= n)) return true;
     const int i = wrap(ci, n), j = wrap(cj, n);
     // The ray rises, so it cannot hit a cell it enters above the cell's top.
     if (p.z() + t_cell * w.z() <= cell_top_[std::size_t(j * n + i)]) {
@@ -82,11 +84,32 @@ bool PeriodicRayCaster::visible(const Vec3& p, const Vec3& w) const {
 
 FacetVisibility::FacetVisibility(const HeightField& field, const AngularDomain& domain,
                                  const VisibilityOptions& options) {
+  compute(field, RayCaster(field, Boundary::periodic), Vec3::Zero(), domain, options);
+}
+
+FacetVisibility::FacetVisibility(const HeightField& field, const Surroundings& surroundings,
+                                 const AngularDomain& domain, const VisibilityOptions& options) {
+  const HeightField& s = surroundings.field;
+  const int i0 = surroundings.cell_i, j0 = surroundings.cell_j, n = field.n();
+  if (std::abs(s.pitch() - field.pitch()) > 1e-12 * field.pitch())
+    throw Error("visibility: the surroundings' pitch differs from the patch's");
+  if (i0 < 0 || j0 < 0 || i0 + n > s.n() || j0 + n > s.n())
+    throw Error("visibility: the patch (" + std::to_string(n) + " cells at " + std::to_string(i0) + ", " +
+                std::to_string(j0) + ") does not fit in its surroundings (" + std::to_string(s.n()) + " cells)");
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+      if (std::abs(s.height(i0 + i, j0 + j) - field.height(i, j)) > 1e-12)
+        throw Error("visibility: the surroundings' height at the patch's vertex (" + std::to_string(i) + ", " +
+                    std::to_string(j) + ") differs from the patch's");
+  compute(field, RayCaster(s, Boundary::open), Vec3(i0 * field.pitch(), j0 * field.pitch(), 0.0), domain, options);
+}
+
+void FacetVisibility::compute(const HeightField& field, const RayCaster& caster, const Vec3& offset,
+                              const AngularDomain& domain, const VisibilityOptions& options) {
   const int k = options.subdivisions;
   if (k < 1 || k > 64) throw Error("visibility: subdivisions must be 1 to 64, not " + std::to_string(k));
   if (domain.pair_count() > std::numeric_limits<std::uint32_t>::max())
     throw Error("visibility: the domain has too many pairs");
-  const PeriodicRayCaster caster(field);
   facets_ = field.facet_count();
   samples_ = k * k;
   in_count_ = domain.incident.size();
@@ -115,7 +138,7 @@ FacetVisibility::FacetVisibility(const HeightField& field, const AngularDomain& 
         if (n.dot(w) <= 0.0) continue;  // behind the facet
         Mask& m = masks[std::size_t(f) * count + d];
         for (std::size_t s = 0; s < points.size(); ++s)
-          if (caster.visible(points[s], w)) m[s / 64] |= std::uint64_t(1) << (s % 64);
+          if (caster.visible(points[s] + offset, w)) m[s / 64] |= std::uint64_t(1) << (s % 64);
       }
     };
     fill(domain.incident, in_, in_count_);

@@ -49,10 +49,11 @@ BiscalePatch random_material(std::uint64_t seed) {
   return patch;
 }
 
-// Targets are the materials' effective BRDFs with exact visibility (576 points per facet).
+// Targets are the materials' effective BRDFs, visibility at 256 points per
+// facet (within 0.11% of the Monte Carlo tracer of test_effective_brdf.cpp).
 MappingTarget target_of(const BiscalePatch& patch, const MappingDomains& d) {
-  return {patch_brdf(patch, basis(), d.init, 24), patch_brdf(patch, basis(), d.fit, 24),
-          patch_brdf(patch, basis(), d.error, 24)};
+  return {patch_brdf(patch, basis(), d.init, 16), patch_brdf(patch, basis(), d.fit, 16),
+          patch_brdf(patch, basis(), d.error, 16)};
 }
 
 TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
@@ -175,7 +176,7 @@ TEST(InkAssignment, PrintableWeightsQuantizeToTheirOwnInk) {
   const MappingDomains domains(o);
   const BiscalePatch patch = random_material(5);
   const MappingTarget target = target_of(patch, domains);
-  const InkAssignment a = assign_inks(patch, sample_gamut(), target.error, domains.error, 24);
+  const InkAssignment a = assign_inks(patch, sample_gamut(), target.error, domains.error, 16);
   for (int f = 0; f < patch.field.facet_count(); ++f) EXPECT_LT(a.facets[std::size_t(f)].error, 1e-9);
   EXPECT_LT(a.error_before, 1e-9);
   EXPECT_LT(a.error_after, 1e-9);
@@ -245,7 +246,8 @@ TEST(BrdfMapping, BundledMeasuredBrdfs) {
     const Brdf brdf = load_brdf(std::string(BISCALE_SAMPLES_DIR) + "/rgl/" + name + ".bsdf");
     const MappingTarget target = sample_target(brdf, domains);
     const BrdfMappingResult r = map_brdf(target, basis(), options, domains);
-    const InkAssignment inks = assign_inks(r.patch, sample_gamut(), target.error, domains.error, 24);
+    const InkAssignment inks =
+        assign_inks(r.patch, sample_gamut(), target.error, domains.error, options.error_subdivisions);
     std::printf("RGL %s: mapped %.2f%%, printed %.2f%% (start %.2f%% on the fit domain, %d rounds)\n", name,
                 100 * inks.error_before, 100 * inks.error_after, 100 * r.initial_error, r.rounds);
     EXPECT_TRUE(std::isfinite(inks.error_after));

@@ -11,18 +11,25 @@
 
 namespace biscale::mapping {
 
-/// V(p, w) against the patch tiled periodically in x and y (an area of one
-/// BRDF). The ray from p towards w (w.z > 0) is walked cell by cell over the
-/// infinite tiling (2D DDA) and tested against both facets of each cell until
-/// it rises above the highest vertex.
-class PeriodicRayCaster {
+/// How a height field continues beyond its grid.
+enum class Boundary {
+  periodic,  ///< tiled in x and y: an area of one BRDF
+  open,      ///< nothing beyond: rays leaving the grid's footprint escape
+};
+
+/// V(p, w) against a height field. The ray from p towards w (w.z > 0) is
+/// walked cell by cell over the grid (2D DDA; over the infinite tiling when
+/// periodic) and tested against both facets of each cell until it rises above
+/// the highest vertex or, when open, leaves the footprint.
+class RayCaster {
  public:
-  /// Throws biscale::Error unless the height field is periodic.
-  explicit PeriodicRayCaster(const HeightField& field);
+  /// Throws biscale::Error for a periodic boundary unless opposite edges match.
+  RayCaster(const HeightField& field, Boundary boundary);
   /// True when nothing blocks the ray (p on the surface, w a unit vector).
   bool visible(const Vec3& p, const Vec3& w) const;
 
  private:
+  Boundary boundary_;
   int n_;
   double pitch_, size_, top_;
   std::vector<std::array<Vec3, 3>> triangles_;  // facet_vertices, cached for the inner loop
@@ -43,11 +50,25 @@ struct VisiblePair {
   float fraction;
 };
 
+/// A patch's explicit neighbours: an open height field holding the patch
+/// with its cell (0, 0) at cell (cell_i, cell_j), the patch's vertices equal
+/// to its own (whole-surface mapping, paper Sec. 4.3).
+struct Surroundings {
+  HeightField field;
+  int cell_i = 0, cell_j = 0;
+};
+
 /// The facets' sample points and which of them see each direction of a
 /// domain; what depends only on the geometry, computed once per height field.
 class FacetVisibility {
  public:
+  /// The patch tiled periodically (an area of one BRDF).
   FacetVisibility(const HeightField& field, const AngularDomain& domain, const VisibilityOptions& options = {});
+  /// The patch among explicit neighbours: rays are cast against
+  /// `surroundings`. Throws biscale::Error when the patch does not fit in
+  /// them or its heights differ from theirs.
+  FacetVisibility(const HeightField& field, const Surroundings& surroundings, const AngularDomain& domain,
+                  const VisibilityOptions& options = {});
   /// Visibility that ignores shadowing and masking: every sample point sees
   /// every direction and pair, all fractions are 1 (back-facing ones drop out
   /// by the cosines of Eq. 2, whatever the heights), as the initialization of
@@ -73,6 +94,8 @@ class FacetVisibility {
 
  private:
   FacetVisibility() = default;
+  void compute(const HeightField& field, const RayCaster& caster, const Vec3& offset, const AngularDomain& domain,
+               const VisibilityOptions& options);
   using Mask = std::vector<std::uint64_t>;  // one bit per sample point
   int facets_ = 0, samples_ = 0;
   std::size_t in_count_ = 0, out_count_ = 0;
