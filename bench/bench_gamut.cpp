@@ -7,16 +7,13 @@
 #include <filesystem>
 #include <random>
 
+#include "bench_util.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/gamut/gamut.hpp"
 
 using namespace biscale;
 
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
+using bench::seconds_since;
 
 int main(int argc, char** argv) {
   if (argc < 2) {

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "bench_util.hpp"
 #include "biscale/capture/hdr.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/charts/ink_chart.hpp"
@@ -12,11 +13,7 @@
 using namespace biscale;
 using namespace biscale::capture;
 
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
+using bench::seconds_since;
 
 int main(int argc, char** argv) {
   if (argc < 3) {
