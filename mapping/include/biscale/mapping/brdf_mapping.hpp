@@ -50,7 +50,7 @@ struct BrdfMappingOptions {
   int error_subdivisions = 16;  ///< and for the reported error (256 points per facet: BFVF within 0.5%)
   double min_reduction = 0.01;  ///< stop when a round lowers the error by less than this fraction of it
   int max_rounds = 8;
-  int height_iterations = 5;  ///< L-BFGS iterations per height step (10 cost 28% more, gained nothing)
+  int height_iterations = 10;  ///< L-BFGS iterations per height step
   /// Called after each round of the alternation with (round, max_rounds).
   std::function<void(int, int)> on_round;
 
