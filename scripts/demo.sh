@@ -27,4 +27,7 @@ done
 "$B" gamut build --measurements "$OUT/measurements" --out "$OUT/inks.gamut"
 "$B" gamut info "$OUT/inks.gamut"
 "$B" gamut plot "$OUT/inks.gamut" --out "$OUT/gamut_plots"
-echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png; chart/chart.tif is the printer file); open them with any image viewer"
+# One BRDF onto one printable bi-scale patch with the new gamut.
+"$B" map patch --brdf '{"model":"cook-torrance","kd":[0.08,0.04,0.02],"ks":0.4,"alpha":0.3,"f0":0.661}' \
+  --gamut "$OUT/inks.gamut" --out "$OUT/patch"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, patch/slices.png; chart/chart.tif is the printer file); open them with any image viewer"
