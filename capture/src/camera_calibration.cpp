@@ -9,21 +9,6 @@
 
 namespace biscale::capture {
 
-namespace {
-
-cv::Mat grey_of(const ImageF& image) {
-  cv::Mat grey(image.height, image.width, CV_8UC1);
-  for (int y = 0; y < image.height; ++y)
-    for (int x = 0; x < image.width; ++x) {
-      double v = 0.0;
-      for (int c = 0; c < image.channels; ++c) v += image.at(x, y, c);
-      grey.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(255.0 * v / image.channels);
-    }
-  return grey;
-}
-
-}  // namespace
-
 CameraCalibration calibrate_camera(const std::vector<std::pair<std::string, ImageF>>& images,
                                    const CalibrationTarget& target, const CameraModel& camera) {
   const bool charuco = target.kind == CalibrationTarget::Kind::charuco;
@@ -51,7 +36,8 @@ CameraCalibration calibrate_camera(const std::vector<std::pair<std::string, Imag
     if (image.width != camera.width || image.height != camera.height)
       throw Error(name + ": the image is " + std::to_string(image.width) + " x " + std::to_string(image.height) +
                   ", the rig's camera " + std::to_string(camera.width) + " x " + std::to_string(camera.height));
-    const cv::Mat grey = grey_of(image);
+    ImageU8 grey8 = detector_grey(image);
+    const cv::Mat grey(grey8.height, grey8.width, CV_8UC1, grey8.data.data());
     if (charuco) {
       std::vector<std::vector<cv::Point2f>> marker_corners;
       std::vector<int> marker_ids;

@@ -9,35 +9,12 @@
 #include "biscale/core/error.hpp"
 
 namespace biscale::charts {
-namespace {
-
-// 8-bit grey for the detector: luminance scaled so that the 99th percentile
-// is white, whatever the exposure of the linear input.
-cv::Mat to_grey8(const ImageF& image) {
-  cv::Mat grey(image.height, image.width, CV_32F);
-  for (int y = 0; y < image.height; ++y)
-    for (int x = 0; x < image.width; ++x) {
-      float v = image.at(x, y, 0);
-      if (image.channels >= 3)
-        v = 0.2126f * image.at(x, y, 0) + 0.7152f * image.at(x, y, 1) + 0.0722f * image.at(x, y, 2);
-      grey.at<float>(y, x) = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
-    }
-  std::vector<float> values(grey.begin<float>(), grey.end<float>());
-  const std::size_t k = std::min(values.size() - 1, std::size_t(0.99 * double(values.size())));
-  std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(k), values.end());
-  const float white = values[k] > 0.0f ? values[k] : 1.0f;
-  cv::Mat out;
-  grey.convertTo(out, CV_8U, 255.0 / white);
-  return out;
-}
-
-}  // namespace
-
 ChartDetection detect_chart(const ImageF& image, const InkChart& chart, const std::string& where) {
   if (chart.fiducials.empty())
     throw Error(where + ": the chart was made without fiducials; it cannot be found automatically");
   if (image.width < 16 || image.height < 16) throw Error(where + ": image too small to hold a chart");
-  const cv::Mat grey = to_grey8(image);
+  ImageU8 grey8 = detector_grey(image);
+  const cv::Mat grey(grey8.height, grey8.width, CV_8UC1, grey8.data.data());
   const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
   cv::Ptr<cv::aruco::DetectorParameters> params = cv::aruco::DetectorParameters::create();
   std::vector<std::vector<cv::Point2f>> corners;

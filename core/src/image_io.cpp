@@ -168,6 +168,27 @@ ImageF resize_image(const ImageF& image, int width, int height) {
 double srgb_to_linear(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
 double linear_to_srgb(double v) { return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055; }
 
+ImageU8 detector_grey(const ImageF& image) {
+  std::vector<float> luminance(std::size_t(image.width) * std::size_t(image.height));
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      float v = image.at(x, y, 0);
+      if (image.channels >= 3)
+        v = 0.2126f * image.at(x, y, 0) + 0.7152f * image.at(x, y, 1) + 0.0722f * image.at(x, y, 2);
+      luminance[std::size_t(y) * std::size_t(image.width) + std::size_t(x)] =
+          std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+    }
+  ImageU8 out(image.width, image.height, 1);
+  if (luminance.empty()) return out;
+  std::vector<float> sorted = luminance;
+  const std::size_t k = std::min(sorted.size() - 1, std::size_t(0.99 * double(sorted.size())));
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(k), sorted.end());
+  const float white = sorted[k] > 0.0f ? sorted[k] : 1.0f;
+  for (std::size_t p = 0; p < luminance.size(); ++p)
+    out.data[p] = cv::saturate_cast<std::uint8_t>(255.0f * luminance[p] / white);
+  return out;
+}
+
 void write_png(const fs::path& path, const ImageF& linear, double exposure) {
   if (linear.channels != 1 && linear.channels != 3)
     throw Error(path.string() + ": internal error: PNG needs 1 or 3 channels");

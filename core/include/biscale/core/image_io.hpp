@@ -30,6 +30,7 @@ struct Image {
 
 using ImageF = Image<float>;
 using ImageU32 = Image<std::uint32_t>;
+using ImageU8 = Image<std::uint8_t>;
 using ExrAttributes = std::map<std::string, std::string>;
 
 /// ZIP suits smooth maps; noisy measurements do not compress, and writing
@@ -61,6 +62,12 @@ ImageF resize_image(const ImageF& image, int width, int height);
 /// sRGB transfer functions (IEC 61966-2-1).
 double srgb_to_linear(double v);
 double linear_to_srgb(double v);
+
+/// 8-bit grey for feature detectors (chart fiducials, calibration boards):
+/// the luminance of a linear image (its one channel, or Rec. 709 weights of
+/// RGB), scaled so that its 99th percentile is white whatever the exposure;
+/// negative and non-finite values become black.
+ImageU8 detector_grey(const ImageF& image);
 
 /// Writes linear RGB (or grey) as an 8-bit sRGB PNG after multiplying by
 /// `exposure`; values are clamped to [0, 1]. Written atomically.
