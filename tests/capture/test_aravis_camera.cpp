@@ -83,7 +83,8 @@ TEST(AravisCamera, ReportsABadIdAndATimeout) {
             std::string::npos)
       << e;
   // Waiting on a hardware trigger that comes every 5 s (the fake camera's
-  // line input runs at the frame rate): a timeout once the first frame is in.
+  // line input runs at the frame rate): a capture that happens to catch a
+  // trigger succeeds, and the one after it must time out.
   AravisOptions wired;
   wired.id = "Fake_1";
   wired.hardware_trigger = true;
@@ -91,8 +92,8 @@ TEST(AravisCamera, ReportsABadIdAndATimeout) {
   wired.frame_rate_hz = 0.2;
   wired.timeout_s = 0.3;
   AravisCamera cam(wired);
-  std::string t;
-  for (int k = 0; k < 3 && t.empty(); ++k) t = test::error_of([&] { cam.capture(); });
+  std::string t = "no error";
+  for (int k = 0; k < 3 && t == "no error"; ++k) t = test::error_of([&] { cam.capture(); });
   EXPECT_NE(t.find("no frame within 0.3"), std::string::npos) << t;
 }
 
