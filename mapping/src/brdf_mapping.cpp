@@ -362,8 +362,11 @@ BiscalePatch initial_patch(const MappingTarget& target, std::span<const CookTorr
   ceres::GradientProblem problem(fit);  // owns `fit`
   std::vector<double> best(std::size_t(k), 0.0);
   if (k > 0) {
+    // No zero level: without shadowing the loss is even in every slope, so
+    // a flat start is a stationary point that L-BFGS, and then the
+    // alternation (flat is a saddle of it too), would never leave.
     std::vector<double> levels;
-    for (double deg : {0.0, 15.0, 30.0, 45.0, 60.0})
+    for (double deg : {5.0, 15.0, 30.0, 45.0, 60.0})
       if (deg * kPi / 180 <= options.limits.max_slope_rad) levels.push_back(deg * kPi / 180);
     std::vector<std::vector<double>> starts;
     std::vector<double> prefix;
