@@ -84,11 +84,14 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--max-slope", a->max_slope_deg, "steepest facet, degrees (default 70)")
       ->check(CLI::Range(1.0, 89.0));
-  cmd->add_option("--fit-grid", a->fit_grid, "THETAxPHI directions of the optimization (default 10x12)");
+  cmd->add_option("--fit-grid", a->fit_grid, "THETAxPHI directions on which rounds are judged (default 10x12)");
+  cmd->add_option("--step-phi", a->options.step_phi,
+                  "error-grid directions per theta row that each round's steps draw (default 12)")
+      ->check(CLI::Range(1, 4096));
   cmd->add_option("--rounds", a->options.max_rounds, "most rounds of the alternation (default 8)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--min-reduction", a->options.min_reduction,
-                  "stop when a round lowers the error by less than this fraction (default 0.01)")
+                  "stop when 3 rounds in a row lower the error by less than this fraction (default 0.01)")
       ->check(CLI::Range(0.0, 0.99));
   cmd->add_option("--view", a->view, "view direction THETA,PHI of the slices, degrees (default 0,0: top view)");
   cmd->add_option("--slice-size", a->slice_size, "slice images' size in pixels (default 128)")
@@ -100,6 +103,7 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
     const auto [t, p] = parse_size(a->fit_grid, "--fit-grid");
     a->options.fit_grid = {t, p};
     a->options.limits.max_slope_rad = a->max_slope_deg * kPi / 180.0;
+    a->options.seed = g.seed;
     a->options.validate();
     const Vec3 wo = parse_direction(a->view, true, "--view");
     const Brdf brdf = load_brdf(a->brdf);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <random>
 
 #include "biscale/core/error.hpp"
 #include "biscale/core/nnls.hpp"
@@ -302,6 +303,41 @@ void convex_starts(int k, std::span<const double> levels, std::vector<double>& p
     }
 }
 
+// One round's step domain: per theta row of the error grid, `per_row` of
+// its phi columns, one drawn in each of `per_row` equal phi strata,
+// incident and outgoing drawn independently; with the target's samples there.
+struct StepDomain {
+  AngularDomain domain;
+  BrdfSamples target;
+};
+
+StepDomain draw_step_domain(const ThetaPhiGrid& grid, const AngularDomain& error, const BrdfSamples& target,
+                            int per_row, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const auto draw = [&](const DirectionSet& all, DirectionSet& set) {
+    std::vector<std::size_t> picked;
+    for (int it = 0; it < grid.n_theta; ++it)
+      for (int k = 0; k < per_row; ++k) {
+        const int ip = std::min(grid.n_phi - 1, int((k + u(rng)) * grid.n_phi / per_row));
+        picked.push_back(std::size_t(grid.index(it, ip)));
+        set.directions.push_back(all.directions[picked.back()]);
+        set.weights.push_back(all.weights[picked.back()]);
+      }
+    return picked;
+  };
+  StepDomain s;
+  const std::vector<std::size_t> in = draw(error.incident, s.domain.incident);
+  const std::vector<std::size_t> out = draw(error.outgoing, s.domain.outgoing);
+  s.target.resize(Eigen::Index(in.size() * out.size()), 3);
+  for (std::size_t o = 0; o < out.size(); ++o)
+    for (std::size_t i = 0; i < in.size(); ++i)
+      s.target.row(Eigen::Index(o * in.size() + i)) = target.row(Eigen::Index(out[o] * error.incident.size() + in[i]));
+  return s;
+}
+
+// Rounds in a row without a reduction of min_reduction before the alternation stops.
+constexpr int kPatience = 3;
+
 void check_basis(std::span<const CookTorrance> basis) {
   if (basis.empty()) throw Error("BRDF mapping: the ink basis is empty");
 }
@@ -335,6 +371,9 @@ void BrdfMappingOptions::validate() const {
     throw Error("BRDF mapping: the minimum error reduction must be in [0, 1)");
   if (max_rounds < 1) throw Error("BRDF mapping: at least one round is needed");
   if (height_iterations < 1) throw Error("BRDF mapping: at least one height iteration is needed");
+  if (step_phi < 1 || step_phi > error_grid.n_phi)
+    throw Error("BRDF mapping: step directions per theta row must be 1 to the error grid's " +
+                std::to_string(error_grid.n_phi) + ", not " + std::to_string(step_phi));
 }
 
 MappingDomains::MappingDomains(const BrdfMappingOptions& options)
@@ -402,37 +441,40 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   if (start.field.n() != options.geometry.n_h || start.weights.rows() != start.field.facet_count() ||
       start.weights.cols() != terms)
     throw Error("BRDF mapping: the start patch does not match the options' geometry and the basis");
-  const AngularDomain& domain = domains.fit;
   const VisibilityOptions vis_options{options.fit_subdivisions};
-  const auto exact_error = [&](const HeightField& field, const FacetVisibility& vis, const Eigen::MatrixXd& w) {
-    return relative_brdf_error(target.fit, effective_brdf(field, vis, domain, basis, w), domain);
+  // The exact error (visibility recomputed for `field`) on `domain`.
+  const auto exact_error = [&](const HeightField& field, const Eigen::MatrixXd& w, const AngularDomain& domain,
+                               const BrdfSamples& samples) {
+    const FacetVisibility vis(field, domain, vis_options);
+    return relative_brdf_error(samples, effective_brdf(field, vis, domain, basis, w), domain);
   };
+  if (target.error.rows() != Eigen::Index(domains.error.pair_count()))
+    throw Error("BRDF mapping: the target's error samples do not match the error domain");
 
   HeightField field = field_from(options.geometry, free_heights_of(within_limits(start.field, options.limits)));
   Eigen::MatrixXd weights = start.weights;
-  auto vis = std::make_unique<FacetVisibility>(field, domain, vis_options);
   BrdfMappingResult result;
   result.patch = {field, weights};
-  result.initial_error = exact_error(field, *vis, weights);
-  double error = result.initial_error;
+  result.initial_error = exact_error(field, weights, domains.fit, target.fit);
+  double best = result.initial_error;
+  int stalled = 0;
+  std::mt19937_64 rng(options.seed);
   result.stop = MappingStop::max_rounds;
   for (int round = 1; round <= options.max_rounds; ++round) {
     result.rounds = round;
-    const FacetWeights fw =
-        solve_facet_weights(effective_brdf_design(field, *vis, domain, basis), int(terms), target.fit, domain);
+    const StepDomain step = draw_step_domain(options.error_grid, domains.error, target.error, options.step_phi, rng);
+    const FacetVisibility vis(field, step.domain, vis_options);
+    const FacetWeights fw = solve_facet_weights(effective_brdf_design(field, vis, step.domain, basis), int(terms),
+                                                step.target, step.domain);
     weights = weights_matrix(fw.weights, terms);
-    double next = fw.error;
 
     std::vector<double> x = free_heights_of(field);
-    minimize(new HeightStep(options.geometry, options.limits, *vis, domain, basis, weights, target.fit), x,
+    minimize(new HeightStep(options.geometry, options.limits, vis, step.domain, basis, weights, step.target), x,
              options.height_iterations);
     HeightField candidate = within_limits(field_from(options.geometry, x), options.limits);
     for (int attempt = 0; attempt < 3; ++attempt) {
-      auto candidate_vis = std::make_unique<FacetVisibility>(candidate, domain, vis_options);
-      if (const double e = exact_error(candidate, *candidate_vis, weights); e < next) {
-        next = e;
+      if (exact_error(candidate, weights, step.domain, step.target) < fw.error) {
         field = candidate;
-        vis = std::move(candidate_vis);
         break;
       }
       // The exact error (visibility recomputed) rejects the step: halve it.
@@ -440,17 +482,21 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
       for (std::size_t v = 0; v < half.size(); ++v) half[v] = 0.5 * (field.heights()[v] + candidate.heights()[v]);
       candidate = HeightField(options.geometry, std::move(half));
     }
-    result.round_errors.push_back(next);
+    // Rounds are judged on the fixed fit grid, which no step has seen.
+    const double e = exact_error(field, weights, domains.fit, target.fit);
+    result.round_errors.push_back(e);
     if (options.on_round) options.on_round(round, options.max_rounds);
-    const double reduction = error > 0.0 ? (error - next) / error : 0.0;
-    error = std::min(error, next);
-    if (next <= error) result.patch = {field, weights};
-    if (reduction < options.min_reduction) {
-      result.stop = reduction < 0.0 ? MappingStop::no_progress : MappingStop::converged;
+    stalled = e < best * (1.0 - options.min_reduction) ? 0 : stalled + 1;
+    if (e < best) {
+      best = e;
+      result.patch = {field, weights};
+    }
+    if (stalled == kPatience) {
+      result.stop = best < result.initial_error ? MappingStop::converged : MappingStop::no_progress;
       break;
     }
   }
-  result.fit_error = error;
+  result.fit_error = best;
   result.error = patch_error(result.patch, basis, target.error, domains.error, options.error_subdivisions);
   return result;
 }

@@ -113,6 +113,7 @@ BrdfMappingOptions quick_options() {
   o.init_grid = {2, 8};
   o.fit_grid = {4, 8};
   o.error_grid = {4, 8};
+  o.step_phi = 4;
   o.fit_subdivisions = 6;
   o.error_subdivisions = 8;
   o.max_rounds = 2;
@@ -155,6 +156,10 @@ TEST(BrdfMapping, SameResultWithAnyThreadCount) {
   EXPECT_EQ(a.patch.field.heights(), b.patch.field.heights());
   EXPECT_EQ(a.patch.weights, b.patch.weights);
   EXPECT_EQ(a.error, b.error);
+  // The seed draws the rounds' step directions.
+  BrdfMappingOptions reseeded = options;
+  reseeded.seed = 2;
+  EXPECT_NE(map_brdf(target, basis(), reseeded, domains).patch.field.heights(), a.patch.field.heights());
 }
 
 TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
@@ -163,6 +168,9 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   EXPECT_THROW(o.validate(), Error);
   o = {};
   o.min_reduction = 1.5;
+  EXPECT_THROW(o.validate(), Error);
+  o = {};
+  o.step_phi = 41;  // more than the 10 x 40 error grid's phi columns
   EXPECT_THROW(o.validate(), Error);
   o = quick_options();
   const MappingDomains domains(o);

@@ -13,13 +13,20 @@
 //     facet weights by bounded least squares (w >= 0, sum_m w_fm <= 1) with
 //     the heights fixed; heights by L-BFGS with the weights and the BFVF
 //     fixed (the BFVF is recomputed exactly after each height step, and a step
-//     that the exact error rejects is halved, then dropped); until a round
-//     lowers the error by less than `min_reduction` of itself.
+//     that the exact error rejects is halved, then dropped). Each round's
+//     steps use directions of the error grid drawn anew (`step_phi` per theta
+//     row): a patch fitted on one fixed sparse grid also fits that grid's
+//     gaps, and on the Fig. 9 set a 10 x 12 grid fit to 2.8% was 4.65% on
+//     10 x 40. Rounds are judged on the fixed `fit_grid`, which the steps
+//     never see; the best round is kept, and the alternation stops when
+//     three rounds in a row lower the best error by less than
+//     `min_reduction` of itself.
 //
 // Heights are in millimetres; the patch is tiled periodically (an area of one
 // BRDF), so opposite edges share heights: N_h^2 free heights, one of them
 // fixed at 0 (a constant offset changes nothing).
 #include <Eigen/Core>
+#include <cstdint>
 #include <functional>
 #include <span>
 #include <string>
@@ -42,13 +49,17 @@ struct BrdfMappingOptions {
   PatchGeometry geometry;  ///< N_h and pitch
   ManufacturingLimits limits;
   ThetaPhiGrid init_grid{3, 12};  ///< domain of the initialization
-  /// Domain of the alternation: the paper's theta rows (grazing directions
-  /// matter to a height field's shadowing), fewer phi columns.
+  /// Domain on which each round of the alternation is judged (its error and
+  /// the stopping test): the paper's theta rows, fewer phi columns.
   ThetaPhiGrid fit_grid{10, 12};
+  /// Directions per theta row of `error_grid` that each round's steps use,
+  /// drawn anew every round, one per phi stratum.
+  int step_phi = 12;
+  std::uint64_t seed = 1;                           ///< for the draws of step directions
   ThetaPhiGrid error_grid = ThetaPhiGrid::paper();  ///< domain of the reported error
   int fit_subdivisions = 10;                        ///< visibility sample points per facet edge during the fit
   int error_subdivisions = 16;  ///< and for the reported error (256 points per facet: BFVF within 0.5%)
-  double min_reduction = 0.01;  ///< stop when a round lowers the error by less than this fraction of it
+  double min_reduction = 0.01;  ///< stop when 3 rounds in a row lower the best error by less than this fraction of it
   int max_rounds = 8;
   int height_iterations = 10;  ///< L-BFGS iterations per height step
   /// Called after each round of the alternation with (round, max_rounds).
@@ -81,13 +92,15 @@ struct BiscalePatch {
   Eigen::MatrixXd weights;
 };
 
+/// converged: three rounds in a row below min_reduction; no_progress: the
+/// same, and no round improved on the start.
 enum class MappingStop { converged, max_rounds, no_progress };
 std::string to_string(MappingStop stop);
 
 struct BrdfMappingResult {
   BiscalePatch patch;
   double initial_error = 0.0;  ///< of the start, on the fit domain
-  double fit_error = 0.0;      ///< at the end, on the fit domain
+  double fit_error = 0.0;      ///< of the best round (the patch returned), on the fit domain
   double error = 0.0;          ///< at the end, on the error domain: the reported figure
   int rounds = 0;
   MappingStop stop = MappingStop::converged;
