@@ -243,6 +243,12 @@ expect 0 "map patch" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK
 check "map patch reports both errors" stdout_has "mapped"
 check "map patch files" test -s "$WORK/patch/patch.json" -a -s "$WORK/patch/slices.png" -a -s "$WORK/patch/slices.exr"
 check "patch file: heights and inks" bash -c "grep -q biscale-patch '$WORK/patch/patch.json' && grep -q heights_mm '$WORK/patch/patch.json' && grep -q '\"ink\"' '$WORK/patch/patch.json'"
+check "patch file: what reproduces the run" bash -c "grep -q '\"seed\": 1' '$WORK/patch/patch.json' && grep -q step_phi '$WORK/patch/patch.json'"
+expect 0 "map patch again, same seed" -- "$BISCALE" --quiet --threads 1 map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_again" --nh 2 --fit-grid 3x8 --rounds 1 --slice-size 32
+same_heights() { python3 -c 'import json,sys; a,b=(json.load(open(f))["geometry"]["heights_mm"] for f in sys.argv[1:]); sys.exit(a!=b)' "$1" "$2"; }
+check "same seed, another thread count: the same heights" same_heights "$WORK/patch/patch.json" "$WORK/patch_again/patch.json"
+expect 1 "map patch: too many step directions" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --nh 2 --step-phi 41
+check "step directions: explained" stderr_has "step directions per theta row must be 1 to the error grid's 40"
 expect 1 "map patch refuses an existing folder" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch" --nh 2
 check "existing patch folder: explained" stderr_has "pass --overwrite"
 expect 1 "map patch: truncated gamut" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/cut.gamut" --out "$WORK/patch2" --nh 2
