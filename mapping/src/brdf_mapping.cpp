@@ -448,6 +448,10 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
     const FacetVisibility vis(field, domain, vis_options);
     return relative_brdf_error(samples, effective_brdf(field, vis, domain, basis, w), domain);
   };
+  // Steps draw their directions from the error grid by index.
+  if (domains.error.incident.size() != std::size_t(options.error_grid.size()) ||
+      domains.error.outgoing.size() != std::size_t(options.error_grid.size()))
+    throw Error("BRDF mapping: the domains were built for another error grid than the options'");
   if (target.error.rows() != Eigen::Index(domains.error.pair_count()))
     throw Error("BRDF mapping: the target's error samples do not match the error domain");
 

@@ -177,6 +177,10 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   BiscalePatch wrong{HeightField::flat({3, 0.14}), Eigen::MatrixXd::Zero(18, 6)};
   const MappingTarget target = target_of(random_material(3), domains);
   EXPECT_THROW(refine_patch(wrong, target, basis(), o, domains), Error);
+  // Domains built for other options.
+  BrdfMappingOptions other = o;
+  other.error_grid = {2, 8};
+  EXPECT_THROW(refine_patch(initial_patch(target, basis(), o, domains), target, basis(), other, domains), Error);
 }
 
 TEST(InkAssignment, PrintableWeightsQuantizeToTheirOwnInk) {
