@@ -46,8 +46,7 @@ gtest_discover_tests(gamut_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(mapping_tests mapping/test_effective_brdf.cpp mapping/test_brdf_mapping.cpp)
 target_link_libraries(mapping_tests PRIVATE biscale_mapping GTest::gtest_main TBB::tbb)
-target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
-  BISCALE_FIG9_MEAN=0.05 BISCALE_FIG9_MAX=0.08)
+target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 gtest_discover_tests(mapping_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME capture.gige_loopback

@@ -59,7 +59,6 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
        {{"rounds", r.rounds},
         {"stop", to_string(r.stop)},
         {"round_errors", r.round_errors},
-        {"fit_grid", std::to_string(o.fit_grid.n_theta) + "x" + std::to_string(o.fit_grid.n_phi)},
         {"step_phi", o.step_phi},
         {"seed", o.seed}}},
       {"limits", {{"max_height_range_mm", o.limits.max_height_range_mm}, {"max_slope_rad", o.limits.max_slope_rad}}},
@@ -69,7 +68,7 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
 
 void add_patch(CLI::App& parent, const GlobalOptions& g) {
   struct Args {
-    std::string brdf, gamut, out, fit_grid = "10x12", view = "0,0";
+    std::string brdf, gamut, out, view = "0,0";
     mapping::BrdfMappingOptions options;
     double max_slope_deg = 70.0;
     int slice_size = 128;
@@ -90,11 +89,10 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--max-slope", a->max_slope_deg, "steepest facet, degrees (default 70)")
       ->check(CLI::Range(1.0, 89.0));
-  cmd->add_option("--fit-grid", a->fit_grid, "THETAxPHI directions on which rounds are judged (default 10x12)");
   cmd->add_option("--step-phi", a->options.step_phi,
-                  "error-grid directions per theta row that each round's steps draw (default 12)")
+                  "error-grid directions per theta row that each height step draws (default 8)")
       ->check(CLI::Range(1, 4096));
-  cmd->add_option("--rounds", a->options.max_rounds, "most rounds of the alternation (default 8)")
+  cmd->add_option("--rounds", a->options.max_rounds, "most rounds of the alternation (default 16)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--min-reduction", a->options.min_reduction,
                   "stop when 3 rounds in a row lower the error by less than this fraction (default 0.01)")
@@ -106,8 +104,6 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
   cmd->callback([a, &g] {
     const fs::path out(a->out);
     if (fs::exists(out) && !a->overwrite) throw Error(a->out + ": already exists; pass --overwrite to replace it");
-    const auto [t, p] = parse_size(a->fit_grid, "--fit-grid");
-    a->options.fit_grid = {t, p};
     a->options.limits.max_slope_rad = a->max_slope_deg * kPi / 180.0;
     a->options.seed = g.seed;
     a->options.validate();

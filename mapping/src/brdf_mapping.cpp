@@ -363,7 +363,6 @@ void BrdfMappingOptions::validate() const {
   if (!(limits.max_slope_rad > 0.0 && limits.max_slope_rad < 0.5 * kPi))
     throw Error("BRDF mapping: the maximum facet slope must lie between 0 and 90 degrees");
   init_grid.validate("BRDF mapping: init grid");
-  fit_grid.validate("BRDF mapping: fit grid");
   error_grid.validate("BRDF mapping: error grid");
   for (int s : {fit_subdivisions, error_subdivisions})
     if (s < 1 || s > 64) throw Error("BRDF mapping: visibility subdivisions must be 1 to 64, not " + std::to_string(s));
@@ -377,9 +376,7 @@ void BrdfMappingOptions::validate() const {
 }
 
 MappingDomains::MappingDomains(const BrdfMappingOptions& options)
-    : init(AngularDomain::from_grid(options.init_grid)),
-      fit(AngularDomain::from_grid(options.fit_grid)),
-      error(AngularDomain::from_grid(options.error_grid)) {}
+    : init(AngularDomain::from_grid(options.init_grid)), error(AngularDomain::from_grid(options.error_grid)) {}
 
 BrdfSamples patch_brdf(const BiscalePatch& patch, std::span<const CookTorrance> basis, const AngularDomain& domain,
                        int subdivisions) {
@@ -457,27 +454,46 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
 
   HeightField field = field_from(options.geometry, free_heights_of(within_limits(start.field, options.limits)));
   Eigen::MatrixXd weights = start.weights;
+  // The weights step's normal equations on the whole error grid for the
+  // current heights; they also give any weights' exact error there.
+  const auto equations_for = [&](const HeightField& f) {
+    return weight_normal_equations(f, FacetVisibility(f, domains.error, vis_options), domains.error, basis,
+                                   target.error);
+  };
+  const auto error_of = [](const WeightNormalEquations& ne, const Eigen::MatrixXd& w) {
+    return weights_error(ne, w.transpose().reshaped());
+  };
+  WeightNormalEquations equations = equations_for(field);
   BrdfMappingResult result;
   result.patch = {field, weights};
-  result.initial_error = exact_error(field, weights, domains.fit, target.fit);
+  result.initial_error = error_of(equations, weights);
   double best = result.initial_error;
+  const auto keep_if_best = [&](double e) {
+    if (e < best) {
+      best = e;
+      result.patch = {field, weights};
+    }
+  };
   int stalled = 0;
   std::mt19937_64 rng(options.seed);
   result.stop = MappingStop::max_rounds;
   for (int round = 1; round <= options.max_rounds; ++round) {
     result.rounds = round;
+    const double before = best;
+    const FacetWeights fw = solve_facet_weights(equations, int(terms));
+    weights = weights_matrix(fw.weights, terms);
+    keep_if_best(fw.error);
+
     const StepDomain step = draw_step_domain(options.error_grid, domains.error, target.error, options.step_phi, rng);
     const FacetVisibility vis(field, step.domain, vis_options);
-    const FacetWeights fw = solve_facet_weights(effective_brdf_design(field, vis, step.domain, basis), int(terms),
-                                                step.target, step.domain);
-    weights = weights_matrix(fw.weights, terms);
-
+    const double step_start =
+        relative_brdf_error(step.target, effective_brdf(field, vis, step.domain, basis, weights), step.domain);
     std::vector<double> x = free_heights_of(field);
     minimize(new HeightStep(options.geometry, options.limits, vis, step.domain, basis, weights, step.target), x,
              options.height_iterations);
     HeightField candidate = within_limits(field_from(options.geometry, x), options.limits);
     for (int attempt = 0; attempt < 3; ++attempt) {
-      if (exact_error(candidate, weights, step.domain, step.target) < fw.error) {
+      if (exact_error(candidate, weights, step.domain, step.target) < step_start) {
         field = candidate;
         break;
       }
@@ -486,20 +502,21 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
       for (std::size_t v = 0; v < half.size(); ++v) half[v] = 0.5 * (field.heights()[v] + candidate.heights()[v]);
       candidate = HeightField(options.geometry, std::move(half));
     }
-    // Rounds are judged on the fixed fit grid, which no step has seen.
-    const double e = exact_error(field, weights, domains.fit, target.fit);
+    equations = equations_for(field);
+    const double e = error_of(equations, weights);
+    keep_if_best(e);
     result.round_errors.push_back(e);
     if (options.on_round) options.on_round(round, options.max_rounds);
-    stalled = e < best * (1.0 - options.min_reduction) ? 0 : stalled + 1;
-    if (e < best) {
-      best = e;
-      result.patch = {field, weights};
-    }
+    stalled = best < before * (1.0 - options.min_reduction) ? 0 : stalled + 1;
     if (stalled == kPatience) {
       result.stop = best < result.initial_error ? MappingStop::converged : MappingStop::no_progress;
       break;
     }
   }
+  // The last heights' own weights.
+  const FacetWeights fw = solve_facet_weights(equations, int(terms));
+  weights = weights_matrix(fw.weights, terms);
+  keep_if_best(fw.error);
   result.fit_error = best;
   result.error = patch_error(result.patch, basis, target.error, domains.error, options.error_subdivisions);
   return result;

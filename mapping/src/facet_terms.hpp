@@ -5,6 +5,7 @@
 // Eq. 2 exactly; when the heights have moved, it is the effective BRDF with
 // the BFVF held fixed, the model the height step of BRDF mapping optimizes.
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "biscale/core/angular_domain.hpp"
@@ -18,13 +19,15 @@ namespace biscale::mapping::detail {
 /// with both cosines positive, scale = A(f) (gamma_f / A(f)) (n_f . wi)
 /// (n_f . wo), directions in the patch frame: multiplied by the facet's BRDF
 /// (turned to n_f) and divided by A(wo), it is the facet's term of Eq. 2.
+/// `pairs`: a contiguous part of facet f's visible pairs, the overload
+/// below all of them.
 template <typename Visit>
-void visit_facet_pairs(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, int f,
+void visit_facet_pairs(const HeightField& field, const AngularDomain& domain, int f, std::span<const VisiblePair> pairs,
                        Visit&& visit) {
   const Vec3 n = field.facet_normal(f);
   const double area = field.facet_area(f);
   const std::size_t ni = domain.incident.size();
-  for (const VisiblePair& vp : vis.visible_pairs(f)) {
+  for (const VisiblePair& vp : pairs) {
     const std::size_t o = vp.pair / ni, i = vp.pair % ni;
     const Vec3& wi = domain.incident.directions[i];
     const Vec3& wo = domain.outgoing.directions[o];
@@ -32,6 +35,12 @@ void visit_facet_pairs(const HeightField& field, const FacetVisibility& vis, con
     if (ci <= 0.0 || co <= 0.0) continue;
     visit(std::size_t(vp.pair), o, area * vp.fraction * ci * co, wi, wo);
   }
+}
+
+template <typename Visit>
+void visit_facet_pairs(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, int f,
+                       Visit&& visit) {
+  visit_facet_pairs(field, domain, f, vis.visible_pairs(f), std::forward<Visit>(visit));
 }
 
 /// Eq. 6: the facet BRDF sum_m w_m rho_m on a facet of normal n, directions

@@ -1,36 +1,176 @@
 #include "biscale/mapping/facet_weights.hpp"
 
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <string>
+#include <vector>
+
 #include "biscale/core/error.hpp"
 #include "biscale/core/nnls.hpp"
+#include "biscale/mapping/effective_brdf.hpp"
+#include "facet_terms.hpp"
 
 namespace biscale::mapping {
+namespace {
 
-FacetWeights solve_facet_weights(const Eigen::MatrixXd& design, int terms, const BrdfSamples& target,
-                                 const AngularDomain& domain) {
-  const Eigen::Index rows = 3 * Eigen::Index(domain.pair_count());
-  if (design.rows() != rows || target.rows() != Eigen::Index(domain.pair_count()) || terms < 1 ||
-      design.cols() % terms != 0)
-    throw Error("facet weights: the design (" + std::to_string(design.rows()) + " x " + std::to_string(design.cols()) +
-                "), target and domain do not match");
-  // The metric's quadrature weights per row (pair weight, for its 3 channels).
-  Eigen::VectorXd d(rows);
+// The metric's quadrature weight of every pair.
+Eigen::VectorXd pair_weights(const AngularDomain& domain) {
+  Eigen::VectorXd w(Eigen::Index(domain.pair_count()));
   const std::size_t ni = domain.incident.size();
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
-    for (std::size_t i = 0; i < ni; ++i)
-      d.segment<3>(3 * Eigen::Index(o * ni + i)).setConstant(domain.pair_weight(i, o));
-  const Eigen::Map<const Eigen::VectorXd> y(target.data(), rows);
-  // Normal equations by one symmetric rank update of the weighted design
-  // (the design is large: 3 pairs x facets terms).
-  const Eigen::MatrixXd scaled = d.cwiseSqrt().asDiagonal() * design;
-  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(design.cols(), design.cols());
-  gram.selfadjointView<Eigen::Lower>().rankUpdate(scaled.transpose());
-  gram = gram.selfadjointView<Eigen::Lower>();
-  FacetWeights out;
-  out.weights = bounded_weights(gram, scaled.transpose() * (d.cwiseSqrt().asDiagonal() * y), terms);
-  const Eigen::VectorXd fit = design * out.weights;
-  const BrdfSamples fitted = Eigen::Map<const BrdfSamples>(fit.data(), target.rows(), 3);
-  out.error = relative_brdf_error(target, fitted, domain);
+    for (std::size_t i = 0; i < ni; ++i) w[Eigen::Index(o * ni + i)] = domain.pair_weight(i, o);
+  return w;
+}
+
+// The sums over pairs from which the Gram matrix and the right-hand side are
+// assembled: with u_f = t_f (the facet's scale of Eq. 2 at the pair, over
+// A(wo), times the square root of the pair weight) and v_fm = t_f sigma_m,
+// uu = sum u u', uv = sum u v', vv = sum v v' (lower half), rd = sum u y_d',
+// rs_fm = sum v_fm y_s,m, with y_d,m and y_s,m the target's channels
+// weighted by kd_m / pi and ks_m.
+struct PairSums {
+  Eigen::MatrixXd uu, uv, vv, rd;
+  Eigen::VectorXd rs;
+  double norm2 = 0.0;
+
+  PairSums(Eigen::Index facets, Eigen::Index terms)
+      : uu(Eigen::MatrixXd::Zero(facets, facets)),
+        uv(Eigen::MatrixXd::Zero(facets, facets * terms)),
+        vv(Eigen::MatrixXd::Zero(facets * terms, facets * terms)),
+        rd(Eigen::MatrixXd::Zero(facets, terms)),
+        rs(Eigen::VectorXd::Zero(facets * terms)) {}
+
+  void operator+=(const PairSums& o) {
+    uu += o.uu;
+    uv += o.uv;
+    vv += o.vv;
+    rd += o.rd;
+    rs += o.rs;
+    norm2 += o.norm2;
+  }
+};
+
+}  // namespace
+
+WeightNormalEquations weight_normal_equations(const Eigen::MatrixXd& design, const BrdfSamples& target,
+                                              const AngularDomain& domain) {
+  const Eigen::Index rows = 3 * Eigen::Index(domain.pair_count());
+  if (design.rows() != rows || target.rows() != Eigen::Index(domain.pair_count()))
+    throw Error("facet weights: the design (" + std::to_string(design.rows()) + " x " + std::to_string(design.cols()) +
+                "), target and domain do not match");
+  const Eigen::VectorXd d = pair_weights(domain).cwiseSqrt().replicate(1, 3).transpose().reshaped();
+  const Eigen::MatrixXd scaled = d.asDiagonal() * design;
+  const Eigen::VectorXd y = d.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(target.data(), rows));
+  WeightNormalEquations out;
+  out.gram = Eigen::MatrixXd::Zero(design.cols(), design.cols());
+  out.gram.selfadjointView<Eigen::Lower>().rankUpdate(scaled.transpose());
+  out.gram = out.gram.selfadjointView<Eigen::Lower>();
+  out.rhs = scaled.transpose() * y;
+  out.norm2 = y.squaredNorm();
   return out;
+}
+
+WeightNormalEquations weight_normal_equations(const HeightField& field, const FacetVisibility& visibility,
+                                              const AngularDomain& domain, std::span<const CookTorrance> basis,
+                                              const BrdfSamples& target) {
+  const Eigen::Index facets = field.facet_count(), terms = Eigen::Index(basis.size());
+  const std::size_t ni = domain.incident.size(), no = domain.outgoing.size();
+  if (visibility.facet_count() != facets || visibility.incident_count() != ni || visibility.outgoing_count() != no ||
+      target.rows() != Eigen::Index(domain.pair_count()))
+    throw Error("facet weights: the visibility, target and domain do not match");
+  const std::vector<double> area = projected_area(field, visibility, domain);
+  const Eigen::VectorXd sqrt_w = pair_weights(domain).cwiseSqrt();
+  Eigen::Matrix3Xd kd(3, terms), ks(3, terms);
+  for (Eigen::Index m = 0; m < terms; ++m) {
+    kd.col(m) = basis[std::size_t(m)].kd.matrix() * kInvPi;
+    ks.col(m) = basis[std::size_t(m)].ks.matrix();
+  }
+  // Blocks of outgoing directions, a few thousand pairs each, summed in
+  // `kChunks` fixed chunks and then in order: the same sums on any threads.
+  constexpr int kChunks = 8;
+  const std::size_t per_block = std::max<std::size_t>(1, 4096 / std::max<std::size_t>(1, ni));
+  const std::size_t blocks = (no + per_block - 1) / per_block;
+  std::vector<PairSums> chunk(kChunks, PairSums(facets, terms));
+  tbb::parallel_for(0, kChunks, [&](int c) {
+    PairSums& sums = chunk[std::size_t(c)];
+    Eigen::MatrixXd u, v;
+    for (std::size_t b = blocks * std::size_t(c) / kChunks; b < blocks * std::size_t(c + 1) / kChunks; ++b) {
+      const std::size_t o0 = b * per_block, o1 = std::min(no, o0 + per_block);
+      const std::size_t first = o0 * ni;
+      const Eigen::Index rows = Eigen::Index((o1 - o0) * ni);
+      u.setZero(rows, facets);
+      v.setZero(rows, facets * terms);
+      for (Eigen::Index f = 0; f < facets; ++f) {
+        const std::vector<VisiblePair>& all = visibility.visible_pairs(int(f));
+        const auto by_pair = [](const VisiblePair& a, std::size_t p) { return a.pair < p; };
+        const auto begin = std::lower_bound(all.begin(), all.end(), first, by_pair);
+        const auto end = std::lower_bound(begin, all.end(), o1 * ni, by_pair);
+        const Vec3 n = field.facet_normal(int(f));
+        detail::visit_facet_pairs(field, domain, int(f), std::span<const VisiblePair>(begin, end),
+                                  [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
+                                    const Eigen::Index r = Eigen::Index(p - first);
+                                    const double t = sqrt_w[Eigen::Index(p)] * scale / area[o];
+                                    const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
+                                    u(r, f) = t;
+                                    for (Eigen::Index m = 0; m < terms; ++m)
+                                      v(r, f * terms + m) = t * CookTorrance::specular(basis[std::size_t(m)].alpha,
+                                                                                       basis[std::size_t(m)].f0, pair);
+                                  });
+      }
+      const Eigen::MatrixXd y = sqrt_w.segment(Eigen::Index(first), rows).asDiagonal() *
+                                target.middleRows(Eigen::Index(first), rows).matrix();
+      sums.uu.noalias() += u.transpose() * u;
+      sums.uv.noalias() += u.transpose() * v;
+      sums.vv.selfadjointView<Eigen::Lower>().rankUpdate(v.transpose());
+      sums.rd.noalias() += u.transpose() * (y * kd);
+      const Eigen::MatrixXd ys = y * ks;
+      for (Eigen::Index f = 0; f < facets; ++f)
+        for (Eigen::Index m = 0; m < terms; ++m) sums.rs[f * terms + m] += v.col(f * terms + m).dot(ys.col(m));
+      sums.norm2 += y.squaredNorm();
+    }
+  });
+  PairSums sums = chunk.front();
+  for (int c = 1; c < kChunks; ++c) sums += chunk[std::size_t(c)];
+  sums.vv = sums.vv.selfadjointView<Eigen::Lower>();
+
+  // Channel sums of the terms' coefficient products (the channels of a row).
+  const Eigen::MatrixXd dd = kd.transpose() * kd, ds = kd.transpose() * ks, ss = ks.transpose() * ks;
+  WeightNormalEquations out;
+  const Eigen::Index n = facets * terms;
+  out.gram.resize(n, n);
+  for (Eigen::Index f = 0; f < facets; ++f)
+    for (Eigen::Index m = 0; m < terms; ++m)
+      for (Eigen::Index g = 0; g < facets; ++g)
+        for (Eigen::Index k = 0; k < terms; ++k)
+          out.gram(f * terms + m, g * terms + k) = dd(m, k) * sums.uu(f, g) + ds(m, k) * sums.uv(f, g * terms + k) +
+                                                   ds(k, m) * sums.uv(g, f * terms + m) +
+                                                   ss(m, k) * sums.vv(f * terms + m, g * terms + k);
+  out.rhs = sums.rd.transpose().reshaped() + sums.rs;
+  out.norm2 = sums.norm2;
+  return out;
+}
+
+FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms) {
+  const Eigen::Index n = equations.gram.rows();
+  if (terms < 1 || n % terms != 0 || equations.gram.cols() != n || equations.rhs.size() != n)
+    throw Error("facet weights: the normal equations (" + std::to_string(n) + " x " +
+                std::to_string(equations.gram.cols()) + ") do not hold whole facets of " + std::to_string(terms) +
+                " terms");
+  FacetWeights out;
+  out.weights = bounded_weights(equations.gram, equations.rhs, terms);
+  out.error = weights_error(equations, out.weights);
+  return out;
+}
+
+double weights_error(const WeightNormalEquations& equations, const Eigen::VectorXd& weights) {
+  assert(weights.size() == equations.rhs.size());
+  if (!(equations.norm2 > 0.0)) return 0.0;
+  // Rounding can take the residual of an exact fit a hair below zero.
+  const double residual = weights.dot(equations.gram * weights - 2.0 * equations.rhs) + equations.norm2;
+  return std::sqrt(std::max(0.0, residual) / equations.norm2);
 }
 
 }  // namespace biscale::mapping

@@ -239,12 +239,12 @@ check "missing measurements: explained" stderr_has "file not found"
 
 # BRDF mapping of one BRDF onto that small gamut (a 2 x 2 patch, one round).
 CT='{"model":"cook-torrance","kd":[0.1,0.05,0.02],"ks":0.2,"alpha":0.3,"f0":0.66}'
-expect 0 "map patch" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch" --nh 2 --fit-grid 3x8 --rounds 1 --slice-size 32
+expect 0 "map patch" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch" --nh 2 --rounds 1 --slice-size 32
 check "map patch reports both errors" stdout_has "mapped"
 check "map patch files" test -s "$WORK/patch/patch.json" -a -s "$WORK/patch/slices.png" -a -s "$WORK/patch/slices.exr"
 check "patch file: heights and inks" bash -c "grep -q biscale-patch '$WORK/patch/patch.json' && grep -q heights_mm '$WORK/patch/patch.json' && grep -q '\"ink\"' '$WORK/patch/patch.json'"
 check "patch file: what reproduces the run" bash -c "grep -q '\"seed\": 1' '$WORK/patch/patch.json' && grep -q step_phi '$WORK/patch/patch.json'"
-expect 0 "map patch again, same seed" -- "$BISCALE" --quiet --threads 1 map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_again" --nh 2 --fit-grid 3x8 --rounds 1 --slice-size 32
+expect 0 "map patch again, same seed" -- "$BISCALE" --quiet --threads 1 map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_again" --nh 2 --rounds 1 --slice-size 32
 same_heights() { python3 -c 'import json,sys; a,b=(json.load(open(f))["geometry"]["heights_mm"] for f in sys.argv[1:]); sys.exit(a!=b)' "$1" "$2"; }
 check "same seed, another thread count: the same heights" same_heights "$WORK/patch/patch.json" "$WORK/patch_again/patch.json"
 expect 1 "map patch: too many step directions" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --nh 2 --step-phi 41
@@ -254,7 +254,7 @@ check "existing patch folder: explained" stderr_has "pass --overwrite"
 expect 1 "map patch: truncated gamut" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/cut.gamut" --out "$WORK/patch2" --nh 2
 check "no half-written patch folder" test ! -e "$WORK/patch2"
 expect 2 "map patch: bad slope" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --max-slope 95
-expect 2 "map patch: bad fit grid" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --fit-grid 0x8
+expect 2 "map patch: no rounds" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --rounds 0
 
 # Response calibration from an exposure stack of PNGs (the slice pictures of
 # a Lambertian at four exposures are a smooth, static scene).

@@ -11,16 +11,20 @@
 //     subsumes the paper's start from the average printable BRDF.
 //  2. Alternation, all constraints of step 1 removed and the BFVF included:
 //     facet weights by bounded least squares (w >= 0, sum_m w_fm <= 1) with
-//     the heights fixed; heights by L-BFGS with the weights and the BFVF
-//     fixed (the BFVF is recomputed exactly after each height step, and a step
-//     that the exact error rejects is halved, then dropped). Each round's
-//     steps use directions of the error grid drawn anew (`step_phi` per theta
-//     row): a patch fitted on one fixed sparse grid also fits that grid's
-//     gaps, and on the Fig. 9 set a 10 x 12 grid fit to 2.8% was 4.65% on
-//     10 x 40. Rounds are judged on the fixed `fit_grid`, which the steps
-//     never see; the best round is kept, and the alternation stops when
-//     three rounds in a row lower the best error by less than
-//     `min_reduction` of itself.
+//     the heights fixed, on the whole error grid (its normal equations built
+//     without the design matrix, facet_weights.hpp), so the weights see the
+//     very error that is reported; heights by L-BFGS with the weights and the
+//     BFVF fixed (the BFVF is recomputed exactly after each height step, and
+//     a step that the exact error rejects is halved, then dropped). Each
+//     height step uses directions of the error grid drawn anew (`step_phi`
+//     per theta row): a patch fitted on one fixed sparse grid also fits that
+//     grid's gaps. Each round ends with the exact error-grid error of its
+//     patch, read off the next weights step's normal equations; the best
+//     patch is kept, and the alternation stops when three rounds in a row
+//     lower the best error by less than `min_reduction` of itself. On the
+//     Fig. 9 set, weights fitted on the same drawn subset as the heights
+//     fitted it 1.5 points better than the whole grid, and left the set at a
+//     mean of 4.25%; on the whole grid they reach 2.88%.
 //
 // Heights are in millimetres; the patch is tiled periodically (an area of one
 // BRDF), so opposite edges share heights: N_h^2 free heights, one of them
@@ -49,18 +53,17 @@ struct BrdfMappingOptions {
   PatchGeometry geometry;  ///< N_h and pitch
   ManufacturingLimits limits;
   ThetaPhiGrid init_grid{3, 12};  ///< domain of the initialization
-  /// Domain on which each round of the alternation is judged (its error and
-  /// the stopping test): the paper's theta rows, fewer phi columns.
-  ThetaPhiGrid fit_grid{10, 12};
-  /// Directions per theta row of `error_grid` that each round's steps use,
+  /// Domain of the weights steps, of each round's judgement and of the
+  /// reported error.
+  ThetaPhiGrid error_grid = ThetaPhiGrid::paper();
+  /// Directions per theta row of `error_grid` that each height step uses,
   /// drawn anew every round, one per phi stratum.
-  int step_phi = 12;
-  std::uint64_t seed = 1;                           ///< for the draws of step directions
-  ThetaPhiGrid error_grid = ThetaPhiGrid::paper();  ///< domain of the reported error
-  int fit_subdivisions = 10;                        ///< visibility sample points per facet edge during the fit
+  int step_phi = 8;
+  std::uint64_t seed = 1;       ///< for the draws of step directions
+  int fit_subdivisions = 10;    ///< visibility sample points per facet edge during the fit
   int error_subdivisions = 16;  ///< and for the reported error (256 points per facet: BFVF within 0.5%)
   double min_reduction = 0.01;  ///< stop when 3 rounds in a row lower the best error by less than this fraction of it
-  int max_rounds = 8;
+  int max_rounds = 16;
   int height_iterations = 10;  ///< L-BFGS iterations per height step
   /// Called after each round of the alternation with (round, max_rounds).
   std::function<void(int, int)> on_round;
@@ -72,17 +75,17 @@ struct BrdfMappingOptions {
 /// The angular domains of mapping, built once per options.
 struct MappingDomains {
   explicit MappingDomains(const BrdfMappingOptions& options);
-  AngularDomain init, fit, error;
+  AngularDomain init, error;
 };
 
 /// One input BRDF sampled (cosine-weighted) on each domain of mapping.
 struct MappingTarget {
-  BrdfSamples init, fit, error;
+  BrdfSamples init, error;
 };
 
 template <typename CosineWeighted>
 MappingTarget sample_target(const CosineWeighted& brdf, const MappingDomains& domains) {
-  return {sample_brdf(brdf, domains.init), sample_brdf(brdf, domains.fit), sample_brdf(brdf, domains.error)};
+  return {sample_brdf(brdf, domains.init), sample_brdf(brdf, domains.error)};
 }
 
 /// A bi-scale patch: the height field and each facet's basis weights
@@ -99,12 +102,13 @@ std::string to_string(MappingStop stop);
 
 struct BrdfMappingResult {
   BiscalePatch patch;
-  double initial_error = 0.0;  ///< of the start, on the fit domain
-  double fit_error = 0.0;      ///< of the best round (the patch returned), on the fit domain
-  double error = 0.0;          ///< at the end, on the error domain: the reported figure
+  /// Of the start and of the patch returned (the best of the rounds), on the
+  /// error domain with fit_subdivisions visibility points.
+  double initial_error = 0.0, fit_error = 0.0;
+  double error = 0.0;  ///< of the patch returned with error_subdivisions: the reported figure
   int rounds = 0;
   MappingStop stop = MappingStop::converged;
-  std::vector<double> round_errors;  ///< fit-domain error after each round
+  std::vector<double> round_errors;  ///< error of each round's patch, as fit_error
 };
 
 /// Step 1 above. `basis`: the ink basis BRDFs.

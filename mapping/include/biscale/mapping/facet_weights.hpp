@@ -4,19 +4,47 @@
 // weights closest to a target under the core relative error are a bounded
 // least-squares problem: w >= 0 and sum_m w_fm <= 1 on every facet.
 #include <Eigen/Core>
+#include <span>
 
 #include "biscale/core/angular_domain.hpp"
 #include "biscale/core/brdf_error.hpp"
+#include "biscale/core/brdf_models.hpp"
+#include "biscale/mapping/visibility.hpp"
 
 namespace biscale::mapping {
+
+/// The weights step's least squares in normal form: the metric's weighted
+/// squared error of weights w is w' gram w - 2 w' rhs + norm2, and its ratio
+/// to norm2 is the squared core relative error.
+struct WeightNormalEquations {
+  Eigen::MatrixXd gram;
+  Eigen::VectorXd rhs;
+  double norm2 = 0.0;  ///< the target's weighted squared norm
+};
+
+/// From `design` (effective_brdf_design on `domain`).
+WeightNormalEquations weight_normal_equations(const Eigen::MatrixXd& design, const BrdfSamples& target,
+                                              const AngularDomain& domain);
+
+/// The same, straight from the patch without the design matrix, which on the
+/// paper's 160,000 pairs would take 1.2 GB: every basis term is kd/pi + ks
+/// sigma_m (sigma_m its specular factor), so a pair's three channel rows are
+/// combinations of one value per facet and one per (facet, term), and the
+/// Gram matrix needs one rank update over the pairs instead of three. Pairs
+/// are summed in a fixed order, whatever the thread count.
+WeightNormalEquations weight_normal_equations(const HeightField& field, const FacetVisibility& visibility,
+                                              const AngularDomain& domain, std::span<const CookTorrance> basis,
+                                              const BrdfSamples& target);
 
 struct FacetWeights {
   Eigen::VectorXd weights;  ///< facet f, term m at f * terms + m
   double error = 0.0;       ///< core relative error of the result against the target
 };
 
-/// `design` from effective_brdf_design on `domain` with `terms` basis BRDFs.
-FacetWeights solve_facet_weights(const Eigen::MatrixXd& design, int terms, const BrdfSamples& target,
-                                 const AngularDomain& domain);
+/// The bounded solution for `terms` basis BRDFs per facet.
+FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms);
+
+/// The core relative error of stacked `weights` (as FacetWeights holds them).
+double weights_error(const WeightNormalEquations& equations, const Eigen::VectorXd& weights);
 
 }  // namespace biscale::mapping
