@@ -77,14 +77,6 @@ double limit_penalty(const HeightField& field, const ManufacturingLimits& limits
   return kStiffness * p;
 }
 
-Eigen::VectorXd pair_weights(const AngularDomain& domain) {
-  Eigen::VectorXd w(Eigen::Index(domain.pair_count()));
-  const std::size_t ni = domain.incident.size();
-  for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
-    for (std::size_t i = 0; i < ni; ++i) w[Eigen::Index(o * ni + i)] = domain.pair_weight(i, o);
-  return w;
-}
-
 RowMatrix weights_matrix(const Eigen::VectorXd& stacked, Eigen::Index terms) {
   return Eigen::Map<const RowMatrix>(stacked.data(), stacked.size() / terms, terms);
 }
@@ -106,7 +98,7 @@ class HeightStep final : public ceres::FirstOrderFunction {
         basis_(basis),
         weights_(weights),
         target_(target),
-        pair_weight_(pair_weights(domain)) {
+        pair_weight_(detail::pair_weights(domain)) {
     norm2_ = (target.rowwise().squaredNorm().matrix().array() * pair_weight_.array()).sum();
     const int n = geometry.n_h;
     around_.resize(std::size_t(n * n - 1));
@@ -241,7 +233,7 @@ class PyramidFit final : public ceres::FirstOrderFunction {
         basis_(basis),
         target_(target),
         vis_(FacetVisibility::unoccluded(HeightField::flat(options.geometry), domain)),
-        sqrt_w_(pair_weights(domain).cwiseSqrt()) {}
+        sqrt_w_(detail::pair_weights(domain).cwiseSqrt()) {}
 
   int NumParameters() const override { return options_.geometry.n_h / 2; }
 

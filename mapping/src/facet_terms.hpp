@@ -15,6 +15,15 @@
 
 namespace biscale::mapping::detail {
 
+/// The metric's quadrature weight of every pair p = o Ni + i.
+inline Eigen::VectorXd pair_weights(const AngularDomain& domain) {
+  Eigen::VectorXd w(Eigen::Index(domain.pair_count()));
+  const std::size_t ni = domain.incident.size();
+  for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
+    for (std::size_t i = 0; i < ni; ++i) w[Eigen::Index(o * ni + i)] = domain.pair_weight(i, o);
+  return w;
+}
+
 /// Calls visit(p, o, scale, wi, wo) for every pair p = o Ni + i facet f sees
 /// with both cosines positive, scale = A(f) (gamma_f / A(f)) (n_f . wi)
 /// (n_f . wo), directions in the patch frame: multiplied by the facet's BRDF

@@ -16,15 +16,6 @@
 namespace biscale::mapping {
 namespace {
 
-// The metric's quadrature weight of every pair.
-Eigen::VectorXd pair_weights(const AngularDomain& domain) {
-  Eigen::VectorXd w(Eigen::Index(domain.pair_count()));
-  const std::size_t ni = domain.incident.size();
-  for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
-    for (std::size_t i = 0; i < ni; ++i) w[Eigen::Index(o * ni + i)] = domain.pair_weight(i, o);
-  return w;
-}
-
 // The sums over pairs from which the Gram matrix and the right-hand side are
 // assembled: with u_f = t_f (the facet's scale of Eq. 2 at the pair, over
 // A(wo), times the square root of the pair weight) and v_fm = t_f sigma_m,
@@ -61,7 +52,7 @@ WeightNormalEquations weight_normal_equations(const Eigen::MatrixXd& design, con
   if (design.rows() != rows || target.rows() != Eigen::Index(domain.pair_count()))
     throw Error("facet weights: the design (" + std::to_string(design.rows()) + " x " + std::to_string(design.cols()) +
                 "), target and domain do not match");
-  const Eigen::VectorXd d = pair_weights(domain).cwiseSqrt().replicate(1, 3).transpose().reshaped();
+  const Eigen::VectorXd d = detail::pair_weights(domain).cwiseSqrt().replicate(1, 3).transpose().reshaped();
   const Eigen::MatrixXd scaled = d.asDiagonal() * design;
   const Eigen::VectorXd y = d.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(target.data(), rows));
   WeightNormalEquations out;
@@ -82,7 +73,7 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
       target.rows() != Eigen::Index(domain.pair_count()))
     throw Error("facet weights: the visibility, target and domain do not match");
   const std::vector<double> area = projected_area(field, visibility, domain);
-  const Eigen::VectorXd sqrt_w = pair_weights(domain).cwiseSqrt();
+  const Eigen::VectorXd sqrt_w = detail::pair_weights(domain).cwiseSqrt();
   Eigen::Matrix3Xd kd(3, terms), ks(3, terms);
   for (Eigen::Index m = 0; m < terms; ++m) {
     kd.col(m) = basis[std::size_t(m)].kd.matrix() * kInvPi;

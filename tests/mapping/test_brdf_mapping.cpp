@@ -257,8 +257,8 @@ TEST(BrdfMapping, BundledMeasuredBrdfs) {
     const BrdfMappingResult r = map_brdf(target, basis(), options, domains);
     const InkAssignment inks =
         assign_inks(r.patch, sample_gamut(), target.error, domains.error, options.error_subdivisions);
-    std::printf("RGL %s: mapped %.2f%%, printed %.2f%% (start %.2f%%, %d rounds)\n", name,
-                100 * inks.error_before, 100 * inks.error_after, 100 * r.initial_error, r.rounds);
+    std::printf("RGL %s: mapped %.2f%%, printed %.2f%% (start %.2f%%, %d rounds)\n", name, 100 * inks.error_before,
+                100 * inks.error_after, 100 * r.initial_error, r.rounds);
     EXPECT_TRUE(std::isfinite(inks.error_after));
     EXPECT_LE(r.fit_error, r.initial_error);
   }

@@ -118,6 +118,13 @@ TEST(EffectiveBrdf, IsLinearInTheFacetsBasisWeights) {
   EXPECT_LT((mixed - d).cwiseAbs().maxCoeff(), 1e-12 * d.cwiseAbs().maxCoeff());
 }
 
+// A rough red, a sharp white and a blue: three distinct basis BRDFs.
+std::vector<CookTorrance> three_inks() {
+  return {{Rgb(0.3, 0.1, 0.05), Rgb(0.1, 0.1, 0.1), 0.5, 0.9},
+          {Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.08, 0.8},
+          {Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
+}
+
 // The weights step of BRDF mapping: a target made by known facet weights on
 // a fixed height field is matched again (the weights themselves need not be
 // unique), within the bounds w >= 0, sum <= 1 per facet.
@@ -125,9 +132,7 @@ TEST(FacetWeights, MatchTargetsMadeFromKnownWeights) {
   const HeightField h = random_periodic(3, 0.14, 0.1, 8);
   const AngularDomain domain = AngularDomain::from_grid({6, 24});
   const FacetVisibility vis(h, domain, {8});
-  const std::vector<CookTorrance> basis = {{Rgb(0.3, 0.1, 0.05), Rgb(0.1, 0.1, 0.1), 0.5, 0.9},
-                                           {Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.08, 0.8},
-                                           {Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
+  const std::vector<CookTorrance> basis = three_inks();
   const Eigen::MatrixXd design = effective_brdf_design(h, vis, domain, basis);
   std::mt19937_64 rng(2);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -158,9 +163,7 @@ TEST(FacetWeights, NormalEquationsWithoutTheDesignMatrixAreTheDesigns) {
   const HeightField h = random_periodic(3, 0.14, 0.1, 5);
   const AngularDomain domain = AngularDomain::from_grid({5, 16});
   const FacetVisibility vis(h, domain, {8});
-  const std::vector<CookTorrance> basis = {{Rgb(0.3, 0.1, 0.05), Rgb(0.1, 0.1, 0.1), 0.5, 0.9},
-                                           {Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.08, 0.8},
-                                           {Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
+  const std::vector<CookTorrance> basis = three_inks();
   const BrdfSamples target =
       sample_brdf(Brdf(CookTorrance{Rgb(0.2, 0.15, 0.1), Rgb(0.1, 0.1, 0.1), 0.4, 0.85}), domain);
   const WeightNormalEquations a = weight_normal_equations(effective_brdf_design(h, vis, domain, basis), target, domain);
