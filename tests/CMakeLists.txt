@@ -47,7 +47,9 @@ gtest_discover_tests(gamut_tests DISCOVERY_TIMEOUT 60)
 add_executable(mapping_tests mapping/test_effective_brdf.cpp mapping/test_brdf_mapping.cpp)
 target_link_libraries(mapping_tests PRIVATE biscale_mapping GTest::gtest_main TBB::tbb)
 target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-gtest_discover_tests(mapping_tests DISCOVERY_TIMEOUT 60)
+# The mapping tests hold the suite's longest (Fig. 9, about 9 minutes): a
+# high cost makes a parallel ctest start them first, beside the others.
+gtest_discover_tests(mapping_tests DISCOVERY_TIMEOUT 60 PROPERTIES COST 1000)
 
 add_test(NAME capture.gige_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/capture/gige_loopback.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)
