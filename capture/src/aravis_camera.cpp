@@ -184,6 +184,9 @@ bool AravisCamera::reconnect() {
 
 RawFrame AravisCamera::capture() {
   GError* e = nullptr;
+  // Frames already waiting answer earlier triggers (or a free-running
+  // camera) and were exposed with earlier settings: back to the pool unread.
+  while (ArvBuffer* stale = arv_stream_try_pop_buffer(h_->stream)) arv_stream_push_buffer(h_->stream, stale);
   for (int attempt = 0;; ++attempt) {
     if (!options_.hardware_trigger) {
       arv_camera_software_trigger(h_->camera, &e);
