@@ -22,6 +22,24 @@ std::string take(GError*& e) {
 
 double now_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
+// The next buffer whose frame began after `since_ns` (host time, as
+// g_get_real_time), or null at the deadline. Earlier frames (a free-running
+// camera, Aravis's Fake one included, or an earlier trigger's frame still in
+// flight) were exposed with earlier settings and go back to the pool. A
+// buffer without a host timestamp is taken as it comes.
+ArvBuffer* pop_frame_begun_after(ArvStream* stream, gint64 since_ns, double timeout_s) {
+  const gint64 deadline_us = g_get_monotonic_time() + gint64(timeout_s * 1e6);
+  for (;;) {
+    const gint64 left_us = deadline_us - g_get_monotonic_time();
+    if (left_us <= 0) return nullptr;
+    ArvBuffer* b = arv_stream_timeout_pop_buffer(stream, guint64(left_us));
+    if (!b) return nullptr;
+    const guint64 begun = arv_buffer_get_system_timestamp(b);
+    if (begun == 0 || gint64(begun) >= since_ns) return b;
+    arv_stream_push_buffer(stream, b);
+  }
+}
+
 }  // namespace
 
 AravisInterfaces AravisInterfaces::parse(const std::string& list) {
@@ -184,15 +202,14 @@ bool AravisCamera::reconnect() {
 
 RawFrame AravisCamera::capture() {
   GError* e = nullptr;
-  // Frames already waiting answer earlier triggers (or a free-running
-  // camera) and were exposed with earlier settings: back to the pool unread.
-  while (ArvBuffer* stale = arv_stream_try_pop_buffer(h_->stream)) arv_stream_push_buffer(h_->stream, stale);
+  // Only a frame begun after this call reflects the settings made before it.
+  const gint64 called_ns = g_get_real_time() * 1000;
   for (int attempt = 0;; ++attempt) {
     if (!options_.hardware_trigger) {
       arv_camera_software_trigger(h_->camera, &e);
       if (e) throw Error(id() + ": software trigger failed: " + take(e));
     }
-    ArvBuffer* b = arv_stream_timeout_pop_buffer(h_->stream, guint64(options_.timeout_s * 1e6));
+    ArvBuffer* b = pop_frame_begun_after(h_->stream, called_ns, options_.timeout_s);
     if (!b) {
       // A lost trigger or a stalled link: trigger again; then, once, open
       // the camera anew (it may have been unplugged or power-cycled).

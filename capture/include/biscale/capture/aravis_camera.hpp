@@ -43,7 +43,10 @@ struct AravisOptions {
 
 class AravisCamera : public Camera {
  public:
-  /// A frame that does not come is triggered again (`retries` times), then
+  /// capture() returns the first frame begun after the call (by the host
+  /// timestamp of its first packet), so that it was exposed with the settings
+  /// made before it; earlier frames go back to the pool unread. A frame that
+  /// does not come is triggered again (`retries` times), then
   /// the camera is opened anew once, with its settings, before capture()
   /// throws. Throws biscale::Error for an unknown id (listing the cameras found), an
   /// unsupported pixel format (listing the camera's) or a failing setting.
