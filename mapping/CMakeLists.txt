@@ -3,6 +3,7 @@ add_library(biscale_mapping
   src/visibility.cpp
   src/effective_brdf.cpp
   src/facet_weights.cpp
+  src/height_step.cpp
   src/brdf_mapping.cpp
   src/ink_assignment.cpp
   src/brdf_clusters.cpp

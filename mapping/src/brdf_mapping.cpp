@@ -13,182 +13,16 @@
 #include "biscale/mapping/effective_brdf.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "facet_terms.hpp"
+#include "height_step.hpp"
 
 namespace biscale::mapping {
 namespace {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// ---- The periodic height parameterization: u(i, j), 0 <= i, j < N_h, with
-// u(0, 0) = 0 fixed and vertex (a, b) at u(a mod N_h, b mod N_h).
-
-HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights) {
-  const int n = g.n_h;
-  std::vector<double> h(std::size_t((n + 1) * (n + 1)));
-  for (int b = 0; b <= n; ++b)
-    for (int a = 0; a <= n; ++a) {
-      const int u = (b % n) * n + (a % n);
-      h[std::size_t(b * (n + 1) + a)] = u == 0 ? 0.0 : free_heights[std::size_t(u - 1)];
-    }
-  return {g, std::move(h)};
-}
-
-std::vector<double> free_heights_of(const HeightField& field) {
-  const int n = field.n();
-  std::vector<double> x;
-  for (int u = 1; u < n * n; ++u) x.push_back(field.height(u % n, u / n) - field.height(0, 0));
-  return x;
-}
-
-double facet_slope_tan(const HeightField& field, int f) {
-  const Vec3 n = field.facet_normal(f);
-  return std::hypot(n.x(), n.y()) / n.z();
-}
-
-// Scales the heights about their mean just enough to meet both limits: the
-// range and every facet's slope tangent scale linearly with the heights.
-HeightField within_limits(const HeightField& field, const ManufacturingLimits& limits) {
-  double steepest = 0.0;
-  for (int f = 0; f < field.facet_count(); ++f) steepest = std::max(steepest, facet_slope_tan(field, f));
-  const double range = field.max_height() - field.min_height();
-  double s = 1.0;
-  if (range > limits.max_height_range_mm) s = std::min(s, limits.max_height_range_mm / range);
-  if (steepest > std::tan(limits.max_slope_rad)) s = std::min(s, std::tan(limits.max_slope_rad) / steepest);
-  if (s >= 1.0) return field;
-  const std::vector<double>& h = field.heights();
-  double mean = 0.0;
-  for (double v : h) mean += v / double(h.size());
-  std::vector<double> out(h.size());
-  for (std::size_t k = 0; k < h.size(); ++k) out[k] = mean + s * (h[k] - mean);
-  return {field.geometry(), std::move(out)};
-}
-
-// A smooth penalty on limit violations, which keeps L-BFGS near the feasible
-// set; within_limits then enforces the limits exactly.
-double limit_penalty(const HeightField& field, const ManufacturingLimits& limits) {
-  constexpr double kStiffness = 10.0;
-  double p = 0.0;
-  const double t = std::tan(limits.max_slope_rad);
-  for (int f = 0; f < field.facet_count(); ++f) p += std::pow(std::max(0.0, facet_slope_tan(field, f) - t), 2);
-  const std::vector<double>& h = field.heights();
-  const double r = limits.max_height_range_mm;
-  for (std::size_t a = 0; a < h.size(); ++a)
-    for (std::size_t b = a + 1; b < h.size(); ++b) p += std::pow(std::max(0.0, std::abs(h[a] - h[b]) - r) / r, 2);
-  return kStiffness * p;
-}
-
 RowMatrix weights_matrix(const Eigen::VectorXd& stacked, Eigen::Index terms) {
   return Eigen::Map<const RowMatrix>(stacked.data(), stacked.size() / terms, terms);
 }
-
-// The height step's objective: the squared relative error of Eq. 2 with the
-// BFVF and facet weights fixed, plus the limit penalty, as a function of the
-// free heights. Its gradient is by forward differences, each free height
-// moving only the facets around it, so a gradient costs about as much as
-// three evaluations rather than N_h^2.
-class HeightStep final : public ceres::FirstOrderFunction {
- public:
-  HeightStep(const PatchGeometry& geometry, const ManufacturingLimits& limits, const FacetVisibility& vis,
-             const AngularDomain& domain, std::span<const CookTorrance> basis, const Eigen::MatrixXd& weights,
-             const BrdfSamples& target)
-      : geometry_(geometry),
-        limits_(limits),
-        vis_(vis),
-        domain_(domain),
-        basis_(basis),
-        weights_(weights),
-        target_(target),
-        pair_weight_(detail::pair_weights(domain)) {
-    norm2_ = (target.rowwise().squaredNorm().matrix().array() * pair_weight_.array()).sum();
-    const int n = geometry.n_h;
-    around_.resize(std::size_t(n * n - 1));
-    const HeightField flat = HeightField::flat(geometry);
-    for (int f = 0; f < flat.facet_count(); ++f)
-      for (const auto& [a, b] : flat.facet_vertex_indices(f))
-        if (const int u = (b % n) * n + (a % n); u > 0) {
-          auto& list = around_[std::size_t(u - 1)];
-          if (list.empty() || list.back() != f) list.push_back(f);
-        }
-  }
-
-  int NumParameters() const override { return geometry_.n_h * geometry_.n_h - 1; }
-
-  bool Evaluate(const double* x, double* cost, double* gradient) const override {
-    const std::span<const double> free(x, std::size_t(NumParameters()));
-    const HeightField field = field_from(geometry_, free);
-    std::vector<FacetTerms> terms(std::size_t(field.facet_count()));
-    tbb::parallel_for(0, field.facet_count(), [&](int f) { terms[std::size_t(f)] = facet_terms(field, f); });
-    BrdfSamples sum = BrdfSamples::Zero(target_.rows(), 3);
-    std::vector<double> area(domain_.outgoing.size(), 0.0);
-    for (const FacetTerms& t : terms) add(t, 1.0, sum, area);
-    *cost = loss(sum, area) + limit_penalty(field, limits_);
-    if (gradient == nullptr) return true;
-    constexpr double kStep = 1e-7;  // mm; forward differences, well inside the loss' smooth range
-    tbb::parallel_for(0, NumParameters(), [&](int k) {
-      std::vector<double> moved(free.begin(), free.end());
-      moved[std::size_t(k)] += kStep;
-      const HeightField field_s = field_from(geometry_, moved);
-      BrdfSamples sum_s = sum;
-      std::vector<double> area_s = area;
-      for (int f : around_[std::size_t(k)]) {
-        add(terms[std::size_t(f)], -1.0, sum_s, area_s);
-        add(facet_terms(field_s, f), 1.0, sum_s, area_s);
-      }
-      gradient[k] = (loss(sum_s, area_s) + limit_penalty(field_s, limits_) - *cost) / kStep;
-    });
-    return true;
-  }
-
- private:
-  // One facet's terms of Eq. 2 before the division by A(wo).
-  struct FacetTerms {
-    std::vector<std::uint32_t> pair;
-    std::vector<Rgb> value;
-    std::vector<double> area;  // its share of A(wo)
-  };
-
-  FacetTerms facet_terms(const HeightField& field, int f) const {
-    FacetTerms t;
-    t.area.assign(domain_.outgoing.size(), 0.0);
-    t.pair.reserve(vis_.visible_pairs(f).size());
-    t.value.reserve(vis_.visible_pairs(f).size());
-    const Vec3 n = field.facet_normal(f);
-    detail::visit_facet_pairs(field, vis_, domain_, f,
-                              [&](std::size_t p, std::size_t, double scale, const Vec3& wi, const Vec3& wo) {
-                                t.pair.push_back(std::uint32_t(p));
-                                t.value.push_back(detail::basis_mixture(basis_, weights_.row(f), n, wi, wo) * scale);
-                              });
-    detail::add_projected_area(field, vis_, domain_, f, t.area);
-    return t;
-  }
-
-  static void add(const FacetTerms& t, double sign, BrdfSamples& sum, std::vector<double>& area) {
-    for (std::size_t k = 0; k < t.pair.size(); ++k) sum.row(Eigen::Index(t.pair[k])) += sign * t.value[k].transpose();
-    for (std::size_t o = 0; o < area.size(); ++o) area[o] += sign * t.area[o];
-  }
-
-  double loss(const BrdfSamples& sum, const std::vector<double>& area) const {
-    const std::size_t ni = domain_.incident.size();
-    double e = 0.0;
-    for (Eigen::Index p = 0; p < sum.rows(); ++p) {
-      const double a = area[std::size_t(p) / ni];
-      const Eigen::Array3d fit = a > 0.0 ? Eigen::Array3d(sum.row(p).transpose() / a) : Eigen::Array3d::Zero();
-      e += pair_weight_[p] * (fit - target_.row(p).transpose()).matrix().squaredNorm();
-    }
-    return e / norm2_;
-  }
-
-  PatchGeometry geometry_;
-  ManufacturingLimits limits_;
-  const FacetVisibility& vis_;
-  const AngularDomain& domain_;
-  std::span<const CookTorrance> basis_;
-  const Eigen::MatrixXd& weights_;
-  const BrdfSamples& target_;
-  Eigen::VectorXd pair_weight_;
-  double norm2_ = 1.0;
-  std::vector<std::vector<int>> around_;  // facets touching each free height
-};
 
 // L-BFGS (Nocedal 1980) on a smooth objective of few variables, as Ceres runs it.
 void minimize(ceres::FirstOrderFunction* objective, std::vector<double>& x, int iterations) {
@@ -253,7 +87,7 @@ class PyramidFit final : public ceres::FirstOrderFunction {
     const Eigen::VectorXd y = row_w.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(target_.data(), target_.size()));
     Fit out;
     out.weights = bounded_weights(a.transpose() * a, a.transpose() * y);
-    out.loss = (a * out.weights - y).squaredNorm() / y.squaredNorm() + limit_penalty(field, options_.limits);
+    out.loss = (a * out.weights - y).squaredNorm() / y.squaredNorm() + detail::limit_penalty(field, options_.limits);
     return out;
   }
 
@@ -417,7 +251,7 @@ BiscalePatch initial_patch(const MappingTarget& target, std::span<const CookTorr
     std::sort(best.begin(), best.end(), std::greater<>());
   }
   const Eigen::VectorXd shared = fit->fit(best).weights;
-  BiscalePatch patch{within_limits(pyramid(options.geometry, best), options.limits), {}};
+  BiscalePatch patch{detail::within_limits(pyramid(options.geometry, best), options.limits), {}};
   patch.weights = shared.transpose().replicate(patch.field.facet_count(), 1);
   return patch;
 }
@@ -444,7 +278,8 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   if (target.error.rows() != Eigen::Index(domains.error.pair_count()))
     throw Error("BRDF mapping: the target's error samples do not match the error domain");
 
-  HeightField field = field_from(options.geometry, free_heights_of(within_limits(start.field, options.limits)));
+  HeightField field =
+      detail::field_from(options.geometry, detail::free_heights_of(detail::within_limits(start.field, options.limits)));
   Eigen::MatrixXd weights = start.weights;
   // The weights step's normal equations on the whole error grid for the
   // current heights; they also give any weights' exact error there.
@@ -480,10 +315,10 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
     const FacetVisibility vis(field, step.domain, vis_options);
     const double step_start =
         relative_brdf_error(step.target, effective_brdf(field, vis, step.domain, basis, weights), step.domain);
-    std::vector<double> x = free_heights_of(field);
-    minimize(new HeightStep(options.geometry, options.limits, vis, step.domain, basis, weights, step.target), x,
+    std::vector<double> x = detail::free_heights_of(field);
+    minimize(new detail::HeightStep(options.geometry, options.limits, vis, step.domain, basis, weights, step.target), x,
              options.height_iterations);
-    HeightField candidate = within_limits(field_from(options.geometry, x), options.limits);
+    HeightField candidate = detail::within_limits(detail::field_from(options.geometry, x), options.limits);
     for (int attempt = 0; attempt < 3; ++attempt) {
       if (exact_error(candidate, weights, step.domain, step.target) < step_start) {
         field = candidate;

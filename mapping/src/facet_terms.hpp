@@ -64,6 +64,45 @@ Rgb basis_mixture(std::span<const CookTorrance> basis, const Weights& w, const V
   return v;
 }
 
+/// (n . wi)(n . wo) times Eq. 6's mixture: the part of a facet's term of
+/// Eq. 2 that moves with its normal n (the BFVF held fixed), and its
+/// Jacobian in n (row c: channel c), for the height step's gradient.
+struct ProjectedMixture {
+  Rgb value = Rgb::Zero();
+  Eigen::Matrix3d d_normal = Eigen::Matrix3d::Zero();
+};
+
+template <typename Weights>
+ProjectedMixture projected_mixture(std::span<const CookTorrance> basis, const Weights& w, const Vec3& n, const Vec3& wi,
+                                   const Vec3& wo) {
+  ProjectedMixture out;
+  const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
+  if (!pair.lit) return out;
+  const double ci = n.dot(wi), co = n.dot(wo);
+  const Vec3 h = (wi + wo).normalized();
+  const double nh = n.dot(h);
+  // The V-groove G's active branch, as a gradient of log G in n.
+  const double g_o = 2.0 * nh * co / pair.oh, g_i = 2.0 * nh * ci / pair.oh;
+  Vec3 d_log_g = Vec3::Zero();
+  if (g_o < 1.0 && g_o <= g_i)
+    d_log_g = h / nh + wo / co;
+  else if (g_i < 1.0)
+    d_log_g = h / nh + wi / ci;
+  const Vec3 d_cc = co * wi + ci * wo;
+  for (std::size_t m = 0; m < basis.size(); ++m) {
+    const double wm = w[Eigen::Index(m)];
+    if (wm == 0.0) continue;
+    const CookTorrance& b = basis[m];
+    const Rgb diffuse = wm * kInvPi * b.kd;
+    // ci co D F G / (4 ci co), with d log D / d(n.h) = 2 / (alpha^2 (n.h)^3) - 4 / (n.h) (Beckmann).
+    const double q = ci * co * CookTorrance::specular(b.alpha, b.f0, pair);
+    const Vec3 d_q = q * ((2.0 / (b.alpha * b.alpha * nh * nh * nh) - 4.0 / nh) * h + d_log_g);
+    out.value += diffuse * (ci * co) + wm * q * b.ks;
+    out.d_normal += diffuse.matrix() * d_cc.transpose() + (wm * b.ks).matrix() * d_q.transpose();
+  }
+  return out;
+}
+
 /// Facet f's share of Eq. 3's A(wo) for every outgoing direction, added to `area`.
 inline void add_projected_area(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, int f,
                                std::span<double> area) {

@@ -24,7 +24,7 @@
 //     lower the best error by less than `min_reduction` of itself. On the
 //     Fig. 9 set, weights fitted on the same drawn subset as the heights
 //     fitted it 1.5 points better than the whole grid, and left the set at a
-//     mean of 4.25%; on the whole grid they reach 2.88%.
+//     mean of 4.25%; on the whole grid they reach 2.74%.
 //
 // Heights are in millimetres; the patch is tiled periodically (an area of one
 // BRDF), so opposite edges share heights: N_h^2 free heights, one of them
@@ -64,7 +64,7 @@ struct BrdfMappingOptions {
   int error_subdivisions = 16;  ///< and for the reported error (256 points per facet: BFVF within 0.5%)
   double min_reduction = 0.01;  ///< stop when 3 rounds in a row lower the best error by less than this fraction of it
   int max_rounds = 16;
-  int height_iterations = 10;  ///< L-BFGS iterations per height step
+  int height_iterations = 15;  ///< L-BFGS iterations per height step
   /// Called after each round of the alternation with (round, max_rounds).
   std::function<void(int, int)> on_round;
 

@@ -1,0 +1,70 @@
+#pragma once
+// BRDF mapping's height parameterization and height step (Sec. 4.1): the
+// periodic free heights, the manufacturing limits, and the objective that
+// L-BFGS minimizes over the heights with the BFVF and weights held fixed.
+#include <ceres/ceres.h>
+
+#include <span>
+#include <vector>
+
+#include "biscale/core/angular_domain.hpp"
+#include "biscale/core/brdf_models.hpp"
+#include "biscale/mapping/brdf_mapping.hpp"
+#include "biscale/mapping/height_field.hpp"
+#include "biscale/mapping/visibility.hpp"
+
+namespace biscale::mapping::detail {
+
+/// The periodic height parameterization: u(i, j), 0 <= i, j < N_h, with
+/// u(0, 0) = 0 fixed and vertex (a, b) at u(a mod N_h, b mod N_h); the free
+/// heights are u in the order j N_h + i, from 1.
+HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights);
+std::vector<double> free_heights_of(const HeightField& field);
+
+/// The field scaled about its mean just enough to meet both limits.
+HeightField within_limits(const HeightField& field, const ManufacturingLimits& limits);
+
+/// A smooth penalty on limit violations, which keeps L-BFGS near the
+/// feasible set (within_limits then enforces the limits exactly). With
+/// `d_heights` (one per vertex height, as HeightField::heights()), its
+/// gradient is added there.
+double limit_penalty(const HeightField& field, const ManufacturingLimits& limits, std::span<double> d_heights = {});
+
+/// The height step's objective: the squared relative error of Eq. 2 with the
+/// BFVF and facet weights fixed, plus the limit penalty, as a function of the
+/// free heights. The gradient is analytic: the error moves with each facet's
+/// normal and area only, and those with its three vertex heights.
+class HeightStep final : public ceres::FirstOrderFunction {
+ public:
+  HeightStep(const PatchGeometry& geometry, const ManufacturingLimits& limits, const FacetVisibility& vis,
+             const AngularDomain& domain, std::span<const CookTorrance> basis, const Eigen::MatrixXd& weights,
+             const BrdfSamples& target);
+
+  int NumParameters() const override { return geometry_.n_h * geometry_.n_h - 1; }
+  bool Evaluate(const double* x, double* cost, double* gradient) const override;
+
+ private:
+  // One facet's terms of Eq. 2 before the division by A(wo).
+  struct FacetTerms {
+    std::vector<std::uint32_t> pair;
+    std::vector<Rgb> value;
+    std::vector<double> area;  // its share of A(wo)
+  };
+
+  FacetTerms facet_terms(const HeightField& field, int f) const;
+  static void add(const FacetTerms& t, BrdfSamples& sum, std::vector<double>& area);
+  double loss(const BrdfSamples& sum, const std::vector<double>& area, BrdfSamples* d_sum = nullptr,
+              std::vector<double>* d_area = nullptr) const;
+
+  PatchGeometry geometry_;
+  ManufacturingLimits limits_;
+  const FacetVisibility& vis_;
+  const AngularDomain& domain_;
+  std::span<const CookTorrance> basis_;
+  const Eigen::MatrixXd& weights_;
+  const BrdfSamples& target_;
+  Eigen::VectorXd pair_weight_;
+  double norm2_ = 1.0;
+};
+
+}  // namespace biscale::mapping::detail

@@ -1,0 +1,69 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "biscale/gamut/gamut.hpp"
+#include "biscale/mapping/effective_brdf.hpp"
+#include "height_step.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+// The analytic gradient of the height step against central differences of
+// its own objective, on a shadowing patch, with and without the limit
+// penalty active.
+TEST(HeightStep, AnalyticGradientMatchesDifferences) {
+  const gamut::Gamut g = gamut::read_gamut(BISCALE_SAMPLES_DIR "/gamut/virtual_inks.gamut");
+  const std::span<const CookTorrance> basis = g.data().basis;
+  const PatchGeometry geometry{5, 0.14};
+  const AngularDomain domain = AngularDomain::from_grid({5, 12});
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const auto random_patch = [&](double amplitude) {
+    std::vector<double> free(std::size_t(geometry.n_h * geometry.n_h - 1));
+    for (double& h : free) h = amplitude * u(rng);
+    const HeightField field = detail::field_from(geometry, free);
+    Eigen::MatrixXd weights(field.facet_count(), Eigen::Index(basis.size()));
+    for (int f = 0; f < field.facet_count(); ++f)
+      weights.row(f) = g.lookup_weights().row(Eigen::Index(u(rng) * double(g.lookup_weights().rows() - 1)));
+    return std::pair{free, weights};
+  };
+  const auto [target_free, target_weights] = random_patch(0.08);
+  const HeightField target_field = detail::field_from(geometry, target_free);
+  const BrdfSamples target =
+      effective_brdf(target_field, FacetVisibility(target_field, domain, {6}), domain, basis, target_weights);
+
+  ManufacturingLimits loose, tight;
+  tight.max_height_range_mm = 0.05;
+  tight.max_slope_rad = 0.35;
+  for (const bool limited : {false, true}) {
+    const ManufacturingLimits limits = limited ? tight : loose;
+    const auto [free, weights] = random_patch(0.1);
+    const HeightField field = detail::field_from(geometry, free);
+    const FacetVisibility vis(field, domain, {6});
+    const detail::HeightStep step(geometry, limits, vis, domain, basis, weights, target);
+    const int n = step.NumParameters();
+    double cost = 0.0;
+    Eigen::VectorXd analytic(n), differences(n);
+    ASSERT_TRUE(step.Evaluate(free.data(), &cost, analytic.data()));
+    EXPECT_GT(cost, 1e-3);
+    constexpr double kStep = 1e-7;  // mm; the steep specular lobes curve the objective at 1e-6 already
+    for (int k = 0; k < n; ++k) {
+      std::vector<double> a = free, b = free;
+      a[std::size_t(k)] += kStep;
+      b[std::size_t(k)] -= kStep;
+      double ca = 0.0, cb = 0.0;
+      step.Evaluate(a.data(), &ca, nullptr);
+      step.Evaluate(b.data(), &cb, nullptr);
+      differences[k] = (ca - cb) / (2.0 * kStep);
+    }
+    const double penalty = detail::limit_penalty(field, limits);
+    std::printf("height step, penalty %.3g: cost %.6f, |gradient| %.4g, differences off by %.3g\n", penalty, cost,
+                differences.norm(), (analytic - differences).norm());
+    EXPECT_EQ(penalty > 0.0, limited);
+    EXPECT_LT((analytic - differences).norm(), 1e-6 * differences.norm());
+  }
+}
+
+}  // namespace
+}  // namespace biscale::mapping
