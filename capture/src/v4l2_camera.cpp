@@ -5,6 +5,7 @@
 #include <linux/videodev2.h>
 #include <poll.h>
 #include <sys/mman.h>
+#include <time.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -50,6 +51,24 @@ std::string fourcc(std::uint32_t f) {
 }
 
 double now_s() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
+
+// CLOCK_MONOTONIC, the clock of V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC, in microseconds.
+std::int64_t monotonic_us() {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return std::int64_t(t.tv_sec) * 1000000 + t.tv_nsec / 1000;
+}
+
+// Whether buffer b's frame began at or after `since_us` (monotonic_us).
+bool begun_after(const v4l2_buffer& b, std::int64_t since_us, double exposure_s) {
+  // Timestamps on another clock cannot be compared: such a frame is taken.
+  if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) return true;
+  std::int64_t begun_us = std::int64_t(b.timestamp.tv_sec) * 1000000 + b.timestamp.tv_usec;
+  // An end-of-frame timestamp (the default source) follows the exposure.
+  if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_EOF)
+    begun_us -= std::int64_t(exposure_s * 1e6);
+  return begun_us >= since_us;
+}
 
 }  // namespace
 
@@ -202,19 +221,29 @@ void V4l2Camera::set_gain(int gain) {
 }
 
 RawFrame V4l2Camera::capture() {
-  errno = 0;
-  const int ready = io_->wait_readable(fd_, options_.timeout_s);
-  if (ready == 0) {
-    errno = 0;
-    fail("no frame within " + std::to_string(options_.timeout_s) + " s");
-  }
-  if (ready < 0) fail("waiting for a frame failed");
+  // A streaming camera keeps filling its buffers: those filled before this
+  // call were exposed before the settings (and the light) of this frame.
+  // They go back to the driver until one begun after the call arrives.
+  const std::int64_t called_us = monotonic_us();
+  const std::int64_t deadline_us = called_us + std::int64_t(options_.timeout_s * 1e6);
   v4l2_buffer b{};
-  b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  b.memory = V4L2_MEMORY_MMAP;
-  if (io_->ioctl(fd_, VIDIOC_DQBUF, &b) < 0) fail("dequeuing a frame failed (VIDIOC_DQBUF)");
+  for (;;) {
+    errno = 0;
+    const int ready = io_->wait_readable(fd_, double(std::max<std::int64_t>(0, deadline_us - monotonic_us())) * 1e-6);
+    if (ready == 0) {
+      errno = 0;
+      fail("no frame within " + std::to_string(options_.timeout_s) + " s");
+    }
+    if (ready < 0) fail("waiting for a frame failed");
+    b = v4l2_buffer{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    if (io_->ioctl(fd_, VIDIOC_DQBUF, &b) < 0) fail("dequeuing a frame failed (VIDIOC_DQBUF)");
+    if (b.index >= buffers_.size()) fail("returned an unknown buffer " + std::to_string(b.index));
+    if (begun_after(b, called_us, exposure_s_)) break;
+    if (io_->ioctl(fd_, VIDIOC_QBUF, &b) < 0) fail("requeuing a buffer failed (VIDIOC_QBUF)");
+  }
   sequence_ = b.sequence;
-  if (b.index >= buffers_.size()) fail("returned an unknown buffer " + std::to_string(b.index));
   const auto* data = static_cast<const std::uint8_t*>(buffers_[b.index].data);
   RawFrame f;
   f.bit_depth = 8;

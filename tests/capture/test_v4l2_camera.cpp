@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 #include <linux/videodev2.h>
+#include <time.h>
 
 #include <cerrno>
 #include <cstring>
@@ -13,8 +14,11 @@ namespace biscale::capture {
 namespace {
 
 // A fake V4L2 driver behind the backend's system-call seam: the capture
-// ioctls with the kernel's semantics (and configurable failures). Frames are
-// YUYV grey: Y = 20 + sequence + exposure / 20 (exposure in 100 us units).
+// ioctls with the kernel's semantics (and configurable failures), streaming
+// as fast as buffers come back: a buffer is filled when it is queued while
+// streaming (or at STREAMON), with the exposure of that moment and a
+// monotonic start-of-exposure timestamp. Frames are YUYV grey:
+// Y = 20 + sequence + exposure / 20 (exposure in 100 us units).
 struct FakeDriver : V4l2Io {
   std::string path = "/dev/video7";
   std::vector<std::uint32_t> formats = {V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_YUYV};
@@ -25,7 +29,21 @@ struct FakeDriver : V4l2Io {
   std::vector<std::vector<std::uint8_t>> buffers;
   std::deque<std::uint32_t> queued;
   bool streaming = false, closed = false, streamoff = false;
-  int unmapped = 0, delivered = 0, exposure = 100;
+  int unmapped = 0, delivered = 0, filled = 0, exposure = 100;
+  struct Frame {
+    std::uint32_t sequence = 0;
+    timeval timestamp{};
+  };
+  std::vector<Frame> frames;  // per buffer, what it holds
+
+  void fill(std::uint32_t index) {
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    frames[index] = {std::uint32_t(filled), {now.tv_sec, now.tv_nsec / 1000}};
+    const std::uint8_t y = std::uint8_t(std::min(255, 20 + filled + exposure / 20));
+    for (std::size_t k = 0; k < buffers[index].size(); k += 2) buffers[index][k] = y, buffers[index][k + 1] = 128;
+    ++filled;
+  }
 
   int open(const std::string& p) override {
     if (p != path) return errno = ENOENT, -1;
@@ -70,6 +88,7 @@ struct FakeDriver : V4l2Io {
         auto* r = static_cast<v4l2_requestbuffers*>(arg);
         r->count = std::min<std::uint32_t>(r->count, 3);
         buffers.assign(r->count, std::vector<std::uint8_t>(fmt.fmt.pix.bytesperline * fmt.fmt.pix.height));
+        frames.assign(r->count, {});
         return 0;
       }
       case VIDIOC_QUERYBUF: {
@@ -79,9 +98,13 @@ struct FakeDriver : V4l2Io {
         b->m.offset = b->index * 4096;
         return 0;
       }
-      case VIDIOC_QBUF:
-        return queued.push_back(static_cast<v4l2_buffer*>(arg)->index), 0;
+      case VIDIOC_QBUF: {
+        const std::uint32_t index = static_cast<v4l2_buffer*>(arg)->index;
+        if (streaming) fill(index);
+        return queued.push_back(index), 0;
+      }
       case VIDIOC_STREAMON:
+        for (std::uint32_t index : queued) fill(index);
         return streaming = true, 0;
       case VIDIOC_STREAMOFF:
         return streaming = false, streamoff = true, 0;
@@ -91,10 +114,9 @@ struct FakeDriver : V4l2Io {
         auto* b = static_cast<v4l2_buffer*>(arg);
         b->index = queued.front();
         queued.pop_front();
-        b->sequence = std::uint32_t(delivered);
-        auto& data = buffers[b->index];
-        const std::uint8_t y = std::uint8_t(std::min(255, 20 + delivered + exposure / 20));
-        for (std::size_t k = 0; k < data.size(); k += 2) data[k] = y, data[k + 1] = 128;
+        b->sequence = frames[b->index].sequence;
+        b->timestamp = frames[b->index].timestamp;
+        b->flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
         ++delivered;
         return 0;
       }
@@ -131,13 +153,16 @@ TEST(V4l2Camera, NegotiatesStreamsAndShutsDownCleanly) {
     EXPECT_EQ(cam.settings()["format"], "YUYV");
     EXPECT_EQ(cam.settings()["card"], "fake camera");
     for (int k = 0; k < 5; ++k) {
+      // Every frame already filled when capture() is called is stale.
+      const int filled_before = fake->filled;
       const RawFrame f = cam.capture();
-      EXPECT_EQ(cam.last_sequence(), std::uint32_t(k));
+      const int sequence = int(cam.last_sequence());
+      EXPECT_GE(sequence, filled_before);
       EXPECT_EQ(f.pixels.width, 640);
-      EXPECT_NEAR(mean(f), 255.0 * (20 + k + 5 - 16) / 219.0, 1.5);  // BT.601 video range
+      EXPECT_NEAR(mean(f), 255.0 * (20 + sequence + 5 - 16) / 219.0, 1.5);  // BT.601 video range
     }
     const double before = mean(cam.capture());
-    cam.set_exposure(0.2);  // 2000 units: 100 brighter in Y
+    cam.set_exposure(0.2);  // 2000 units: 100 brighter in Y; the queued frames still hold the old exposure
     EXPECT_EQ(fake->exposure, 2000);
     EXPECT_GT(mean(cam.capture()), before + 90);
     EXPECT_DOUBLE_EQ(cam.settings()["exposure_s"].get<double>(), 0.2);
@@ -162,11 +187,10 @@ TEST(V4l2Camera, ReportsDeviceAndStreamErrors) {
   EXPECT_NE(test::error_of([&] { V4l2Camera(fake, {"/dev/video7"}); }).find("it has: MJPG"), std::string::npos);
   fake->formats = {V4L2_PIX_FMT_YUYV};
 
-  fake->dqbuf_error_at = 3;
-  fake->delivered = 0;
   {
     V4l2Camera cam(fake, {"/dev/video7", 320, 240});
     for (int k = 0; k < 3; ++k) cam.capture();
+    fake->dqbuf_error_at = fake->delivered;
     const std::string e = test::error_of([&] { cam.capture(); });
     EXPECT_NE(e.find("dequeuing a frame failed (VIDIOC_DQBUF) (Input/output error)"), std::string::npos) << e;
   }

@@ -65,8 +65,12 @@ class V4l2Camera : public Camera {
   void set_exposure(double seconds) override;
   /// Sets V4L2_CID_GAIN; throws when the device has none.
   void set_gain(int gain);
-  /// Dequeues the next frame (8-bit RGB), requeues its buffer. Throws on a
-  /// timeout or a dequeue error, naming the device.
+  /// Dequeues the first frame begun after the call (8-bit RGB), requeues its
+  /// buffer: frames a streaming camera filled earlier were exposed before the
+  /// settings and the light of this one, and go back to the driver (judged by
+  /// the driver's monotonic timestamps; frames with timestamps on another
+  /// clock are taken as they come). Throws on a timeout or a dequeue error,
+  /// naming the device.
   RawFrame capture() override;
 
   int width() const { return width_; }
