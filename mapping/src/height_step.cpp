@@ -127,6 +127,9 @@ bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const
   BrdfSamples d_sum = BrdfSamples::Zero(sum.rows(), 3);
   std::vector<double> d_area(area.size(), 0.0), d_heights(field.heights().size(), 0.0);
   *cost = loss(sum, area, &d_sum, &d_area) + limit_penalty(field, limits_, d_heights);
+  // The mixtures are evaluated again, now with their Jacobians, rather than
+  // kept from the first pass: a 3 x 3 Jacobian for every visible pair of
+  // every facet would be tens of megabytes per evaluation.
   std::vector<Vec3> d_normal(static_cast<std::size_t>(facets));
   tbb::parallel_for(0, facets, [&](int f) {
     const Vec3 nf = field.facet_normal(f);
