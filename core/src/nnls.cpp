@@ -5,7 +5,10 @@
 #include <cassert>
 #include <cmath>
 #include <functional>
+#include <string>
 #include <vector>
+
+#include "biscale/core/error.hpp"
 
 namespace biscale {
 namespace {
@@ -103,34 +106,47 @@ void project_onto_capped_simplex(Eigen::Ref<Eigen::VectorXd> w) {
 
 }  // namespace
 
+double largest_eigenvalue(const Eigen::MatrixXd& gram) {
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(gram, Eigen::EigenvaluesOnly).eigenvalues().cwiseAbs().maxCoeff();
+}
+
 Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
-                                          double tolerance, int max_iterations) {
+                                          const IterativeWeightsOptions& options) {
   const Eigen::Index n = rhs.size();
   if (group <= 0) group = n;
-  assert(n % group == 0 && gram.rows() == n && gram.cols() == n);
-  const double lipschitz =
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(gram, Eigen::EigenvaluesOnly).eigenvalues().cwiseAbs().maxCoeff();
+  if (n % group != 0 || gram.rows() != n || gram.cols() != n || (options.start.size() != 0 && options.start.size() != n))
+    throw Error("bounded weights: a Gram of " + std::to_string(gram.rows()) + " x " + std::to_string(gram.cols()) +
+                ", " + std::to_string(n) + " right-hand sides, blocks of " + std::to_string(group) + ", a start of " +
+                std::to_string(options.start.size()) + " do not fit together");
+  const double lipschitz = options.lipschitz > 0.0 ? options.lipschitz : largest_eigenvalue(gram);
   if (!(lipschitz > 0.0)) return Eigen::VectorXd::Zero(n);
   const auto project = [&](Eigen::VectorXd& w) {
     for (Eigen::Index g = 0; g < n / group; ++g) project_onto_capped_simplex(w.segment(g * group, group));
   };
-  const auto objective = [&](const Eigen::VectorXd& w) { return 0.5 * w.dot(gram * w) - rhs.dot(w); };
-  // FISTA (Beck & Teboulle 2009) with adaptive restart (O'Donoghue & Candes 2015).
-  Eigen::VectorXd w = Eigen::VectorXd::Zero(n), y = w;
-  double t = 1.0, q = objective(w);
-  for (int k = 0; k < max_iterations; ++k) {
-    Eigen::VectorXd next = y - (gram * y - rhs) / lipschitz;
+  // FISTA (Beck & Teboulle 2009) with adaptive restart (O'Donoghue & Candes
+  // 2015). The extrapolated point is linear in two iterates, so is its image
+  // under G: one product with G per iteration serves gradient and objective.
+  Eigen::VectorXd w = options.start.size() == n ? options.start : Eigen::VectorXd::Zero(n);
+  project(w);
+  Eigen::VectorXd gw = gram * w, y = w, gy = gw, next(n), g_next(n);
+  double t = 1.0, q = 0.5 * w.dot(gw) - rhs.dot(w);
+  for (int k = 0; k < options.max_iterations; ++k) {
+    next = y - (gy - rhs) / lipschitz;
     project(next);
-    const double q_next = objective(next);
+    g_next.noalias() = gram * next;
+    const double q_next = 0.5 * next.dot(g_next) - rhs.dot(next);
     if (q_next > q) {  // momentum overshot: restart from the last iterate
       t = 1.0;
       y = w;
+      gy = gw;
       continue;
     }
-    const double t_next = 0.5 * (1.0 + std::sqrt(1.0 + 4.0 * t * t));
-    y = next + ((t - 1.0) / t_next) * (next - w);
-    const bool done = q - q_next <= tolerance * (std::abs(q_next) + 1e-300);
-    w = next;
+    const double t_next = 0.5 * (1.0 + std::sqrt(1.0 + 4.0 * t * t)), beta = (t - 1.0) / t_next;
+    y = next + beta * (next - w);
+    gy = g_next + beta * (g_next - gw);
+    const bool done = q - q_next <= options.tolerance * (std::abs(q_next) + 1e-300);
+    w.swap(next);
+    gw.swap(g_next);
     t = t_next;
     q = q_next;
     if (done && k > 10) break;

@@ -24,10 +24,24 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs);
 Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group = 0);
 inline constexpr Eigen::Index kExactBoundedWeightsLimit = 64;
 
+struct IterativeWeightsOptions {
+  double tolerance = 1e-12;  ///< stop when an iteration lowers q by less than this fraction of |q|
+  int max_iterations = 20000;
+  /// Where to start (projected onto the bounds first); empty: at zero. Many
+  /// problems that share a Gram and have nearby solutions converge in a
+  /// fraction of the iterations from each other's solution.
+  Eigen::VectorXd start;
+  /// The largest eigenvalue of `gram` when the caller knows it (shared by
+  /// every problem of one Gram); 0: computed here.
+  double lipschitz = 0.0;
+};
+
 /// The problem of bounded_weights by accelerated projected gradient (FISTA
-/// with adaptive restart; each block projected exactly onto w >= 0, sum <= 1),
-/// until an iteration lowers q by less than `tolerance` of |q|.
+/// with adaptive restart; each block projected exactly onto w >= 0, sum <= 1).
 Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
-                                          double tolerance = 1e-12, int max_iterations = 20000);
+                                          const IterativeWeightsOptions& options = {});
+
+/// The largest eigenvalue of a symmetric positive semi-definite matrix.
+double largest_eigenvalue(const Eigen::MatrixXd& gram);
 
 }  // namespace biscale
