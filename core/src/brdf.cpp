@@ -55,6 +55,8 @@ bool Brdf::isotropic() const {
           return false;
         else if constexpr (std::is_same_v<M, RglBrdf> || std::is_same_v<M, MerlBrdf>)
           return true;
+        else if constexpr (requires { m.alpha_x; m.alpha_y; })
+          return M::info().isotropic || m.alpha_x == m.alpha_y;
         else
           return M::info().isotropic;
       },

@@ -59,10 +59,7 @@ TEST(BrdfModels, IsotropicModelsIgnoreACommonAzimuthRotation) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> uphi(0.0, 2 * kPi);
   for (const Brdf& b : analytic_examples()) {
-    const bool iso =
-        b.isotropic() || (std::holds_alternative<GgxMicrofacet>(b.model()) &&
-                          std::get<GgxMicrofacet>(b.model()).alpha_x == std::get<GgxMicrofacet>(b.model()).alpha_y);
-    if (!iso) continue;
+    if (!b.isotropic()) continue;
     for (int k = 0; k < 500; ++k) {
       const Vec3 wi = test::random_upper(rng), wo = test::random_upper(rng);
       const Mat3 r = rotation_about(Vec3::UnitZ(), uphi(rng));

@@ -34,6 +34,8 @@ class Brdf {
 
   /// "lambertian", "cook-torrance", ..., "tabulated", "rgl", "merl".
   std::string kind() const;
+  /// Whether this BRDF depends on phi_o - phi_i only: its model is
+  /// isotropic, or its two roughnesses are equal.
   bool isotropic() const;
   const BrdfModel& model() const { return model_; }
 
