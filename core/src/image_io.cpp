@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -189,6 +190,21 @@ ImageU8 detector_grey(const ImageF& image) {
   return out;
 }
 
+namespace {
+
+void write_encoded_png(const fs::path& path, const cv::Mat& m) {
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", m, bytes)) throw Error(path.string() + ": PNG encoding failed");
+  write_file_atomically(path, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    out.close();
+    if (!out) throw Error(path.string() + ": write failed");
+  });
+}
+
+}  // namespace
+
 void write_png(const fs::path& path, const ImageF& linear, double exposure) {
   if (linear.channels != 1 && linear.channels != 3)
     throw Error(path.string() + ": internal error: PNG needs 1 or 3 channels");
@@ -203,14 +219,42 @@ void write_png(const fs::path& path, const ImageF& linear, double exposure) {
         row[x * linear.channels + dst] = static_cast<unsigned char>(std::lround(linear_to_srgb(v) * 255.0));
       }
   }
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", m, bytes)) throw Error(path.string() + ": PNG encoding failed");
-  write_file_atomically(path, [&](const fs::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    out.close();
-    if (!out) throw Error(path.string() + ": write failed");
-  });
+  write_encoded_png(path, m);
+}
+
+void write_heat_map_png(const fs::path& path, const ImageF& values, double max_value, const std::string& unit_format) {
+  if (values.channels != 1 || values.width < 1 || values.height < 1)
+    throw Error(path.string() + ": internal error: a heat map needs one channel of at least one pixel");
+  if (!(max_value > 0.0) || !std::isfinite(max_value))
+    throw Error(path.string() + ": internal error: a heat map's scale must be positive, not " + std::to_string(max_value));
+  // Small maps are enlarged (whole pixels) so that each input pixel stays visible.
+  const int scale = std::max(1, 512 / std::max(values.width, values.height));
+  const int w = values.width * scale, h = values.height * scale;
+  const int bar_w = 20, gap = 12, label_w = 84, height = std::max(h, 200);
+  cv::Mat grey(h, w, CV_8UC1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double v = values.at(x / scale, y / scale);
+      grey.at<unsigned char>(y, x) =
+          std::isfinite(v) ? static_cast<unsigned char>(std::lround(255.0 * std::clamp(v / max_value, 0.0, 1.0))) : 255;
+    }
+  cv::Mat bar(height, bar_w, CV_8UC1);
+  for (int y = 0; y < height; ++y) bar.row(y).setTo(255 - std::lround(255.0 * y / std::max(1, height - 1)));
+  cv::Mat map_colour, bar_colour;
+  cv::applyColorMap(grey, map_colour, cv::COLORMAP_VIRIDIS);
+  cv::applyColorMap(bar, bar_colour, cv::COLORMAP_VIRIDIS);
+  cv::Mat canvas(height, w + gap + bar_w + label_w, CV_8UC3, cv::Scalar(32, 32, 32));
+  map_colour.copyTo(canvas(cv::Rect(0, 0, w, h)));
+  bar_colour.copyTo(canvas(cv::Rect(w + gap, 0, bar_w, height)));
+  for (int k = 0; k <= 4; ++k) {
+    const double v = max_value * (1.0 - k / 4.0);
+    const int y = std::clamp(int(std::lround(k / 4.0 * (height - 1))), 10, height - 4);
+    char text[64];
+    std::snprintf(text, sizeof text, unit_format.c_str(), v);
+    cv::putText(canvas, text, cv::Point(w + gap + bar_w + 6, y), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(235, 235, 235), 1, cv::LINE_AA);
+  }
+  write_encoded_png(path, canvas);
 }
 
 }  // namespace biscale

@@ -73,4 +73,11 @@ ImageU8 detector_grey(const ImageF& image);
 /// `exposure`; values are clamped to [0, 1]. Written atomically.
 void write_png(const std::filesystem::path& path, const ImageF& linear, double exposure = 1.0);
 
+/// Writes a one-channel map of values as a colour-mapped 8-bit PNG (viridis,
+/// 0 to `max_value`, larger values saturate; non-finite ones are yellow),
+/// with a colour bar whose labels are printf(`unit_format`, value), e.g.
+/// per-pixel errors. Small maps are enlarged by whole pixels. Written atomically.
+void write_heat_map_png(const std::filesystem::path& path, const ImageF& values, double max_value,
+                        const std::string& unit_format);
+
 }  // namespace biscale
