@@ -1,6 +1,7 @@
 #include "biscale/gamut/ink_lookup.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <flann/flann.hpp>
 #include <limits>
@@ -42,25 +43,34 @@ InkLookup::InkLookup(std::vector<std::vector<std::uint8_t>> inks, Eigen::MatrixX
 
 std::size_t InkLookup::size() const { return index_->inks.size(); }
 
-InkMatch InkLookup::query(const Eigen::VectorXd& desired) const {
+InkMatch InkLookup::query(const Eigen::VectorXd& desired) const { return nearest(desired, 1).front(); }
+
+std::vector<InkMatch> InkLookup::nearest(const Eigen::VectorXd& desired, int count) const {
   const Index& x = *index_;
   if (desired.size() != x.weights.cols())
     throw Error("ink lookup: " + std::to_string(desired.size()) + " weights given, the basis has " +
                 std::to_string(x.weights.cols()) + " terms");
+  if (count < 1) throw Error("ink lookup: at least one nearest combination must be asked for, not " +
+                             std::to_string(count));
+  const std::size_t k = std::min(std::size_t(count), x.inks.size());
   Eigen::VectorXd q = x.lt * desired;
-  std::size_t found = 0;
-  double dist = 0.0;
-  flann::Matrix<std::size_t> fi(&found, 1, 1);
-  flann::Matrix<double> fd(&dist, 1, 1);
-  x.tree->knnSearch(flann::Matrix<double>(q.data(), 1, std::size_t(q.size())), fi, fd, 1,
+  std::vector<std::size_t> found(k);
+  std::vector<double> dist(k);
+  flann::Matrix<std::size_t> fi(found.data(), 1, k);
+  flann::Matrix<double> fd(dist.data(), 1, k);
+  x.tree->knnSearch(flann::Matrix<double>(q.data(), 1, std::size_t(q.size())), fi, fd, k,
                     flann::SearchParams(flann::FLANN_CHECKS_UNLIMITED));
-  InkMatch m;
-  m.entry = int(found);
-  m.ink = x.inks[found];
-  m.weights = x.weights.row(Eigen::Index(found)).transpose();
-  const double norm = q.norm(), d = (x.lt * m.weights - q).norm();
-  m.error = norm > 0.0 ? d / norm : (d > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
-  return m;
+  std::vector<InkMatch> out;
+  const double norm = q.norm();
+  for (std::size_t e : found) {
+    InkMatch& m = out.emplace_back();
+    m.entry = int(e);
+    m.ink = x.inks[e];
+    m.weights = x.weights.row(Eigen::Index(e)).transpose();
+    const double d = (x.lt * m.weights - q).norm();
+    m.error = norm > 0.0 ? d / norm : (d > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+  }
+  return out;
 }
 
 }  // namespace biscale::gamut

@@ -30,6 +30,9 @@ class InkLookup {
   /// the gamut (weights of no printable combination) go to the nearest
   /// printable point, with its error.
   InkMatch query(const Eigen::VectorXd& desired) const;
+  /// The `count` printable combinations nearest to `desired`, nearest first
+  /// (fewer when the table is smaller).
+  std::vector<InkMatch> nearest(const Eigen::VectorXd& desired, int count) const;
 
   std::size_t size() const;
 
