@@ -7,8 +7,11 @@ add_library(biscale_mapping
   src/brdf_mapping.cpp
   src/ink_assignment.cpp
   src/brdf_clusters.cpp
+  src/shared_weights.cpp
+  src/svbrdf_mapping.cpp
+  src/patches_file.cpp
 )
 target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_mapping
   PUBLIC biscale_gamut biscale_core
-  PRIVATE TBB::tbb Ceres::ceres opencv_core)
+  PRIVATE TBB::tbb Ceres::ceres opencv_core ZLIB::ZLIB)

@@ -44,8 +44,9 @@ target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture GTest::g
 target_compile_definitions(gamut_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 gtest_discover_tests(gamut_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(mapping_tests mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp)
-target_link_libraries(mapping_tests PRIVATE biscale_mapping GTest::gtest_main TBB::tbb Ceres::ceres)
+add_executable(mapping_tests mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp
+  mapping/test_shared_weights.cpp mapping/test_svbrdf_mapping.cpp)
+target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTest::gtest_main TBB::tbb Ceres::ceres)
 # The height step's gradient test reaches the mapping module's private header.
 target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/mapping/src)
 target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")

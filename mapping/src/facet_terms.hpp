@@ -52,6 +52,14 @@ void visit_facet_pairs(const HeightField& field, const FacetVisibility& vis, con
   visit_facet_pairs(field, domain, f, vis.visible_pairs(f), std::forward<Visit>(visit));
 }
 
+/// The specular factor sigma_m of every basis term at one pair seen by a
+/// facet of normal n (each term is kd_m / pi + ks_m sigma_m), into `sigma`.
+inline void specular_factors(std::span<const CookTorrance> basis, const Vec3& n, const Vec3& wi, const Vec3& wo,
+                             std::span<double> sigma) {
+  const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
+  for (std::size_t m = 0; m < basis.size(); ++m) sigma[m] = CookTorrance::specular(basis[m].alpha, basis[m].f0, pair);
+}
+
 /// Eq. 6: the facet BRDF sum_m w_m rho_m on a facet of normal n, directions
 /// in the patch frame, the pair's geometry computed once for all terms.
 template <typename Weights>

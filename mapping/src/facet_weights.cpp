@@ -88,6 +88,7 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
   tbb::parallel_for(0, kChunks, [&](int c) {
     PairSums& sums = chunk[std::size_t(c)];
     Eigen::MatrixXd u, v;
+    std::vector<double> sigma(basis.size());
     for (std::size_t b = blocks * std::size_t(c) / kChunks; b < blocks * std::size_t(c + 1) / kChunks; ++b) {
       const std::size_t o0 = b * per_block, o1 = std::min(no, o0 + per_block);
       const std::size_t first = o0 * ni;
@@ -104,11 +105,10 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
                                   [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
                                     const Eigen::Index r = Eigen::Index(p - first);
                                     const double t = sqrt_w[Eigen::Index(p)] * scale / area[o];
-                                    const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
+                                    detail::specular_factors(basis, n, wi, wo, sigma);
                                     u(r, f) = t;
                                     for (Eigen::Index m = 0; m < terms; ++m)
-                                      v(r, f * terms + m) = t * CookTorrance::specular(basis[std::size_t(m)].alpha,
-                                                                                       basis[std::size_t(m)].f0, pair);
+                                      v(r, f * terms + m) = t * sigma[std::size_t(m)];
                                   });
       }
       const Eigen::MatrixXd y = sqrt_w.segment(Eigen::Index(first), rows).asDiagonal() *

@@ -1,25 +1,88 @@
 #include "biscale/mapping/ink_assignment.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <string>
+
 #include "biscale/core/brdf_slice.hpp"
+#include "biscale/core/nnls.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
 
 namespace biscale::mapping {
 
+void PrintableOptions::validate() const {
+  if (candidates < 1 || candidates > 256)
+    throw Error("printable weights: candidates must be 1 to 256, not " + std::to_string(candidates));
+  if (max_sweeps < 0 || max_sweeps > 1000)
+    throw Error("printable weights: max_sweeps must be 0 to 1000, not " + std::to_string(max_sweeps));
+}
+
+PrintableWeights printable_weights(const WeightNormalEquations& equations, const Eigen::VectorXd& mapped,
+                                   const gamut::Gamut& gamut, const PrintableOptions& options) {
+  options.validate();
+  const Eigen::Index terms = Eigen::Index(gamut.data().basis.size()), n = equations.rhs.size();
+  if (mapped.size() != n || n % terms != 0 || equations.gram.rows() != n)
+    throw Error("printable weights: " + std::to_string(mapped.size()) + " mapped weights and normal equations of " +
+                std::to_string(n) + " do not hold whole facets of the gamut's " + std::to_string(terms) + " terms");
+  const Eigen::Index facets = n / terms;
+  const Eigen::MatrixXd& metric = gamut.gram();
+  // A facet's ink against its mapped weights, in the basis metric.
+  const auto against_mapped = [&](gamut::InkMatch m, Eigen::Index f) {
+    const Eigen::VectorXd want = mapped.segment(f * terms, terms), d = m.weights - want;
+    const double norm = want.dot(metric * want), diff = d.dot(metric * d);
+    m.error = norm > 0.0 ? std::sqrt(std::max(0.0, diff) / norm) : (diff > 0.0 ? 1.0 : 0.0);
+    return m;
+  };
+  PrintableWeights out;
+  out.weights.resize(n);
+  for (Eigen::Index f = 0; f < facets; ++f) {
+    out.facets.push_back(gamut.lookup().query(mapped.segment(f * terms, terms)));
+    out.weights.segment(f * terms, terms) = out.facets.back().weights;
+  }
+  // Coordinate descent on q(w) = w' G w / 2 - r' w over each facet's inks;
+  // g is q's gradient, kept up to date.
+  Eigen::VectorXd g = equations.gram * out.weights - equations.rhs;
+  for (int sweep = 0; sweep < options.max_sweeps; ++sweep) {
+    bool changed = false;
+    for (Eigen::Index f = 0; f < facets; ++f) {
+      const auto block = equations.gram.block(f * terms, f * terms, terms, terms);
+      const Eigen::VectorXd w = out.weights.segment(f * terms, terms);
+      const Eigen::VectorXd gf = g.segment(f * terms, terms);
+      // The facet's best weights with the others fixed (exact: few variables).
+      const Eigen::VectorXd best = bounded_weights(block, block * w - gf);
+      double best_change = -1e-15 * std::max(1.0, equations.norm2);
+      std::optional<gamut::InkMatch> pick;
+      for (gamut::InkMatch& m : gamut.lookup().nearest(best, options.candidates)) {
+        const Eigen::VectorXd d = m.weights - w;
+        if (const double change = d.dot(gf) + 0.5 * d.dot(block * d); change < best_change) {
+          best_change = change;
+          pick = std::move(m);
+        }
+      }
+      if (!pick) continue;
+      g.noalias() += equations.gram.middleCols(f * terms, terms) * (pick->weights - w);
+      out.weights.segment(f * terms, terms) = pick->weights;
+      out.facets[std::size_t(f)] = std::move(*pick);
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  for (Eigen::Index f = 0; f < facets; ++f) out.facets[std::size_t(f)] = against_mapped(out.facets[std::size_t(f)], f);
+  out.error = weights_error(equations, out.weights);
+  return out;
+}
+
 InkAssignment assign_inks(const BiscalePatch& patch, const gamut::Gamut& gamut, const BrdfSamples& target,
                           const AngularDomain& domain, int subdivisions) {
   const auto& basis = gamut.data().basis;
-  InkAssignment out{patch, {}, 0.0, 0.0};
-  for (int f = 0; f < patch.field.facet_count(); ++f) {
-    out.facets.push_back(gamut.lookup().query(patch.weights.row(f).transpose()));
-    out.printed.weights.row(f) = out.facets.back().weights.transpose();
-  }
-  // One visibility serves both: the heights are the same.
   const FacetVisibility vis(patch.field, domain, {subdivisions});
-  out.error_before =
-      relative_brdf_error(target, effective_brdf(patch.field, vis, domain, basis, patch.weights), domain);
-  out.error_after =
-      relative_brdf_error(target, effective_brdf(patch.field, vis, domain, basis, out.printed.weights), domain);
+  const WeightNormalEquations equations = weight_normal_equations(patch.field, vis, domain, basis, target);
+  const Eigen::VectorXd mapped = patch.weights.transpose().reshaped();
+  PrintableWeights p = printable_weights(equations, mapped, gamut);
+  InkAssignment out{patch, std::move(p.facets), weights_error(equations, mapped), p.error};
+  out.printed.weights = p.weights.reshaped(patch.weights.cols(), patch.weights.rows()).transpose();
   return out;
 }
 

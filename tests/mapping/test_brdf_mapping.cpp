@@ -7,77 +7,54 @@
 #include <cmath>
 #include <random>
 
+#include "biscale/capture/virtual_inks.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/measured_brdf.hpp"
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/brdf_clusters.hpp"
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
+#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {
 
-const gamut::Gamut& sample_gamut() {
-  static const gamut::Gamut g = gamut::read_gamut(BISCALE_SAMPLES_DIR "/gamut/virtual_inks.gamut");
-  return g;
-}
-std::span<const CookTorrance> basis() { return sample_gamut().data().basis; }
-
-Eigen::RowVectorXd printable(std::size_t entry) { return sample_gamut().lookup_weights().row(Eigen::Index(entry)); }
-
-HeightField periodic(const std::vector<double>& free, int n, double pitch) {
-  std::vector<double> h;
-  for (int b = 0; b <= n; ++b)
-    for (int a = 0; a <= n; ++a) h.push_back(free[std::size_t((b % n) * n + a % n)]);
-  return {{n, pitch}, h};
-}
-
-// A known bi-scale material (paper Fig. 9 protocol): random periodic heights
-// on the 6 x 6 grid, each facet a random printable combination of the gamut.
-BiscalePatch random_material(std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  const int n = 5;
-  const double amplitude = 0.03 + 0.07 * u(rng);  // mm, against a 0.14 mm pitch
-  std::vector<double> free(std::size_t(n * n));
-  for (double& h : free) h = amplitude * u(rng);
-  BiscalePatch patch{periodic(free, n, 0.14), {}};
-  const auto entries = std::size_t(sample_gamut().lookup_weights().rows());
-  patch.weights.resize(patch.field.facet_count(), Eigen::Index(basis().size()));
-  for (int f = 0; f < patch.field.facet_count(); ++f)
-    patch.weights.row(f) = printable(std::size_t(u(rng) * (entries - 1)));
-  return patch;
-}
-
-// Targets are the materials' effective BRDFs, visibility at 256 points per
-// facet (within 0.11% of the Monte Carlo tracer of test_effective_brdf.cpp).
-MappingTarget target_of(const BiscalePatch& patch, const MappingDomains& d) {
-  return {patch_brdf(patch, basis(), d.init, 16), patch_brdf(patch, basis(), d.error, 16)};
-}
+using namespace test;
 
 TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   const BrdfMappingOptions options;
   const MappingDomains domains(options);
   constexpr int kMaterials = 20;
   std::vector<BrdfMappingResult> results(kMaterials);
+  std::vector<InkAssignment> printed(kMaterials);
   tbb::parallel_for(0, kMaterials, [&](int k) {
     const BiscalePatch truth = random_material(100 + std::uint64_t(k));
-    results[std::size_t(k)] = map_brdf(target_of(truth, domains), basis(), options, domains);
+    const MappingTarget target = target_of(truth, domains);
+    results[std::size_t(k)] = map_brdf(target, basis(), options, domains);
+    printed[std::size_t(k)] = assign_inks(results[std::size_t(k)].patch, sample_gamut(), target.error, domains.error,
+                                          options.error_subdivisions);
   });
-  double mean = 0.0, worst = 0.0;
+  double mean = 0.0, worst = 0.0, gap = 0.0, worst_gap = -1.0;
   for (int k = 0; k < kMaterials; ++k) {
     const auto& r = results[std::size_t(k)];
-    std::printf("material %2d: error %.2f%% (fit %.2f%%, start %.2f%%, %d rounds, %s)\n", k, 100 * r.error,
-                100 * r.fit_error, 100 * r.initial_error, r.rounds, to_string(r.stop).c_str());
+    const auto& p = printed[std::size_t(k)];
+    std::printf("material %2d: error %.2f%% (fit %.2f%%, start %.2f%%, %d rounds, %s), printed %.2f%%\n", k,
+                100 * r.error, 100 * r.fit_error, 100 * r.initial_error, r.rounds, to_string(r.stop).c_str(),
+                100 * p.error_after);
     mean += r.error / kMaterials;
     worst = std::max(worst, r.error);
+    gap += (p.error_after - p.error_before) / kMaterials;
+    worst_gap = std::max(worst_gap, p.error_after - p.error_before);
     EXPECT_LT(r.fit_error, r.initial_error);
+    EXPECT_NEAR(p.error_before, r.error, 1e-9);
   }
-  std::printf("known bi-scale materials (%d, 10x40x10x40): mean %.2f%%, max %.2f%% (paper 2.59%%, 4.18%%)\n",
-              kMaterials, 100 * mean, 100 * worst);
-  // The targets.
+  std::printf("known bi-scale materials (%d, 10x40x10x40): mean %.2f%%, max %.2f%% (paper 2.59%%, 4.18%%); printed "
+              "minus mapped: mean %+.3f, worst %+.3f points\n",
+              kMaterials, 100 * mean, 100 * worst, 100 * gap, 100 * worst_gap);
+  // The issues' targets.
   EXPECT_LE(mean, 0.03);
   EXPECT_LE(worst, 0.05);
+  EXPECT_LE(gap, 0.005);
 }
 
 TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {
@@ -103,19 +80,6 @@ TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {
               1e-12);
   EXPECT_NEAR(init.field.height(1, 1) - init.field.height(1, 0), init.field.height(0, 1) - init.field.height(0, 0),
               1e-12);
-}
-
-// Small domains keep the remaining tests quick; they check behaviour, not accuracy.
-BrdfMappingOptions quick_options() {
-  BrdfMappingOptions o;
-  o.init_grid = {2, 8};
-  o.error_grid = {4, 8};
-  o.step_phi = 4;
-  o.fit_subdivisions = 6;
-  o.error_subdivisions = 8;
-  o.max_rounds = 2;
-  o.height_iterations = 5;
-  return o;
 }
 
 TEST(BrdfMapping, RespectsManufacturingLimits) {
@@ -246,6 +210,26 @@ TEST(BrdfClusters, MembersStartFromTheirRepresentative) {
   // patch's error and ends no worse.
   EXPECT_LE(results[member].fit_error, results[member].initial_error);
   EXPECT_LT(results[member].initial_error, results[rep].fit_error + 0.01);
+}
+
+// A user's first try: the virtual ink set's own BRDF for one ink. Every
+// facet's weights must stay printable: the nearest-ink quantization alone
+// left facets with all-zero weights, which quantize to the darkest ink.
+TEST(BrdfMapping, AnInksOwnBrdfIsPrintedAsWellAsMapped) {
+  const BrdfMappingOptions options;
+  const MappingDomains domains(options);
+  const capture::VirtualInkSet inks = capture::VirtualInkSet::read(BISCALE_SAMPLES_DIR "/inks/virtual_inks.json");
+  const capture::VirtualInkBrdf brdf = inks.brdf({200, 120, 30, 220});
+  const MappingTarget target = sample_target(brdf, domains);
+  const BrdfMappingResult r = map_brdf(target, basis(), options, domains);
+  const InkAssignment a = assign_inks(r.patch, sample_gamut(), target.error, domains.error, options.error_subdivisions);
+  const BiscalePatch flat{HeightField::flat(options.geometry),
+                          sample_gamut().weights_of({200, 120, 30, 220}).weights.transpose().replicate(
+                              options.geometry.n_h * options.geometry.n_h * 2, 1)};
+  const double flat_error = patch_error(flat, basis(), target.error, domains.error, options.error_subdivisions);
+  std::printf("ink 200,120,30,220: mapped %.2f%%, printed %.2f%%; a flat patch of the ink %.2f%%\n",
+              100 * a.error_before, 100 * a.error_after, 100 * flat_error);
+  EXPECT_LE(a.error_after, 0.05);
 }
 
 TEST(BrdfMapping, BundledMeasuredBrdfs) {

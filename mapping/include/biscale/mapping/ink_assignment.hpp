@@ -7,8 +7,32 @@
 #include "biscale/core/image_io.hpp"
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/brdf_mapping.hpp"
+#include "biscale/mapping/facet_weights.hpp"
 
 namespace biscale::mapping {
+
+/// Printable weights of a whole patch, chosen for the patch's error rather
+/// than each facet's own nearest ink: no facet is left with weights that no
+/// ink prints (all zero, say) when the facets around it compensate.
+struct PrintableOptions {
+  int candidates = 8;  ///< inks tried per facet and sweep: the nearest to its best weights
+  int max_sweeps = 8;  ///< sweeps over the facets; they stop early when one changes nothing
+  void validate() const;
+};
+
+struct PrintableWeights {
+  Eigen::VectorXd weights;              ///< stacked as FacetWeights holds them: the inks' weights
+  std::vector<gamut::InkMatch> facets;  ///< per facet: its ink (error: against the facet's mapped weights)
+  double error = 0.0;                   ///< core relative error of `weights` under the equations
+};
+
+/// Starts every facet at the ink nearest its `mapped` weights (the gamut's
+/// lookup), then sweeps the facets in order: for each, the inks nearest the
+/// weights that would be best for it with the others fixed are tried, and
+/// the one that lowers the patch's error most is kept. The error never rises
+/// above that of the plain nearest-ink quantization.
+PrintableWeights printable_weights(const WeightNormalEquations& equations, const Eigen::VectorXd& mapped,
+                                   const gamut::Gamut& gamut, const PrintableOptions& options = {});
 
 struct InkAssignment {
   BiscalePatch printed;                 ///< the patch with each facet's weights those of its ink
@@ -17,8 +41,9 @@ struct InkAssignment {
   double error_after = 0.0;             ///< the printed patch against the target
 };
 
-/// Quantizes `patch` (weights of `gamut`'s basis) and evaluates both errors
-/// against `target` on `domain`, visibility exact with `subdivisions`.
+/// Quantizes `patch` (weights of `gamut`'s basis) by printable_weights and
+/// evaluates both errors against `target` on `domain`, visibility exact with
+/// `subdivisions`.
 InkAssignment assign_inks(const BiscalePatch& patch, const gamut::Gamut& gamut, const BrdfSamples& target,
                           const AngularDomain& domain, int subdivisions);
 

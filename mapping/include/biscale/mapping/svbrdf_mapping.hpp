@@ -1,0 +1,104 @@
+#pragma once
+// BRDF mapping of every pixel of an SVBRDF (paper Sec. 4.1, with its
+// "Subsampling"), each pixel's unrotated BRDF, in two tiers:
+//
+//  1. Heights tier: pixels whose lobe shapes agree share a height field. The
+//     shape is the pixel's luminance (cosine-weighted) on a small domain,
+//     scaled to unit norm, so colour and albedo drop out: the heights depend
+//     on the lobes, the weights absorb colour. A greedy cover in pixel order
+//     makes a pixel the representative of a new cluster when no earlier
+//     representative lies within `shape_tolerance` of it.
+//  2. Weights tier: every pixel, its representative included, gets the
+//     bounded weights of its own target on its cluster's heights from the
+//     shared Gram (shared_weights.hpp), warm-started at the representative's
+//     weights, and its inks by printable_weights. A member whose error
+//     exceeds its representative's by more than `height_margin` gets
+//     `member_rounds` height rounds of its own from the representative's
+//     patch (refine_patch), kept when they lower its error.
+//
+// Every reported error is on the options' error grid with error_subdivisions
+// visibility points, exactly (the Gram of the final heights). The result of
+// a pixel depends on nothing but its target and its cluster, so it is the
+// same on any thread count and after any resume.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "biscale/core/svbrdf.hpp"
+#include "biscale/gamut/gamut.hpp"
+#include "biscale/mapping/brdf_mapping.hpp"
+#include "biscale/mapping/ink_assignment.hpp"
+
+namespace biscale::mapping {
+
+struct SvbrdfMappingOptions {
+  BrdfMappingOptions brdf;  ///< the representatives' mapping (and its domains)
+  /// Heights tier: the largest distance of two unit-norm lobe shapes that
+  /// share heights.
+  double shape_tolerance = 0.05;
+  ThetaPhiGrid shape_grid{3, 8};  ///< domain of the lobe shapes
+  /// A member whose weights-only error exceeds its representative's by more
+  /// than this (absolute, 0.02 = 2 points) gets height rounds of its own;
+  /// infinity turns them off.
+  double height_margin = 0.02;
+  int member_rounds = 2;
+  double refit_tolerance = 1e-9;  ///< FISTA's relative objective decrease at which a refit stops
+  PrintableOptions printable;
+  int block_pixels = 1024;  ///< pixels per checkpointed block of a cluster's members
+  /// Where finished representatives and blocks are kept (empty: nowhere);
+  /// work found there is loaded instead of redone.
+  std::filesystem::path checkpoint_dir;
+
+  void validate() const;
+};
+
+/// The heights tier.
+struct ShapeClusters {
+  std::vector<std::uint32_t> label;           ///< per pixel, row-major
+  std::vector<std::uint32_t> representative;  ///< per cluster, its first pixel
+  std::vector<bool> isotropic;                ///< per cluster: every member isotropic
+};
+
+/// Clusters the SVBRDF's unrotated BRDFs by lobe shape (step 1 above).
+ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions& options);
+
+struct PixelMapping {
+  std::uint32_t cluster = 0;
+  bool height_rounds = false;  ///< whether it tried height rounds of its own
+  /// The pixel's own heights when its height rounds won, else empty: its
+  /// cluster's representative patch's heights.
+  std::vector<double> own_heights;
+  Eigen::VectorXd weights;          ///< mapped, facet f term m at f * terms + m
+  std::vector<std::uint8_t> inks;   ///< facet f channel c at f * channels + c
+  double mapped_error = 0.0, printed_error = 0.0;
+};
+
+struct SvbrdfMappingResult {
+  ShapeClusters clusters;
+  std::vector<HeightField> cluster_heights;  ///< per cluster, its representative's heights
+  std::vector<PixelMapping> pixels;          ///< row-major
+  std::size_t height_refits = 0;             ///< members that tried height rounds of their own
+  std::size_t own_heights = 0;               ///< and kept them
+};
+
+/// What each stage of map_svbrdf costs, for benchmarks.
+struct SvbrdfMappingTimes {
+  double clustering = 0.0, representatives = 0.0, designs = 0.0, members = 0.0;
+};
+
+/// Called with (stage, done, total): stage 0 representatives, 1 pixels.
+using SvbrdfProgress = std::function<void(int stage, std::size_t done, std::size_t total)>;
+
+/// The estimated peak bytes of mapping `svbrdf` with `options` (the designs
+/// held at once, the results), to refuse a run before any work.
+std::size_t estimate_svbrdf_mapping_bytes(const Svbrdf& svbrdf, const gamut::Gamut& gamut,
+                                          const SvbrdfMappingOptions& options);
+
+/// Steps 1 and 2 above; in parallel (TBB).
+SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
+                               const SvbrdfProgress& progress = {}, SvbrdfMappingTimes* times = nullptr);
+
+}  // namespace biscale::mapping

@@ -1,0 +1,343 @@
+#include "biscale/mapping/svbrdf_mapping.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "biscale/core/atomic_file.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/mapping/facet_weights.hpp"
+#include "biscale/mapping/shared_weights.hpp"
+#include "byte_io.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+Brdf pixel_brdf(const Svbrdf& s, std::size_t pixel) {
+  return s.brdf_at(int(pixel % std::size_t(s.width)), int(pixel / std::size_t(s.width)));
+}
+
+// Lobe shapes are compared on this many pixels at once (fixed: the cover
+// does not depend on the thread count).
+constexpr std::size_t kShapeChunk = 4096;
+// Members refit one after the other, each from its predecessor's weights (a
+// fixed length: the results do not depend on the thread count).
+constexpr std::size_t kChain = 16;
+
+// ---- Checkpoint files: one per representative, one per block of members.
+constexpr std::uint32_t kCheckpointVersion = 1;
+
+std::filesystem::path rep_file(const std::filesystem::path& dir, std::size_t c) {
+  return dir / ("rep-" + std::to_string(c) + ".bin");
+}
+std::filesystem::path block_file(const std::filesystem::path& dir, std::size_t c, std::size_t b) {
+  return dir / ("block-" + std::to_string(c) + "-" + std::to_string(b) + ".bin");
+}
+
+void save_rep(const std::filesystem::path& path, const BiscalePatch& patch) {
+  detail::ByteWriter w;
+  w.put<std::uint32_t>(kCheckpointVersion);
+  w.put<std::int32_t>(patch.field.n());
+  w.put<double>(patch.field.pitch());
+  w.put_vector(patch.field.heights());
+  w.put<std::int64_t>(patch.weights.rows());
+  w.put<std::int64_t>(patch.weights.cols());
+  w.put_span(std::span<const double>(patch.weights.data(), std::size_t(patch.weights.size())));
+  write_text_atomically(path, w.bytes());
+}
+
+BiscalePatch load_rep(const std::filesystem::path& path, const BrdfMappingOptions& options, int terms) {
+  detail::ByteReader r(read_text_file(path), path.string());
+  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+  const int n = r.get<std::int32_t>();
+  const double pitch = r.get<double>();
+  if (n != options.geometry.n_h || pitch != options.geometry.pitch_mm) r.fail("patch geometry (another run's options)");
+  HeightField field({n, pitch}, r.get_vector<double>(std::size_t((n + 1) * (n + 1))));
+  const auto rows = r.get<std::int64_t>(), cols = r.get<std::int64_t>();
+  if (rows != field.facet_count() || cols != terms) r.fail("weights' shape");
+  Eigen::MatrixXd weights(rows, cols);
+  r.get_into(std::span<double>(weights.data(), std::size_t(weights.size())));
+  r.finish();
+  return {std::move(field), std::move(weights)};
+}
+
+void save_block(const std::filesystem::path& path, std::span<const PixelMapping> pixels) {
+  detail::ByteWriter w;
+  w.put<std::uint32_t>(kCheckpointVersion);
+  w.put<std::uint64_t>(pixels.size());
+  for (const PixelMapping& p : pixels) {
+    w.put<std::uint32_t>(p.cluster);
+    w.put<std::uint8_t>(p.height_rounds ? 1 : 0);
+    w.put_vector(p.own_heights);
+    w.put<std::uint64_t>(std::uint64_t(p.weights.size()));
+    w.put_span(std::span<const double>(p.weights.data(), std::size_t(p.weights.size())));
+    w.put_vector(p.inks);
+    w.put<double>(p.mapped_error);
+    w.put<double>(p.printed_error);
+  }
+  write_text_atomically(path, w.bytes());
+}
+
+std::vector<PixelMapping> load_block(const std::filesystem::path& path, std::size_t count, std::size_t weights,
+                                     std::size_t inks, std::size_t heights) {
+  detail::ByteReader r(read_text_file(path), path.string());
+  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+  if (r.get<std::uint64_t>() != count) r.fail("pixel count");
+  std::vector<PixelMapping> out(count);
+  for (PixelMapping& p : out) {
+    p.cluster = r.get<std::uint32_t>();
+    p.height_rounds = r.get<std::uint8_t>() != 0;
+    p.own_heights = r.get_sized_vector<double>(heights);
+    if (!p.own_heights.empty() && p.own_heights.size() != heights) r.fail("own heights");
+    if (r.get<std::uint64_t>() != weights) r.fail("weight count");
+    p.weights.resize(Eigen::Index(weights));
+    r.get_into(std::span<double>(p.weights.data(), weights));
+    p.inks = r.get_sized_vector<std::uint8_t>(inks);
+    if (p.inks.size() != inks) r.fail("ink count");
+    p.mapped_error = r.get<double>();
+    p.printed_error = r.get<double>();
+  }
+  r.finish();
+  return out;
+}
+
+}  // namespace
+
+void SvbrdfMappingOptions::validate() const {
+  brdf.validate();
+  if (!(shape_tolerance > 0.0 && shape_tolerance <= 2.0))
+    throw Error("SVBRDF mapping: the shape tolerance must be in (0, 2], not " + std::to_string(shape_tolerance));
+  shape_grid.validate("SVBRDF mapping: shape grid");
+  if (!(height_margin >= 0.0)) throw Error("SVBRDF mapping: the height margin must be >= 0 (or infinite)");
+  if (member_rounds < 1 || member_rounds > 1000)
+    throw Error("SVBRDF mapping: member rounds must be 1 to 1000, not " + std::to_string(member_rounds));
+  if (!(refit_tolerance > 0.0 && refit_tolerance <= 1e-3))
+    throw Error("SVBRDF mapping: the refit tolerance must be in (0, 1e-3], not " + std::to_string(refit_tolerance));
+  printable.validate();
+  if (block_pixels < 1 || block_pixels > (1 << 20))
+    throw Error("SVBRDF mapping: block pixels must be 1 to 1048576, not " + std::to_string(block_pixels));
+}
+
+ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions& options) {
+  options.validate();
+  const AngularDomain domain = AngularDomain::from_grid(options.shape_grid);
+  const std::size_t pairs = domain.pair_count(), ni = domain.incident.size(), n = svbrdf.pixel_count();
+  if (n == 0) throw Error("SVBRDF mapping: the SVBRDF has no pixels");
+  std::vector<float> root_w(pairs);
+  for (std::size_t p = 0; p < pairs; ++p) root_w[p] = float(std::sqrt(domain.pair_weight(p % ni, p / ni)));
+  const auto shape_of = [&](std::size_t pixel, Eigen::Ref<Eigen::VectorXf> out) {
+    const Brdf brdf = pixel_brdf(svbrdf, pixel);
+    for (std::size_t p = 0; p < pairs; ++p) {
+      const Rgb v = brdf.eval_cosine(domain.incident.directions[p % ni], domain.outgoing.directions[p / ni]);
+      out[Eigen::Index(p)] = root_w[p] * float(0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2]);
+    }
+    if (const float norm = out.norm(); norm > 0.0f) out /= norm;
+  };
+  ShapeClusters c;
+  c.label.resize(n);
+  Eigen::MatrixXf reps(Eigen::Index(pairs), 0);
+  const float tol2 = float(options.shape_tolerance * options.shape_tolerance);
+  Eigen::MatrixXf chunk;
+  for (std::size_t first = 0; first < n; first += kShapeChunk) {
+    const std::size_t count = std::min(kShapeChunk, n - first);
+    chunk.resize(Eigen::Index(pairs), Eigen::Index(count));
+    tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) { shape_of(first + k, chunk.col(Eigen::Index(k))); });
+    // The nearest earlier representative of each (squared distances of unit
+    // or zero vectors), then, in pixel order, those made within the chunk.
+    const Eigen::Index known = reps.cols();
+    std::vector<float> best(count, std::numeric_limits<float>::infinity());
+    std::vector<std::uint32_t> nearest(count, 0);
+    if (known > 0)
+      tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
+        const Eigen::VectorXf d = (reps.colwise() - chunk.col(Eigen::Index(k))).colwise().squaredNorm();
+        Eigen::Index at = 0;
+        best[k] = d.minCoeff(&at);
+        nearest[k] = std::uint32_t(at);
+      });
+    for (std::size_t k = 0; k < count; ++k) {
+      for (Eigen::Index r = known; r < reps.cols(); ++r)
+        if (const float d = (reps.col(r) - chunk.col(Eigen::Index(k))).squaredNorm(); d < best[k]) {
+          best[k] = d;
+          nearest[k] = std::uint32_t(r);
+        }
+      if (best[k] < tol2) {
+        c.label[first + k] = nearest[k];
+        continue;
+      }
+      c.label[first + k] = std::uint32_t(reps.cols());
+      c.representative.push_back(std::uint32_t(first + k));
+      reps.conservativeResize(Eigen::NoChange, reps.cols() + 1);
+      reps.col(reps.cols() - 1) = chunk.col(Eigen::Index(k));
+    }
+  }
+  c.isotropic.assign(c.representative.size(), true);
+  for (std::size_t p = 0; p < n; ++p)
+    if (c.isotropic[c.label[p]] && !pixel_brdf(svbrdf, p).isotropic()) c.isotropic[c.label[p]] = false;
+  return c;
+}
+
+std::size_t estimate_svbrdf_mapping_bytes(const Svbrdf& svbrdf, const gamut::Gamut& gamut,
+                                          const SvbrdfMappingOptions& options) {
+  const int n_h = options.brdf.geometry.n_h, facets = 2 * n_h * n_h, terms = int(gamut.data().basis.size());
+  const std::size_t pairs = std::size_t(options.brdf.error_grid.size()) * std::size_t(options.brdf.error_grid.size());
+  // One design at a time, its classes all the pairs when any pixel is
+  // anisotropic; its visibility (masks and visible pairs); per pixel its
+  // weights, inks and bookkeeping; the representatives' work on every thread.
+  const std::size_t design = SharedWeightDesign::bytes_for(pairs, facets, terms);
+  const std::size_t visibility = std::size_t(facets) * pairs * (sizeof(std::uint32_t) + sizeof(float));
+  const std::size_t per_pixel = sizeof(PixelMapping) + std::size_t(facets) * terms * sizeof(double) +
+                                std::size_t(facets) * gamut.data().channels.size() + 64;
+  const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+  return design + visibility + svbrdf.pixel_count() * per_pixel + threads * (visibility + 3 * pairs * sizeof(double));
+}
+
+SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
+                               const SvbrdfProgress& progress, SvbrdfMappingTimes* times) {
+  options.validate();
+  const auto& basis = gamut.data().basis;
+  if (basis.empty()) throw Error("SVBRDF mapping: the gamut's ink basis is empty");
+  const int terms = int(basis.size());
+  const std::size_t channels = gamut.data().channels.size();
+  const MappingDomains domains(options.brdf);
+  const auto& dir = options.checkpoint_dir;
+  if (!dir.empty()) std::filesystem::create_directories(dir);
+  const auto clock = [] { return std::chrono::steady_clock::now(); };
+  const auto since = [](auto t0) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  SvbrdfMappingTimes local;
+  SvbrdfMappingTimes& t = times ? *times : local;
+
+  auto t0 = clock();
+  SvbrdfMappingResult result;
+  result.clusters = cluster_by_shape(svbrdf, options);
+  const ShapeClusters& clusters = result.clusters;
+  const std::size_t k = clusters.representative.size(), n = svbrdf.pixel_count();
+  t.clustering = since(t0);
+
+  // Representatives from scratch.
+  t0 = clock();
+  std::vector<BiscalePatch> reps(k);
+  std::atomic<std::size_t> done{0};
+  std::mutex report;
+  const auto tick = [&](int stage, std::size_t total, std::size_t add) {
+    const std::size_t d = done += add;
+    if (progress) {
+      const std::lock_guard lock(report);
+      progress(stage, d, total);
+    }
+  };
+  tbb::parallel_for(std::size_t(0), k, [&](std::size_t c) {
+    const std::filesystem::path file = dir.empty() ? std::filesystem::path() : rep_file(dir, c);
+    if (!file.empty() && std::filesystem::exists(file)) {
+      reps[c] = load_rep(file, options.brdf, terms);
+    } else {
+      const MappingTarget target = sample_target(pixel_brdf(svbrdf, clusters.representative[c]), domains);
+      reps[c] = map_brdf(target, basis, options.brdf, domains).patch;
+      if (!file.empty()) save_rep(file, reps[c]);
+    }
+    tick(0, k, 1);
+  });
+  for (const BiscalePatch& p : reps) result.cluster_heights.push_back(p.field);
+  t.representatives = since(t0);
+
+  // Every pixel on its cluster's heights, cluster by cluster (one design held).
+  std::vector<std::vector<std::uint32_t>> members(k);
+  for (std::size_t p = 0; p < n; ++p) members[clusters.label[p]].push_back(std::uint32_t(p));
+  result.pixels.resize(n);
+  const PairClasses isotropic = PairClasses::isotropic(options.brdf.error_grid);
+  BrdfMappingOptions member_options = options.brdf;
+  member_options.max_rounds = options.member_rounds;
+  const std::size_t weight_count = std::size_t(reps.empty() ? 0 : reps[0].field.facet_count()) * std::size_t(terms);
+  const std::size_t ink_count = weight_count / std::size_t(terms) * channels;
+  const std::size_t height_count = std::size_t((options.brdf.geometry.n_h + 1) * (options.brdf.geometry.n_h + 1));
+  const VisibilityOptions reported{options.brdf.error_subdivisions};
+  done = 0;
+  for (std::size_t c = 0; c < k; ++c) {
+    const auto& list = members[c];
+    const std::size_t blocks = (list.size() + std::size_t(options.block_pixels) - 1) / std::size_t(options.block_pixels);
+    std::vector<std::size_t> todo;
+    for (std::size_t b = 0; b < blocks; ++b) {
+      const std::size_t b0 = b * std::size_t(options.block_pixels),
+                        b1 = std::min(list.size(), b0 + std::size_t(options.block_pixels));
+      const std::filesystem::path file = dir.empty() ? std::filesystem::path() : block_file(dir, c, b);
+      if (file.empty() || !std::filesystem::exists(file)) {
+        todo.push_back(b);
+        continue;
+      }
+      std::vector<PixelMapping> loaded = load_block(file, b1 - b0, weight_count, ink_count, height_count);
+      for (std::size_t i = b0; i < b1; ++i) result.pixels[list[i]] = std::move(loaded[i - b0]);
+      tick(1, n, b1 - b0);
+    }
+    if (todo.empty()) continue;
+    auto td = clock();
+    const HeightField& field = reps[c].field;
+    const SharedWeightDesign design(field, FacetVisibility(field, domains.error, reported), domains.error, basis,
+                                    clusters.isotropic[c] ? isotropic : PairClasses::identity(domains.error));
+    const Eigen::VectorXd start = reps[c].weights.transpose().reshaped();
+    const auto refit_of = [&](const Brdf& brdf, const Eigen::VectorXd& warm) {
+      const WeightNormalEquations eq = design.equations(sample_classes(brdf, domains.error, design.classes()));
+      return std::pair(eq, refit_weights(design, eq, warm, options.refit_tolerance));
+    };
+    // The representative's own refit: what members are measured against.
+    const double rep_error = refit_of(pixel_brdf(svbrdf, clusters.representative[c]), start).second.error;
+    t.designs += since(td);
+    td = clock();
+    for (std::size_t b : todo) {
+      const std::size_t b0 = b * std::size_t(options.block_pixels),
+                        b1 = std::min(list.size(), b0 + std::size_t(options.block_pixels));
+      // Chains of consecutive members (neighbours in the image, most alike),
+      // each refit warm-started at the one before; the chains in parallel.
+      const std::size_t chains = (b1 - b0 + kChain - 1) / kChain;
+      tbb::parallel_for(std::size_t(0), chains, [&](std::size_t chain) {
+        Eigen::VectorXd warm = start;
+        for (std::size_t i = b0 + chain * kChain; i < std::min(b1, b0 + (chain + 1) * kChain); ++i) {
+          const std::uint32_t pixel = list[i];
+          const Brdf brdf = pixel_brdf(svbrdf, pixel);
+          auto [eq, refit] = refit_of(brdf, warm);
+          warm = refit.weights;
+          PixelMapping out;
+          out.cluster = std::uint32_t(c);
+          out.weights = refit.weights;
+          out.mapped_error = refit.error;
+          if (pixel != clusters.representative[c] && refit.error > rep_error + options.height_margin) {
+            out.height_rounds = true;
+            const MappingTarget target = sample_target(brdf, domains);
+            const BrdfMappingResult own = refine_patch(reps[c], target, basis, member_options, domains);
+            if (own.error < refit.error) {
+              eq = weight_normal_equations(own.patch.field, FacetVisibility(own.patch.field, domains.error, reported),
+                                           domains.error, basis, target.error);
+              out.own_heights = own.patch.field.heights();
+              out.weights = own.patch.weights.transpose().reshaped();
+              out.mapped_error = weights_error(eq, out.weights);
+            }
+          }
+          const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable);
+          out.printed_error = printed.error;
+          for (const gamut::InkMatch& m : printed.facets) out.inks.insert(out.inks.end(), m.ink.begin(), m.ink.end());
+          result.pixels[pixel] = std::move(out);
+        }
+      });
+      if (!dir.empty()) {
+        std::vector<PixelMapping> block;
+        for (std::size_t i = b0; i < b1; ++i) block.push_back(result.pixels[list[i]]);
+        save_block(block_file(dir, c, b), block);
+      }
+      tick(1, n, b1 - b0);
+    }
+    t.members += since(td);
+  }
+  for (const PixelMapping& p : result.pixels) {
+    result.height_refits += p.height_rounds ? 1 : 0;
+    result.own_heights += p.own_heights.empty() ? 0 : 1;
+  }
+  return result;
+}
+
+}  // namespace biscale::mapping

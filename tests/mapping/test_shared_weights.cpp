@@ -1,0 +1,126 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "biscale/core/brdf.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/mapping/facet_weights.hpp"
+#include "biscale/mapping/ink_assignment.hpp"
+#include "biscale/mapping/shared_weights.hpp"
+#include "mapping_fixtures.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+using namespace test;
+
+double rel_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a - b).norm() / b.norm(); }
+
+Brdf ggx(double ax, double ay, Rgb kd = Rgb(0.3, 0.15, 0.05)) {
+  GgxMicrofacet m;
+  m.kd = kd;
+  m.f0 = Rgb::Constant(0.6);
+  m.alpha_x = ax;
+  m.alpha_y = ay;
+  return m;
+}
+
+TEST(PairClasses, IsotropicClassesHoldEqualValuesOfAnIsotropicBrdf) {
+  const ThetaPhiGrid grid{4, 10};
+  const AngularDomain domain = AngularDomain::from_grid(grid);
+  const PairClasses c = PairClasses::isotropic(grid);
+  EXPECT_EQ(c.count(), 4u * 4u * 6u);
+  EXPECT_NEAR(c.weight.sum(), 4 * kPi * kPi, 1e-9);  // (2 pi)^2
+  const Brdf brdf = ggx(0.3, 0.3);
+  const BrdfSamples all = sample_brdf(brdf, domain), classes = sample_classes(brdf, domain, c);
+  for (std::size_t p = 0; p < domain.pair_count(); ++p)
+    EXPECT_LT((all.row(Eigen::Index(p)) - classes.row(c.of_pair[p])).matrix().norm(),
+              1e-12 * (1.0 + all.row(Eigen::Index(p)).matrix().norm()))
+        << "pair " << p;
+  const PairClasses id = PairClasses::identity(domain);
+  EXPECT_EQ(id.count(), domain.pair_count());
+}
+
+// The shared design's normal equations are weight_normal_equations' exactly,
+// for an isotropic target on the isotropic classes and for an anisotropic one
+// on every pair.
+TEST(SharedWeightDesign, EqualsTheNormalEquationsOfTheWholeDomain) {
+  const ThetaPhiGrid grid{5, 12};
+  const AngularDomain domain = AngularDomain::from_grid(grid);
+  const BiscalePatch patch = random_material(21);
+  const FacetVisibility vis(patch.field, domain, {6});
+  for (const bool isotropic : {true, false}) {
+    const Brdf target = isotropic ? ggx(0.25, 0.25) : ggx(0.1, 0.4);
+    ASSERT_EQ(target.isotropic(), isotropic);
+    const SharedWeightDesign design(patch.field, vis, domain, basis(),
+                                    isotropic ? PairClasses::isotropic(grid) : PairClasses::identity(domain));
+    const WeightNormalEquations shared = design.equations(sample_classes(target, domain, design.classes()));
+    const WeightNormalEquations full =
+        weight_normal_equations(patch.field, vis, domain, basis(), sample_brdf(target, domain));
+    EXPECT_LT(rel_diff(shared.gram, full.gram), 1e-13);
+    EXPECT_LT(rel_diff(shared.rhs, full.rhs), 1e-12) << (isotropic ? "isotropic" : "anisotropic");
+    EXPECT_NEAR(shared.norm2, full.norm2, 1e-12 * full.norm2);
+    // A warm-started refit reaches the exact solve's error.
+    const FacetWeights exact = solve_facet_weights(full, int(basis().size()));
+    const SharedRefit refit = refit_weights(design, shared, patch.weights.transpose().reshaped(), 1e-12);
+    EXPECT_NEAR(refit.error, exact.error, 1e-6);
+    EXPECT_THROW(design.equations(BrdfSamples::Zero(3, 3)), Error);
+  }
+}
+
+// On the paper's grid: the shared design serves a member in milliseconds (printed, not asserted).
+TEST(SharedWeightDesign, PaperGridMemberRefit) {
+  const AngularDomain domain = AngularDomain::paper();
+  const BiscalePatch patch = random_material(22);
+  const FacetVisibility vis(patch.field, domain, {16});
+  const SharedWeightDesign design(patch.field, vis, domain, basis(), PairClasses::isotropic(ThetaPhiGrid::paper()));
+  const Brdf target = ggx(0.2, 0.2, Rgb(0.1, 0.2, 0.3));
+  const auto t0 = std::chrono::steady_clock::now();
+  const WeightNormalEquations eq = design.equations(sample_classes(target, domain, design.classes()));
+  const auto t1 = std::chrono::steady_clock::now();
+  const SharedRefit refit = refit_weights(design, eq, patch.weights.transpose().reshaped(), 1e-9);
+  const auto t2 = std::chrono::steady_clock::now();
+  const PrintableWeights printed = printable_weights(eq, refit.weights, sample_gamut());
+  const auto t3 = std::chrono::steady_clock::now();
+  const WeightNormalEquations full = weight_normal_equations(patch.field, vis, domain, basis(), sample_brdf(target, domain));
+  EXPECT_NEAR(weights_error(full, refit.weights), refit.error, 1e-9);
+  const auto ms = [](auto a, auto b) { return 1e3 * std::chrono::duration<double>(b - a).count(); };
+  std::printf("member on %zu classes: equations %.2f ms, refit %.2f ms, inks %.2f ms; error mapped %.2f%%, printed %.2f%%\n",
+              design.classes().count(), ms(t0, t1), ms(t1, t2), ms(t2, t3), 100 * refit.error, 100 * printed.error);
+}
+
+TEST(PrintableWeights, NeverWorseThanTheNearestInkAndExactOnPrintableWeights) {
+  const BrdfMappingOptions o = quick_options();
+  const MappingDomains domains(o);
+  const BiscalePatch patch = random_material(5);
+  const FacetVisibility vis(patch.field, domains.error, {16});  // as target_of's: the target is exact
+  const MappingTarget target = target_of(patch, domains);
+  const WeightNormalEquations eq = weight_normal_equations(patch.field, vis, domains.error, basis(), target.error);
+  // Printable weights stay as they are.
+  const Eigen::VectorXd own = patch.weights.transpose().reshaped();
+  const PrintableWeights same = printable_weights(eq, own, sample_gamut());
+  EXPECT_LT((same.weights - own).norm(), 1e-12);
+  // Weights that no ink prints: every other facet black (all zero), the
+  // rest the facets' own inks scaled up (off the gamut).
+  Eigen::VectorXd off = own;
+  const Eigen::Index terms = Eigen::Index(basis().size());
+  for (Eigen::Index f = 0; f < patch.field.facet_count(); f += 2) off.segment(f * terms, terms).setZero();
+  for (Eigen::Index f = 1; f < patch.field.facet_count(); f += 2) off.segment(f * terms, terms) *= 1.6;
+  Eigen::VectorXd nearest(off.size());
+  for (Eigen::Index f = 0; f < patch.field.facet_count(); ++f)
+    nearest.segment(f * terms, terms) = sample_gamut().lookup().query(off.segment(f * terms, terms)).weights;
+  const PrintableWeights p = printable_weights(eq, off, sample_gamut());
+  std::printf("mapped %.2f%%, nearest inks %.2f%%, printable weights %.2f%%\n", 100 * weights_error(eq, off),
+              100 * weights_error(eq, nearest), 100 * p.error);
+  EXPECT_LE(p.error, weights_error(eq, nearest) + 1e-12);
+  EXPECT_LT(p.error, 0.5 * weights_error(eq, nearest));
+  for (Eigen::Index f = 0; f < patch.field.facet_count(); ++f)
+    EXPECT_EQ(p.facets[std::size_t(f)].weights, p.weights.segment(f * terms, terms));
+  PrintableOptions bad;
+  bad.candidates = 0;
+  EXPECT_THROW(printable_weights(eq, off, sample_gamut(), bad), Error);
+}
+
+}  // namespace
+}  // namespace biscale::mapping

@@ -1,0 +1,163 @@
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "biscale/core/atomic_file.hpp"
+#include "biscale/core/brdf.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/mapping/patches_file.hpp"
+#include "biscale/mapping/svbrdf_mapping.hpp"
+#include "mapping_fixtures.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+using namespace test;
+namespace fs = std::filesystem;
+
+struct GgxPixel {
+  Rgb kd;
+  double alpha_x, alpha_y;
+};
+
+Svbrdf svbrdf_of(int width, const std::vector<GgxPixel>& pixels) {
+  Svbrdf s;
+  s.width = width;
+  s.height = int(pixels.size()) / width;
+  SvbrdfParameterMaps maps{&analytic_model("microfacet-ggx"), {}};
+  for (const GgxPixel& p : pixels)
+    for (double v : {p.kd[0], p.kd[1], p.kd[2], 0.5, 0.5, 0.5, p.alpha_x, p.alpha_y}) maps.values.push_back(float(v));
+  s.reflectance = std::move(maps);
+  s.normals.assign(pixels.size(), Eigen::Vector3f::UnitZ());
+  s.tangents.assign(pixels.size(), Eigen::Vector3f::UnitX());
+  return s;
+}
+
+// Two lobe shapes in hues of about equal luminance, and one anisotropic pixel.
+Svbrdf small_svbrdf() {
+  return svbrdf_of(4, {{Rgb(0.20, 0.10, 0.05), 0.15, 0.15},
+                       {Rgb(0.05, 0.11, 0.20), 0.15, 0.15},
+                       {Rgb(0.12, 0.10, 0.10), 0.15, 0.15},
+                       {Rgb(0.20, 0.10, 0.05), 0.45, 0.45},
+                       {Rgb(0.05, 0.11, 0.20), 0.45, 0.45},
+                       {Rgb(0.12, 0.10, 0.10), 0.45, 0.45},
+                       {Rgb(0.12, 0.10, 0.10), 0.10, 0.40},
+                       {Rgb(0.11, 0.10, 0.10), 0.45, 0.45}});
+}
+
+SvbrdfMappingOptions small_options() {
+  SvbrdfMappingOptions o;
+  o.brdf = quick_options();
+  o.block_pixels = 2;
+  return o;
+}
+
+TEST(SvbrdfMapping, ClustersByLobeShapeNotColour) {
+  const ShapeClusters c = cluster_by_shape(small_svbrdf(), small_options());
+  ASSERT_EQ(c.representative.size(), 3u);
+  EXPECT_EQ(c.label, (std::vector<std::uint32_t>{0, 0, 0, 1, 1, 1, 2, 1}));
+  EXPECT_EQ(c.representative, (std::vector<std::uint32_t>{0, 3, 6}));
+  EXPECT_EQ(c.isotropic, (std::vector<bool>{true, true, false}));
+  SvbrdfMappingOptions tight = small_options();
+  tight.shape_tolerance = 1e-4;
+  EXPECT_GE(cluster_by_shape(small_svbrdf(), tight).representative.size(), 7u);
+}
+
+bool same(const SvbrdfMappingResult& a, const SvbrdfMappingResult& b) {
+  if (a.pixels.size() != b.pixels.size() || a.clusters.label != b.clusters.label) return false;
+  for (std::size_t c = 0; c < a.cluster_heights.size(); ++c)
+    if (a.cluster_heights[c].heights() != b.cluster_heights[c].heights()) return false;
+  for (std::size_t p = 0; p < a.pixels.size(); ++p) {
+    const PixelMapping &x = a.pixels[p], &y = b.pixels[p];
+    if (x.weights != y.weights || x.inks != y.inks || x.own_heights != y.own_heights ||
+        x.mapped_error != y.mapped_error || x.printed_error != y.printed_error)
+      return false;
+  }
+  return true;
+}
+
+TEST(SvbrdfMapping, SameResultOnAnyThreadsAndAfterAResume) {
+  const Svbrdf s = small_svbrdf();
+  SvbrdfMappingOptions o = small_options();
+  o.height_margin = 0.0;  // every member whose refit is worse tries its own heights
+  const fs::path dir = fs::temp_directory_path() / ("biscale_svbrdf_mapping_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  o.checkpoint_dir = dir;
+  const auto run = [&](int threads) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    return map_svbrdf(s, sample_gamut(), o);
+  };
+  const SvbrdfMappingResult a = run(2);
+  const Eigen::Index terms = Eigen::Index(basis().size());
+  for (const PixelMapping& p : a.pixels) {
+    EXPECT_TRUE(std::isfinite(p.mapped_error) && p.mapped_error > 0.0);
+    EXPECT_GE(p.printed_error, p.mapped_error - 1e-9);
+    EXPECT_EQ(p.inks.size(), std::size_t(quick_options().geometry.n_h * quick_options().geometry.n_h * 2 * 4));
+    for (Eigen::Index f = 0; f < p.weights.size() / terms; ++f) {
+      EXPECT_GE(p.weights.segment(f * terms, terms).minCoeff(), -1e-12);
+      EXPECT_LE(p.weights.segment(f * terms, terms).sum(), 1.0 + 1e-9);
+    }
+  }
+  std::printf("8 pixels, %zu clusters: %zu tried height rounds, %zu kept them\n", a.cluster_heights.size(),
+              a.height_refits, a.own_heights);
+  // A "killed" run: some of its work lost, the rest resumed from the checkpoints.
+  fs::remove(dir / "rep-1.bin");
+  fs::remove(dir / "block-0-1.bin");
+  fs::remove(dir / "block-2-0.bin");
+  const SvbrdfMappingResult resumed = run(1);
+  EXPECT_TRUE(same(a, resumed));
+  o.checkpoint_dir.clear();
+  EXPECT_TRUE(same(a, run(1)));
+  // A damaged checkpoint is an error naming it, not a crash.
+  o.checkpoint_dir = dir;
+  const std::string cut = "block-1-0.bin";
+  fs::resize_file(dir / cut, 10);
+  try {
+    run(2);
+    ADD_FAILURE() << "a truncated checkpoint was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(cut), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+
+  // The patches file round-trips, and refuses damage.
+  const PatchesFile file = patches_from(a, s.width, s.height, o, sample_gamut().data().channels, int(terms), {});
+  const fs::path path = fs::temp_directory_path() / ("biscale_patches_" + std::to_string(::getpid()) + ".bin");
+  write_patches(path, file);
+  const PatchesFile back = read_patches(path);
+  EXPECT_EQ(back.patch_of, file.patch_of);
+  EXPECT_EQ(back.weights, file.weights);
+  EXPECT_EQ(back.inks, file.inks);
+  EXPECT_EQ(back.printed_error, file.printed_error);
+  ASSERT_EQ(back.patches.size(), file.patches.size());
+  EXPECT_EQ(back.patches.back().heights(), file.patches.back().heights());
+  std::string bytes = read_text_file(path);
+  bytes[bytes.size() / 2] ^= 1;
+  write_text_atomically(path, bytes);
+  EXPECT_THROW(read_patches(path), Error);
+  write_text_atomically(path, bytes.substr(0, 40));
+  EXPECT_THROW(read_patches(path), Error);
+  fs::remove(path);
+}
+
+TEST(SvbrdfMapping, RefusesBadOptions) {
+  SvbrdfMappingOptions o = small_options();
+  o.shape_tolerance = 0.0;
+  EXPECT_THROW(o.validate(), Error);
+  o = small_options();
+  o.refit_tolerance = 0.5;
+  EXPECT_THROW(o.validate(), Error);
+  o = small_options();
+  o.block_pixels = 0;
+  EXPECT_THROW(o.validate(), Error);
+  o = small_options();
+  o.height_margin = -1.0;
+  EXPECT_THROW(o.validate(), Error);
+}
+
+}  // namespace
+}  // namespace biscale::mapping
