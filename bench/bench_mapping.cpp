@@ -1,73 +1,159 @@
-// Speed of BRDF mapping, printed as a table: one BRDF from scratch, and the
-// per-pixel throughput on an SVBRDF with clustering (paper Sec. 4.1,
-// "Subsampling"). The SVBRDF's unrotated BRDFs are used (BRDF mapping).
-// Usage: bench_mapping GAMUT SVBRDF_DIR [pixels]
-// e.g. samples/gamut/virtual_inks.gamut samples/svbrdf/bricks102 (64 x 64);
-// `pixels` maps only the first that many pixels (row-major) of it.
+// Speed of BRDF mapping, printed as tables: one BRDF from scratch on one
+// core, then the first stage of `biscale map` (every pixel's unrotated BRDF,
+// paper Sec. 4.1 with subsampling) on a whole SVBRDF: per-stage times,
+// clusters per tier, pixels per second, peak memory and the error
+// distribution; and, on `check` pixels drawn at random, the fast path's
+// errors against mapping each of them from scratch with the defaults.
+// Usage: bench_mapping GAMUT SVBRDF_DIR [check (default 64)] [seed]
+// e.g. samples/gamut/virtual_inks.gamut DIR from
+// `biscale svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 400x400`.
+#include <sys/resource.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 
 #include "bench_util.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/svbrdf.hpp"
 #include "biscale/gamut/gamut.hpp"
-#include "biscale/mapping/brdf_clusters.hpp"
+#include "biscale/mapping/ink_assignment.hpp"
+#include "biscale/mapping/svbrdf_mapping.hpp"
 
 using namespace biscale;
 
 using bench::seconds_since;
 
+namespace {
+
+double peak_rss_gib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / double(1 << 20);  // kilobytes on Linux
+}
+
+struct Distribution {
+  double mean = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
+};
+
+Distribution distribution(std::vector<double> v) {
+  Distribution d;
+  std::sort(v.begin(), v.end());
+  for (double x : v) d.mean += x / double(v.size());
+  const auto at = [&](double q) { return v[std::size_t(q * double(v.size() - 1) + 0.5)]; };
+  d.median = at(0.5);
+  d.p95 = at(0.95);
+  d.max = v.back();
+  return d;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s GAMUT SVBRDF_DIR [pixels]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s GAMUT SVBRDF_DIR [check (default 64)] [seed]\n", argv[0]);
     return 2;
   }
   try {
     const gamut::Gamut g = gamut::read_gamut(argv[1]);
     const Svbrdf svbrdf = read_svbrdf(argv[2]);
-    const std::size_t all = svbrdf.pixel_count();
-    const std::size_t pixels = argc > 3 ? std::min<std::size_t>(all, std::size_t(std::atol(argv[3]))) : all;
+    const std::size_t check = argc > 3 ? std::size_t(std::atol(argv[3])) : 64;
+    const std::uint64_t seed = argc > 4 ? std::uint64_t(std::atoll(argv[4])) : 1;
     const auto& basis = g.data().basis;
-    const mapping::BrdfMappingOptions options;
-    const mapping::MappingDomains domains(options);
+    const mapping::SvbrdfMappingOptions options;
+    const mapping::MappingDomains domains(options.brdf);
+    const std::size_t pixels = svbrdf.pixel_count();
+    const auto brdf_of = [&](std::size_t p) {
+      return svbrdf.brdf_at(int(p % std::size_t(svbrdf.width)), int(p / std::size_t(svbrdf.width)));
+    };
 
+    // One BRDF from scratch, one core: the centre pixel.
+    const std::size_t centre = std::size_t(svbrdf.height / 2) * std::size_t(svbrdf.width) + std::size_t(svbrdf.width / 2);
     auto t0 = std::chrono::steady_clock::now();
-    std::vector<mapping::MappingTarget> targets;
-    std::vector<BrdfSamples> init;
-    for (std::size_t p = 0; p < pixels; ++p) {
-      targets.push_back(mapping::sample_target(
-          svbrdf.brdf_at(int(p % std::size_t(svbrdf.width)), int(p / std::size_t(svbrdf.width))), domains));
-      init.push_back(targets.back().init);
+    mapping::BrdfMappingResult one;
+    {
+      const tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+      one = mapping::map_brdf(mapping::sample_target(brdf_of(centre), domains), basis, options.brdf, domains);
     }
-    const double sampling = seconds_since(t0);
-
-    t0 = std::chrono::steady_clock::now();
-    const mapping::BrdfMappingResult one = mapping::map_brdf(targets.front(), basis, options, domains);
     const double single = seconds_since(t0);
 
-    const mapping::ClusterOptions cluster_options;
+    mapping::SvbrdfMappingTimes times;
     t0 = std::chrono::steady_clock::now();
-    const mapping::BrdfClusters clusters = mapping::cluster_brdfs(init, domains.init, cluster_options);
-    const double clustering = seconds_since(t0);
-    t0 = std::chrono::steady_clock::now();
-    const auto results = mapping::map_brdfs(targets, clusters, basis, options, cluster_options, domains);
-    const double mapping_time = seconds_since(t0);
-    double mean = 0.0, worst = 0.0;
-    for (const auto& r : results) {
-      mean += r.error / double(results.size());
-      worst = std::max(worst, r.error);
+    // Progress on stderr, a line per tenth of each stage (the run is long).
+    int last_stage = -1, last_tenth = -1;
+    const auto progress = [&](int s, std::size_t done, std::size_t total) {
+      const int tenth = int(10 * done / std::max<std::size_t>(1, total));
+      if (s == last_stage && tenth == last_tenth) return;
+      last_stage = s;
+      last_tenth = tenth;
+      std::fprintf(stderr, "%s %zu/%zu after %.0f s\n", s == 0 ? "representatives" : "pixels", done, total,
+                   seconds_since(t0));
+    };
+    const mapping::SvbrdfMappingResult r = mapping::map_svbrdf(svbrdf, g, options, progress, &times);
+    const double stage = seconds_since(t0);
+    std::vector<double> mapped, printed;
+    for (const auto& p : r.pixels) {
+      mapped.push_back(p.mapped_error);
+      printed.push_back(p.printed_error);
     }
-    std::printf("BRDF mapping, %s: %zu of %zu pixels, %zu clusters (max difference %.3g)\n", argv[2], pixels, all,
-                clusters.representative.size(), cluster_options.max_difference);
-    std::printf("| stage | seconds |\n|---|---|\n");
-    std::printf("| sampling the targets | %.2f |\n", sampling);
-    std::printf("| one BRDF from scratch (%d rounds, error %.2f%%) | %.2f |\n", one.rounds, 100 * one.error, single);
-    std::printf("| clustering | %.2f |\n", clustering);
-    std::printf("| mapping all pixels | %.2f |\n", mapping_time);
-    std::printf("| **pixels per second** (clustering + mapping) | **%.2f** |\n",
-                double(pixels) / (clustering + mapping_time));
-    std::printf("error over the pixels (10x40x10x40): mean %.2f%%, max %.2f%%\n", 100 * mean, 100 * worst);
+    const Distribution dm = distribution(mapped), dp = distribution(printed);
+    std::printf("BRDF mapping (stage 1), %s: %d x %d = %zu pixels\n\n", argv[2], svbrdf.width, svbrdf.height, pixels);
+    std::printf("| step | seconds |\n|---|---|\n");
+    std::printf("| one BRDF from scratch, 1 thread (%d rounds, error %.2f%%) | %.2f |\n", one.rounds, 100 * one.error,
+                single);
+    std::printf("| clustering by lobe shape | %.2f |\n", times.clustering);
+    std::printf("| representatives from scratch (%zu) | %.2f |\n", r.cluster_heights.size(), times.representatives);
+    std::printf("| shared designs (%zu) | %.2f |\n", r.cluster_heights.size(), times.designs);
+    std::printf("| members: weights, inks, %zu height refits (%zu kept) | %.2f |\n", r.height_refits, r.own_heights,
+                times.members);
+    std::printf("| **stage 1 total** | **%.2f** |\n\n", stage);
+    std::printf("| figure | value |\n|---|---|\n");
+    std::printf("| heights-tier clusters | %zu |\n", r.cluster_heights.size());
+    std::printf("| weights-tier refits (one per pixel) | %zu |\n", pixels);
+    std::printf("| **pixels per second** | **%.1f** |\n", double(pixels) / stage);
+    std::printf("| peak memory (RSS) | %.2f GiB |\n\n", peak_rss_gib());
+    std::printf("| error (10x40x10x40) | mean | median | p95 | max |\n|---|---|---|---|---|\n");
+    std::printf("| mapped | %.2f%% | %.2f%% | %.2f%% | %.2f%% |\n", 100 * dm.mean, 100 * dm.median, 100 * dm.p95,
+                100 * dm.max);
+    std::printf("| printed | %.2f%% | %.2f%% | %.2f%% | %.2f%% |\n\n", 100 * dp.mean, 100 * dp.median, 100 * dp.p95,
+                100 * dp.max);
+
+    if (check == 0) return 0;
+    // The same pixels from scratch with the defaults.
+    std::mt19937_64 rng(seed);
+    std::vector<std::size_t> drawn;
+    for (std::size_t k = 0; k < std::min(check, pixels); ++k) drawn.push_back(std::size_t(rng() % pixels));
+    std::vector<double> own(drawn.size()), own_printed(drawn.size());
+    t0 = std::chrono::steady_clock::now();
+    tbb::parallel_for(std::size_t(0), drawn.size(), [&](std::size_t k) {
+      const mapping::MappingTarget target = mapping::sample_target(brdf_of(drawn[k]), domains);
+      const mapping::BrdfMappingResult s = mapping::map_brdf(target, basis, options.brdf, domains);
+      const mapping::InkAssignment inks =
+          mapping::assign_inks(s.patch, g, target.error, domains.error, options.brdf.error_subdivisions);
+      own[k] = inks.error_before;
+      own_printed[k] = inks.error_after;
+    });
+    const double from_scratch = seconds_since(t0);
+    double mean = 0.0, worst = -1.0, printed_gap = 0.0, printed_worst = -1.0;
+    for (std::size_t k = 0; k < drawn.size(); ++k) {
+      const auto& p = r.pixels[drawn[k]];
+      const double d = p.mapped_error - own[k];
+      mean += d / double(drawn.size());
+      worst = std::max(worst, d);
+      printed_gap += (p.printed_error - p.mapped_error) / double(drawn.size());
+      printed_worst = std::max(printed_worst, p.printed_error - p.mapped_error);
+    }
+    std::printf("%zu random pixels (seed %llu) mapped from scratch with the defaults in %.1f s:\n\n", drawn.size(),
+                static_cast<unsigned long long>(seed), from_scratch);
+    std::printf("| figure | points |\n|---|---|\n");
+    std::printf("| fast path minus from scratch, mean | %+.3f |\n", 100 * mean);
+    std::printf("| fast path minus from scratch, worst | %+.3f |\n", 100 * worst);
+    std::printf("| printed minus mapped (fast path), mean | %+.3f |\n", 100 * printed_gap);
+    std::printf("| printed minus mapped (fast path), worst | %+.3f |\n", 100 * printed_worst);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_mapping: %s\n", e.what());
     return 1;

@@ -2,7 +2,8 @@
 # Quick start (1): set up, build, and run the main job on the bundled samples.
 # Today: validate and describe the bundled SVBRDF, import a PBR texture set,
 # write BRDF slice pictures, make the ink chart and Vernier scales, and capture
-# the chart in the virtual lab and reconstruct every tile's BRDF, all in out/demo/.
+# the chart in the virtual lab and reconstruct every tile's BRDF, build the
+# gamut, map one BRDF and then every pixel of a small SVBRDF, all in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -30,4 +31,7 @@ done
 # One BRDF onto one printable bi-scale patch with the new gamut.
 "$B" map patch --brdf '{"model":"cook-torrance","kd":[0.08,0.04,0.02],"ks":0.4,"alpha":0.3,"f0":0.661}' \
   --gamut "$OUT/inks.gamut" --out "$OUT/patch"
-echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, patch/slices.png; chart/chart.tif is the printer file); open them with any image viewer"
+# Every pixel of a 16 x 16 import of the bundled bricks (stage 1 of 'biscale map').
+"$B" svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 16x16 --out "$OUT/bricks16"
+"$B" map --svbrdf "$OUT/bricks16" --gamut "$OUT/inks.gamut" --out "$OUT/map"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, patch/slices.png, map/stage1/error_printed.png; chart/chart.tif is the printer file); open them with any image viewer"

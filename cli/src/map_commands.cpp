@@ -1,5 +1,12 @@
 // biscale map patch
+#include <unistd.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "biscale/core/atomic_file.hpp"
@@ -7,10 +14,14 @@
 #include "biscale/core/brdf_slice.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/image_io.hpp"
+#include "biscale/core/json_util.hpp"
 #include "biscale/core/provenance.hpp"
+#include "biscale/core/svbrdf.hpp"
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
+#include "biscale/mapping/patches_file.hpp"
+#include "biscale/mapping/svbrdf_mapping.hpp"
 #include "cli_util.hpp"
 
 namespace fs = std::filesystem;
@@ -148,12 +159,273 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
   });
 }
 
+// CRC-32 of the files that make an input: a RUN folder remembers its inputs by them.
+std::string fingerprint(const fs::path& path) {
+  std::vector<fs::path> files;
+  if (fs::is_directory(path)) {
+    for (const auto& e : fs::recursive_directory_iterator(path))
+      if (e.is_regular_file()) files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+  } else {
+    files.push_back(path);
+  }
+  uLong crc = crc32(0L, Z_NULL, 0);
+  for (const fs::path& f : files) {
+    const std::string name = fs::relative(f, fs::is_directory(path) ? path : path.parent_path()).string();
+    const std::string bytes = read_text_file(f);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(name.data()), uInt(name.size()));
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data()), uInt(bytes.size()));
+  }
+  char hex[16];
+  std::snprintf(hex, sizeof hex, "%08lx", crc);
+  return std::string("crc32:") + hex;
+}
+
+std::size_t physical_memory() {
+  const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && size > 0 ? std::size_t(pages) * std::size_t(size) : std::size_t(4) << 30;
+}
+
+// Every option that changes the result; a resumed run must have the same.
+json options_json(const mapping::SvbrdfMappingOptions& o) {
+  const auto& b = o.brdf;
+  return {{"n_h", b.geometry.n_h},
+          {"pitch_mm", b.geometry.pitch_mm},
+          {"max_height_range_mm", b.limits.max_height_range_mm},
+          {"max_slope_rad", b.limits.max_slope_rad},
+          {"init_grid", {b.init_grid.n_theta, b.init_grid.n_phi}},
+          {"error_grid", {b.error_grid.n_theta, b.error_grid.n_phi}},
+          {"step_phi", b.step_phi},
+          {"seed", b.seed},
+          {"fit_subdivisions", b.fit_subdivisions},
+          {"error_subdivisions", b.error_subdivisions},
+          {"min_reduction", b.min_reduction},
+          {"rounds", b.max_rounds},
+          {"height_iterations", b.height_iterations},
+          {"shape_tolerance", o.shape_tolerance},
+          {"shape_grid", {o.shape_grid.n_theta, o.shape_grid.n_phi}},
+          {"height_margin", std::isfinite(o.height_margin) ? json(o.height_margin) : json("inf")},
+          {"member_rounds", o.member_rounds},
+          {"refit_tolerance", o.refit_tolerance},
+          {"ink_candidates", o.printable.candidates},
+          {"ink_sweeps", o.printable.max_sweeps},
+          {"block_pixels", o.block_pixels}};
+}
+
+struct ErrorSummary {
+  double mean = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
+};
+
+ErrorSummary summarize(std::vector<double> e) {
+  ErrorSummary s;
+  if (e.empty()) return s;
+  std::sort(e.begin(), e.end());
+  for (double v : e) s.mean += v / double(e.size());
+  const auto at = [&](double q) { return e[std::min(e.size() - 1, std::size_t(q * double(e.size() - 1) + 0.5))]; };
+  s.median = at(0.5);
+  s.p95 = at(0.95);
+  s.max = e.back();
+  return s;
+}
+
+json summary_json(const ErrorSummary& s) {
+  return {{"mean", s.mean}, {"median", s.median}, {"p95", s.p95}, {"max", s.max}};
+}
+
+// A heat-map scale that reads well: the 99th percentile rounded up to 1, 2 or 5 in its decade.
+double nice_scale(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const double v = values.empty() ? 0.0 : values[std::size_t(0.99 * double(values.size() - 1))];
+  if (!(v > 0.0)) return 0.01;
+  const double decade = std::pow(10.0, std::floor(std::log10(v)));
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (v <= m * decade) return m * decade;
+  return 10.0 * decade;
+}
+
+void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
+  struct Args {
+    std::string svbrdf, gamut, out;
+    mapping::SvbrdfMappingOptions options;
+    double max_slope_deg = 70.0, memory_limit_gib = 0.0;
+    bool resume = false, overwrite = false;
+  };
+  auto a = std::make_shared<Args>();
+  map.add_option("--svbrdf", a->svbrdf, "input SVBRDF folder (svbrdf.json and its maps)");
+  map.add_option("--gamut", a->gamut, "gamut file from 'biscale gamut build'");
+  map.add_option("--out", a->out, "the run folder (run.json, stage1/, checkpoints while it runs)");
+  map.add_flag("--resume", a->resume, "continue the run in --out (same input, gamut and options)");
+  map.add_flag("--overwrite", a->overwrite, "start again in an existing run folder, discarding it");
+  auto& o = a->options;
+  map.add_option("--nh", o.brdf.geometry.n_h, "cells per patch side N_h")->check(CLI::Range(2, 16))->capture_default_str();
+  map.add_option("--pitch", o.brdf.geometry.pitch_mm, "grid pitch in mm")->check(CLI::Range(1e-3, 10.0))->capture_default_str();
+  map.add_option("--max-height-range", o.brdf.limits.max_height_range_mm, "highest minus lowest vertex, mm")
+      ->check(CLI::Range(1e-3, 100.0))
+      ->capture_default_str();
+  map.add_option("--max-slope", a->max_slope_deg, "steepest facet, degrees")->check(CLI::Range(1.0, 89.0))->capture_default_str();
+  map.add_option("--rounds", o.brdf.max_rounds, "most rounds of a representative's alternation")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  map.add_option("--shape-tolerance", o.shape_tolerance,
+                 "heights tier: the largest difference of two unit-norm lobe shapes that share heights")
+      ->check(CLI::Range(1e-6, 2.0))
+      ->capture_default_str();
+  map.add_option("--height-margin", o.height_margin,
+                 "a member whose weights-only error exceeds its representative's by more than this (0.02 = 2 "
+                 "points) gets height rounds of its own; 'inf' turns them off")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  map.add_option("--member-rounds", o.member_rounds, "height rounds of such a member")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  map.add_option("--block-pixels", o.block_pixels, "members per checkpointed block")
+      ->check(CLI::Range(1, 1 << 20))
+      ->capture_default_str();
+  map.add_option("--memory-limit", a->memory_limit_gib, "refuse a run estimated above this many GiB (default: the machine's memory)")
+      ->check(CLI::Range(1e-6, 1e6));
+  map.callback([a, &g, &map] {
+    if (!map.get_subcommands().empty()) return;  // 'map patch'
+    for (const auto& [value, name] : {std::pair{&a->svbrdf, "--svbrdf"}, {&a->gamut, "--gamut"}, {&a->out, "--out"}})
+      if (value->empty()) throw UsageError(std::string(name) + " is required");
+    if (a->resume && a->overwrite) throw UsageError("--resume and --overwrite exclude each other");
+    auto& options = a->options;
+    options.brdf.limits.max_slope_rad = a->max_slope_deg * kPi / 180.0;
+    options.brdf.seed = g.seed;
+    options.validate();
+    const fs::path out(a->out), run_file = out / "run.json";
+    const Svbrdf svbrdf = read_svbrdf(a->svbrdf);
+    const gamut::Gamut gamut = gamut::read_gamut(a->gamut);
+    const json inputs = {{"svbrdf", {{"path", a->svbrdf}, {"fingerprint", fingerprint(a->svbrdf)}}},
+                         {"gamut", {{"path", a->gamut}, {"fingerprint", fingerprint(a->gamut)}}}};
+    const json settings = options_json(options);
+
+    // The run folder: new, resumed (same inputs and options), or replaced.
+    json run;
+    if (fs::exists(out)) {
+      if (!a->resume && !a->overwrite)
+        throw Error(a->out + ": already exists; pass --resume to continue that run or --overwrite to start again");
+      if (a->resume) {
+        if (!fs::exists(run_file)) throw Error(a->out + ": not a biscale run folder (no run.json); nothing resumed");
+        run = json_util::parse_file(run_file);
+        json_util::require_format(run, "biscale-run", 1, run_file.string());
+        for (const char* input : {"svbrdf", "gamut"})
+          if (run["inputs"][input]["fingerprint"] != inputs[input]["fingerprint"])
+            throw Error(run_file.string() + ": inputs." + input + ": this run was made from another " + input + " (" +
+                        run["inputs"][input]["path"].dump() + ", " + run["inputs"][input]["fingerprint"].dump() +
+                        "); use another --out");
+        for (const auto& [key, value] : settings.items())
+          if (!run["options"].contains(key) || run["options"][key] != value)
+            throw Error(run_file.string() + ": options." + key + ": this run used " +
+                        (run["options"].contains(key) ? run["options"][key].dump() : "no value") + ", not " +
+                        value.dump() + "; resume with the run's options or use another --out");
+        if (run["stages"].contains("brdf") && run["stages"]["brdf"].value("done", false)) {
+          info(g, a->out + ": stage 1 (BRDF mapping) is already done; nothing to resume");
+          return;
+        }
+      } else {
+        fs::remove_all(out);
+      }
+    }
+    const std::size_t estimate = mapping::estimate_svbrdf_mapping_bytes(svbrdf, gamut, options);
+    const double limit = a->memory_limit_gib > 0.0 ? a->memory_limit_gib * double(1ull << 30) : double(physical_memory());
+    if (double(estimate) > limit)
+      throw Error(a->svbrdf + ": mapping " + std::to_string(svbrdf.width) + " x " + std::to_string(svbrdf.height) +
+                  " pixels needs about " + std::to_string(double(estimate) / double(1ull << 30)).substr(0, 5) +
+                  " GiB, above the limit of " + std::to_string(limit / double(1ull << 30)).substr(0, 5) +
+                  " GiB; map a crop of it, or raise --memory-limit");
+    if (run.is_null())
+      run = {{"format", "biscale-run"},
+             {"version", 1},
+             {"inputs", inputs},
+             {"options", settings},
+             {"stages", json::object()},
+             {"created", utc_timestamp()},
+             {"software", "biscale " BISCALE_VERSION}};
+    fs::create_directories(out);
+    json_util::write_file(run_file, run);
+
+    options.checkpoint_dir = out / "checkpoint";
+    std::optional<ProgressBar> bar;
+    int stage = -1;
+    const auto t0 = std::chrono::steady_clock::now();
+    mapping::SvbrdfMappingTimes times;
+    const mapping::SvbrdfMappingResult result = mapping::map_svbrdf(
+        svbrdf, gamut, options,
+        [&](int s, std::size_t done, std::size_t total) {
+          if (s != stage) {
+            if (bar) bar->finish();
+            bar.emplace(g, s == 0 ? "representatives (heights tier)" : "pixels (weights tier)");
+            stage = s;
+          }
+          bar->update(done, total);
+        },
+        &times);
+    if (bar) bar->finish();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    const int terms = int(gamut.data().basis.size());
+    const mapping::PatchesFile patches = mapping::patches_from(
+        result, svbrdf.width, svbrdf.height, options, gamut.data().channels, terms,
+        {{"svbrdf", inputs["svbrdf"]["fingerprint"]}, {"gamut", inputs["gamut"]["fingerprint"]},
+         {"software", "biscale " BISCALE_VERSION}});
+    ImageF errors(svbrdf.width, svbrdf.height, 2), mapped(svbrdf.width, svbrdf.height, 1),
+        printed(svbrdf.width, svbrdf.height, 1);
+    for (std::size_t p = 0; p < patches.pixel_count(); ++p) {
+      const int x = int(p % std::size_t(svbrdf.width)), y = int(p / std::size_t(svbrdf.width));
+      errors.at(x, y, 0) = mapped.at(x, y) = float(patches.mapped_error[p]);
+      errors.at(x, y, 1) = printed.at(x, y) = float(patches.printed_error[p]);
+    }
+    const ErrorSummary m = summarize(patches.mapped_error), pr = summarize(patches.printed_error);
+    std::vector<double> both = patches.mapped_error;
+    both.insert(both.end(), patches.printed_error.begin(), patches.printed_error.end());
+    const double scale = 100.0 * nice_scale(both);
+    for (float& v : mapped.data) v *= 100.0f;
+    for (float& v : printed.data) v *= 100.0f;
+    write_directory_atomically(out / "stage1", true, [&](const fs::path& dir) {
+      mapping::write_patches(dir / "patches.bin", patches);
+      write_exr(dir / "errors.exr", errors, {"mapped", "printed"},
+                {{"biscale.content", "per-pixel core relative error (fraction) of stage 1, on the " +
+                                         std::to_string(options.brdf.error_grid.n_theta) + "x" +
+                                         std::to_string(options.brdf.error_grid.n_phi) + " grid squared"}});
+      write_heat_map_png(dir / "error_mapped.png", mapped, scale, "%.1f%%");
+      write_heat_map_png(dir / "error_printed.png", printed, scale, "%.1f%%");
+    });
+    run["stages"]["brdf"] = {{"done", true},
+                             {"pixels", patches.pixel_count()},
+                             {"clusters", result.cluster_heights.size()},
+                             {"height_refits", result.height_refits},
+                             {"own_heights", result.own_heights},
+                             {"error_mapped", summary_json(m)},
+                             {"error_printed", summary_json(pr)},
+                             {"seconds",
+                              {{"total", seconds},
+                               {"clustering", times.clustering},
+                               {"representatives", times.representatives},
+                               {"designs", times.designs},
+                               {"members", times.members}}},
+                             {"finished", utc_timestamp()}};
+    json_util::write_file(run_file, run);
+    fs::remove_all(options.checkpoint_dir);
+    std::printf(
+        "stage 1 (BRDF mapping): %d x %d pixels, %zu clusters, %zu tried heights of their own (%zu kept); error "
+        "mapped mean %.2f%% (p95 %.2f%%, max %.2f%%), printed mean %.2f%% (p95 %.2f%%, max %.2f%%); %.1f s, %.1f "
+        "pixels/s\n",
+        svbrdf.width, svbrdf.height, result.cluster_heights.size(), result.height_refits, result.own_heights,
+        100 * m.mean, 100 * m.p95, 100 * m.max, 100 * pr.mean, 100 * pr.p95, 100 * pr.max, seconds,
+        double(patches.pixel_count()) / seconds);
+    info(g, "wrote " + (out / "stage1").string() + " (patches.bin, errors.exr, error_mapped.png, error_printed.png)");
+  });
+}
+
 }  // namespace
 
 void add_map_commands(CLI::App& app, const GlobalOptions& g) {
-  CLI::App* map = app.add_subcommand("map", "bi-scale mapping: input BRDFs to printable patches");
-  map->require_subcommand(1);
+  CLI::App* map = app.add_subcommand(
+      "map", "bi-scale mapping of an SVBRDF: every pixel's BRDF onto a printable patch (stage 1, paper Sec. 4.1); "
+             "'map patch' maps one BRDF");
+  map->require_subcommand(0, 1);
   add_patch(*map, g);
+  add_map_svbrdf(*map, g);
 }
 
 }  // namespace biscale::cli

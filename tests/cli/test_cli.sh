@@ -41,7 +41,7 @@ expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
-  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map patch"; do
+  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -255,6 +255,61 @@ expect 1 "map patch: truncated gamut" -- "$BISCALE" map patch --brdf "$CT" --gam
 check "no half-written patch folder" test ! -e "$WORK/patch2"
 expect 2 "map patch: bad slope" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --max-slope 95
 expect 2 "map patch: no rounds" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --rounds 0
+
+# BRDF mapping of a whole SVBRDF (stage 1 of 'biscale map'): a 12 x 12
+# import of the bundled bricks on the bundled gamut, 3 x 3 patches.
+G="$SAMPLES/gamut/virtual_inks.gamut"
+expect 0 "svbrdf import for map" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Bricks102" --size 12x12 --out "$WORK/sv12"
+MAP=(map --svbrdf "$WORK/sv12" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8)
+expect 0 "map" -- "$BISCALE" --quiet --threads 2 "${MAP[@]}" --out "$WORK/run_a"
+check "map reports the stage" stdout_has "stage 1 (BRDF mapping): 12 x 12 pixels"
+check "map files" test -s "$WORK/run_a/run.json" -a -s "$WORK/run_a/stage1/patches.bin" -a -s "$WORK/run_a/stage1/errors.exr" -a -s "$WORK/run_a/stage1/error_mapped.png" -a -s "$WORK/run_a/stage1/error_printed.png"
+check "map: no checkpoints left" test ! -e "$WORK/run_a/checkpoint"
+check "run.json: the stage's errors" bash -c "grep -q error_printed '$WORK/run_a/run.json' && grep -q '\"done\": true' '$WORK/run_a/run.json'"
+expect 0 "map, one thread" -- "$BISCALE" --quiet --threads 1 "${MAP[@]}" --out "$WORK/run_b"
+check "1 and 2 threads: byte-identical patches" cmp -s "$WORK/run_a/stage1/patches.bin" "$WORK/run_b/stage1/patches.bin"
+# Killed (SIGKILL) while it maps, twice (among the representatives, then
+# among the members), and resumed: the same file as the uninterrupted run.
+kill_when() {  # kill_when PATTERN: start the run, SIGKILL it when a checkpoint matching PATTERN appears
+  "$BISCALE" --quiet "${MAP[@]}" --out "$WORK/run_k" >/dev/null 2>&1 &
+  local pid=$! waited=0
+  until compgen -G "$WORK/run_k/checkpoint/$1" >/dev/null || ! kill -0 $pid 2>/dev/null || ((waited > 6000)); do
+    sleep 0.01
+    waited=$((waited + 1))
+  done
+  kill -9 $pid 2>/dev/null
+  wait $pid 2>/dev/null
+}
+kill_when 'rep-*.bin'
+check "killed among the representatives, before the end" test ! -e "$WORK/run_k/stage1"
+expect 0 "resume after a kill" -- "$BISCALE" --quiet "${MAP[@]}" --out "$WORK/run_k" --resume
+check "killed and resumed: byte-identical patches" cmp -s "$WORK/run_a/stage1/patches.bin" "$WORK/run_k/stage1/patches.bin"
+rm -rf "$WORK/run_k"
+kill_when 'block-*.bin'
+check "killed among the members, before the end" test ! -e "$WORK/run_k/stage1"
+expect 0 "resume after a second kill" -- "$BISCALE" --quiet "${MAP[@]}" --out "$WORK/run_k" --resume
+check "killed among members and resumed: byte-identical patches" cmp -s "$WORK/run_a/stage1/patches.bin" "$WORK/run_k/stage1/patches.bin"
+expect 0 "resume a finished run" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_k" --resume
+check "finished run: nothing to do" stdout_has "already done"
+# A good RUN is never written over, nor resumed from other inputs or options.
+cp "$WORK/run_a/stage1/patches.bin" "$WORK/patches.keep"
+expect 1 "map refuses an existing run" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_a"
+check "existing run: explained" stderr_has "pass --resume"
+check "existing run: one line" one_line_stderr
+expect 0 "svbrdf import, another input" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --size 12x12 --out "$WORK/sv12m"
+sed -i 's/"done": true/"done": false/' "$WORK/run_a/run.json"
+expect 1 "resume from another input" -- "$BISCALE" map --svbrdf "$WORK/sv12m" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8 --out "$WORK/run_a" --resume
+check "another input: explained" stderr_has "made from another svbrdf"
+expect 1 "resume with another gamut" -- "$BISCALE" "${MAP[@]/$G/$WORK/inks.gamut}" --out "$WORK/run_a" --resume
+check "another gamut: explained" stderr_has "made from another gamut"
+expect 1 "resume with other options" -- "$BISCALE" map --svbrdf "$WORK/sv12" --gamut "$G" --nh 4 --rounds 2 --block-pixels 8 --out "$WORK/run_a" --resume
+check "other options: explained" stderr_has "options.n_h"
+check "the refused runs left the good one" cmp -s "$WORK/patches.keep" "$WORK/run_a/stage1/patches.bin"
+expect 1 "map: memory estimate above the limit" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --memory-limit 0.001
+check "memory: the estimate is given" stderr_has "needs about"
+check "memory: nothing written" test ! -e "$WORK/run_m"
+expect 2 "map: --svbrdf is required" -- "$BISCALE" map --gamut "$G" --out "$WORK/run_m"
+expect 2 "map: bad shape tolerance" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --shape-tolerance 0
 
 # Response calibration from an exposure stack of PNGs (the slice pictures of
 # a Lambertian at four exposures are a smooth, static scene).
