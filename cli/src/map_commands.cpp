@@ -205,6 +205,7 @@ json options_json(const mapping::SvbrdfMappingOptions& o) {
           {"shape_tolerance", o.shape_tolerance},
           {"shape_grid", {o.shape_grid.n_theta, o.shape_grid.n_phi}},
           {"height_margin", std::isfinite(o.height_margin) ? json(o.height_margin) : json("inf")},
+          {"height_probes", o.height_probes},
           {"member_rounds", o.member_rounds},
           {"refit_tolerance", o.refit_tolerance},
           {"ink_candidates", o.printable.candidates},
@@ -275,8 +276,17 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                  "points) gets height rounds of its own; 'inf' turns them off")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  map.add_option("--height-probes", o.height_probes,
+                 "members of a cluster past the margin that try height rounds; the rest try only when one of these "
+                 "kept its own heights")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
   map.add_option("--member-rounds", o.member_rounds, "height rounds of such a member")
       ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  map.add_option("--refit-tolerance", o.refit_tolerance,
+                 "a weights-only refit stops when an iteration lowers its objective by less than this fraction")
+      ->check(CLI::Range(1e-15, 1e-3))
       ->capture_default_str();
   map.add_option("--block-pixels", o.block_pixels, "members per checkpointed block")
       ->check(CLI::Range(1, 1 << 20))

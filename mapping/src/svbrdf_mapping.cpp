@@ -86,14 +86,15 @@ void save_block(const std::filesystem::path& path, std::span<const PixelMapping>
   write_text_atomically(path, w.bytes());
 }
 
-std::vector<PixelMapping> load_block(const std::filesystem::path& path, std::size_t count, std::size_t weights,
-                                     std::size_t inks, std::size_t heights) {
+std::vector<PixelMapping> load_block(const std::filesystem::path& path, std::uint32_t cluster, std::size_t count,
+                                     std::size_t weights, std::size_t inks, std::size_t heights) {
   detail::ByteReader r(read_text_file(path), path.string());
   if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
   if (r.get<std::uint64_t>() != count) r.fail("pixel count");
   std::vector<PixelMapping> out(count);
   for (PixelMapping& p : out) {
     p.cluster = r.get<std::uint32_t>();
+    if (p.cluster != cluster) r.fail("cluster " + std::to_string(p.cluster) + ", not " + std::to_string(cluster));
     p.height_rounds = r.get<std::uint8_t>() != 0;
     p.own_heights = r.get_sized_vector<double>(heights);
     if (!p.own_heights.empty() && p.own_heights.size() != heights) r.fail("own heights");
@@ -117,6 +118,8 @@ void SvbrdfMappingOptions::validate() const {
     throw Error("SVBRDF mapping: the shape tolerance must be in (0, 2], not " + std::to_string(shape_tolerance));
   shape_grid.validate("SVBRDF mapping: shape grid");
   if (!(height_margin >= 0.0)) throw Error("SVBRDF mapping: the height margin must be >= 0 (or infinite)");
+  if (height_probes < 0 || height_probes > 1000000)
+    throw Error("SVBRDF mapping: height probes must be 0 to 1000000, not " + std::to_string(height_probes));
   if (member_rounds < 1 || member_rounds > 1000)
     throw Error("SVBRDF mapping: member rounds must be 1 to 1000, not " + std::to_string(member_rounds));
   if (!(refit_tolerance > 0.0 && refit_tolerance <= 1e-3))
@@ -271,7 +274,7 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
         todo.push_back(b);
         continue;
       }
-      std::vector<PixelMapping> loaded = load_block(file, b1 - b0, weight_count, ink_count, height_count);
+      std::vector<PixelMapping> loaded = load_block(file, std::uint32_t(c), b1 - b0, weight_count, ink_count, height_count);
       for (std::size_t i = b0; i < b1; ++i) result.pixels[list[i]] = std::move(loaded[i - b0]);
       tick(1, n, b1 - b0);
     }
@@ -294,36 +297,66 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
                         b1 = std::min(list.size(), b0 + std::size_t(options.block_pixels));
       // Chains of consecutive members (neighbours in the image, most alike),
       // each refit warm-started at the one before; the chains in parallel.
+      const auto finish = [&](const WeightNormalEquations& eq, PixelMapping& out) {
+        const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable);
+        out.printed_error = printed.error;
+        out.inks.clear();
+        for (const gamut::InkMatch& m : printed.facets) out.inks.insert(out.inks.end(), m.ink.begin(), m.ink.end());
+      };
       const std::size_t chains = (b1 - b0 + kChain - 1) / kChain;
       tbb::parallel_for(std::size_t(0), chains, [&](std::size_t chain) {
         Eigen::VectorXd warm = start;
         for (std::size_t i = b0 + chain * kChain; i < std::min(b1, b0 + (chain + 1) * kChain); ++i) {
-          const std::uint32_t pixel = list[i];
-          const Brdf brdf = pixel_brdf(svbrdf, pixel);
-          auto [eq, refit] = refit_of(brdf, warm);
+          auto [eq, refit] = refit_of(pixel_brdf(svbrdf, list[i]), warm);
           warm = refit.weights;
-          PixelMapping out;
+          PixelMapping& out = result.pixels[list[i]];
+          out = {};
           out.cluster = std::uint32_t(c);
-          out.weights = refit.weights;
+          out.weights = std::move(refit.weights);
           out.mapped_error = refit.error;
-          if (pixel != clusters.representative[c] && refit.error > rep_error + options.height_margin) {
-            out.height_rounds = true;
-            const MappingTarget target = sample_target(brdf, domains);
-            const BrdfMappingResult own = refine_patch(reps[c], target, basis, member_options, domains);
-            if (own.error < refit.error) {
-              eq = weight_normal_equations(own.patch.field, FacetVisibility(own.patch.field, domains.error, reported),
-                                           domains.error, basis, target.error);
-              out.own_heights = own.patch.field.heights();
-              out.weights = own.patch.weights.transpose().reshaped();
-              out.mapped_error = weights_error(eq, out.weights);
-            }
-          }
-          const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable);
-          out.printed_error = printed.error;
-          for (const gamut::InkMatch& m : printed.facets) out.inks.insert(out.inks.end(), m.ink.begin(), m.ink.end());
-          result.pixels[pixel] = std::move(out);
+          finish(eq, out);
         }
       });
+      // Height rounds for members past the margin, in pixel order: the first
+      // `height_probes` of a cluster try; the rest only if one of those kept
+      // its own heights (where colour, not shape, limits a cluster, its
+      // members' own heights gain nothing). The tally is that of the
+      // cluster's earlier blocks, whatever the threads or resumes.
+      std::size_t tried = 0, kept = 0;
+      for (std::size_t i = 0; i < b0; ++i) {
+        tried += result.pixels[list[i]].height_rounds ? 1 : 0;
+        kept += result.pixels[list[i]].own_heights.empty() ? 0 : 1;
+      }
+      const std::size_t probes = std::size_t(options.height_probes);
+      std::vector<std::size_t> candidates;
+      for (std::size_t i = b0; i < b1; ++i)
+        if (list[i] != clusters.representative[c] && result.pixels[list[i]].mapped_error > rep_error + options.height_margin)
+          candidates.push_back(i);
+      for (std::size_t next = 0; next < candidates.size();) {
+        const std::size_t budget = kept > 0 ? candidates.size() : probes - std::min(tried, probes);
+        if (budget == 0) break;
+        const std::size_t end = std::min(candidates.size(), next + budget);
+        tbb::parallel_for(next, end, [&](std::size_t k) {
+          const std::size_t i = candidates[k];
+          PixelMapping& out = result.pixels[list[i]];
+          out.height_rounds = true;
+          const MappingTarget target = sample_target(pixel_brdf(svbrdf, list[i]), domains);
+          const BrdfMappingResult own = refine_patch(reps[c], target, basis, member_options, domains);
+          if (!(own.error < out.mapped_error - 0.5 * options.height_margin)) return;
+          const WeightNormalEquations eq = weight_normal_equations(
+              own.patch.field, FacetVisibility(own.patch.field, domains.error, reported), domains.error, basis,
+              target.error);
+          out.own_heights = own.patch.field.heights();
+          out.weights = own.patch.weights.transpose().reshaped();
+          out.mapped_error = weights_error(eq, out.weights);
+          finish(eq, out);
+        });
+        for (std::size_t k = next; k < end; ++k) {
+          ++tried;
+          kept += result.pixels[list[candidates[k]]].own_heights.empty() ? 0 : 1;
+        }
+        next = end;
+      }
       if (!dir.empty()) {
         std::vector<PixelMapping> block;
         for (std::size_t i = b0; i < b1; ++i) block.push_back(result.pixels[list[i]]);

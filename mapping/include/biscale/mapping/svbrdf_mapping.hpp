@@ -14,7 +14,10 @@
 //     weights, and its inks by printable_weights. A member whose error
 //     exceeds its representative's by more than `height_margin` gets
 //     `member_rounds` height rounds of its own from the representative's
-//     patch (refine_patch), kept when they lower its error.
+//     patch (refine_patch), kept when they lower its error by half the
+//     margin or more; the first
+//     `height_probes` of a cluster do, the others only when one of those
+//     kept its heights (a cluster limited by colour gains nothing from them).
 //
 // Every reported error is on the options' error grid with error_subdivisions
 // visibility points, exactly (the Gram of the final heights). The result of
@@ -41,9 +44,12 @@ struct SvbrdfMappingOptions {
   double shape_tolerance = 0.05;
   ThetaPhiGrid shape_grid{3, 8};  ///< domain of the lobe shapes
   /// A member whose weights-only error exceeds its representative's by more
-  /// than this (absolute, 0.02 = 2 points) gets height rounds of its own;
-  /// infinity turns them off.
+  /// than this (absolute, 0.02 = 2 points) gets height rounds of its own,
+  /// kept when they gain half of it; infinity turns them off.
   double height_margin = 0.02;
+  /// Members of a cluster past the margin that try height rounds; the rest
+  /// of the cluster's try only when one of these kept its own heights.
+  int height_probes = 3;
   int member_rounds = 2;
   double refit_tolerance = 1e-9;  ///< FISTA's relative objective decrease at which a refit stops
   PrintableOptions printable;
