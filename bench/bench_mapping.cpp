@@ -72,7 +72,8 @@ int main(int argc, char** argv) {
     };
 
     // One BRDF from scratch, one core: the centre pixel.
-    const std::size_t centre = std::size_t(svbrdf.height / 2) * std::size_t(svbrdf.width) + std::size_t(svbrdf.width / 2);
+    const std::size_t centre =
+        std::size_t(svbrdf.height / 2) * std::size_t(svbrdf.width) + std::size_t(svbrdf.width / 2);
     auto t0 = std::chrono::steady_clock::now();
     mapping::BrdfMappingResult one;
     {

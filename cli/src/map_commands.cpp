@@ -6,8 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/brdf.hpp"
@@ -258,12 +258,18 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   map.add_flag("--resume", a->resume, "continue the run in --out (same input, gamut and options)");
   map.add_flag("--overwrite", a->overwrite, "start again in an existing run folder, discarding it");
   auto& o = a->options;
-  map.add_option("--nh", o.brdf.geometry.n_h, "cells per patch side N_h")->check(CLI::Range(2, 16))->capture_default_str();
-  map.add_option("--pitch", o.brdf.geometry.pitch_mm, "grid pitch in mm")->check(CLI::Range(1e-3, 10.0))->capture_default_str();
+  map.add_option("--nh", o.brdf.geometry.n_h, "cells per patch side N_h")
+      ->check(CLI::Range(2, 16))
+      ->capture_default_str();
+  map.add_option("--pitch", o.brdf.geometry.pitch_mm, "grid pitch in mm")
+      ->check(CLI::Range(1e-3, 10.0))
+      ->capture_default_str();
   map.add_option("--max-height-range", o.brdf.limits.max_height_range_mm, "highest minus lowest vertex, mm")
       ->check(CLI::Range(1e-3, 100.0))
       ->capture_default_str();
-  map.add_option("--max-slope", a->max_slope_deg, "steepest facet, degrees")->check(CLI::Range(1.0, 89.0))->capture_default_str();
+  map.add_option("--max-slope", a->max_slope_deg, "steepest facet, degrees")
+      ->check(CLI::Range(1.0, 89.0))
+      ->capture_default_str();
   map.add_option("--rounds", o.brdf.max_rounds, "most rounds of a representative's alternation")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
@@ -291,7 +297,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   map.add_option("--block-pixels", o.block_pixels, "members per checkpointed block")
       ->check(CLI::Range(1, 1 << 20))
       ->capture_default_str();
-  map.add_option("--memory-limit", a->memory_limit_gib, "refuse a run estimated above this many GiB (default: the machine's memory)")
+  map.add_option("--memory-limit", a->memory_limit_gib,
+                 "refuse a run estimated above this many GiB (default: the machine's memory)")
       ->check(CLI::Range(1e-6, 1e6));
   map.callback([a, &g, &map] {
     if (!map.get_subcommands().empty()) return;  // 'map patch'
@@ -337,7 +344,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       }
     }
     const std::size_t estimate = mapping::estimate_svbrdf_mapping_bytes(svbrdf, gamut, options);
-    const double limit = a->memory_limit_gib > 0.0 ? a->memory_limit_gib * double(1ull << 30) : double(physical_memory());
+    const double limit =
+        a->memory_limit_gib > 0.0 ? a->memory_limit_gib * double(1ull << 30) : double(physical_memory());
     if (double(estimate) > limit)
       throw Error(a->svbrdf + ": mapping " + std::to_string(svbrdf.width) + " x " + std::to_string(svbrdf.height) +
                   " pixels needs about " + std::to_string(double(estimate) / double(1ull << 30)).substr(0, 5) +
@@ -374,10 +382,11 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     const int terms = int(gamut.data().basis.size());
-    const mapping::PatchesFile patches = mapping::patches_from(
-        result, svbrdf.width, svbrdf.height, options, gamut.data().channels, terms,
-        {{"svbrdf", inputs["svbrdf"]["fingerprint"]}, {"gamut", inputs["gamut"]["fingerprint"]},
-         {"software", "biscale " BISCALE_VERSION}});
+    const mapping::PatchesFile patches =
+        mapping::patches_from(result, svbrdf.width, svbrdf.height, options, gamut.data().channels, terms,
+                              {{"svbrdf", inputs["svbrdf"]["fingerprint"]},
+                               {"gamut", inputs["gamut"]["fingerprint"]},
+                               {"software", "biscale " BISCALE_VERSION}});
     ImageF errors(svbrdf.width, svbrdf.height, 2), mapped(svbrdf.width, svbrdf.height, 1),
         printed(svbrdf.width, svbrdf.height, 1);
     for (std::size_t p = 0; p < patches.pixel_count(); ++p) {
@@ -431,8 +440,9 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
 
 void add_map_commands(CLI::App& app, const GlobalOptions& g) {
   CLI::App* map = app.add_subcommand(
-      "map", "bi-scale mapping of an SVBRDF: every pixel's BRDF onto a printable patch (stage 1, paper Sec. 4.1); "
-             "'map patch' maps one BRDF");
+      "map",
+      "bi-scale mapping of an SVBRDF: every pixel's BRDF onto a printable patch (stage 1, paper Sec. 4.1); "
+      "'map patch' maps one BRDF");
   map->require_subcommand(0, 1);
   add_patch(*map, g);
   add_map_svbrdf(*map, g);

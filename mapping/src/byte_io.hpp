@@ -96,7 +96,8 @@ class ByteReader {
 
  private:
   void need(std::size_t count, const char* what) const {
-    if (count > bytes_.size() - at_) fail(std::string("truncated: ") + what + " of " + std::to_string(count) + " bytes");
+    if (count > bytes_.size() - at_)
+      fail(std::string("truncated: ") + what + " of " + std::to_string(count) + " bytes");
   }
   std::string bytes_;
   std::string where_;

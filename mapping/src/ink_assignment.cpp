@@ -6,8 +6,8 @@
 #include <string>
 
 #include "biscale/core/brdf_slice.hpp"
-#include "biscale/core/nnls.hpp"
 #include "biscale/core/error.hpp"
+#include "biscale/core/nnls.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
 
 namespace biscale::mapping {

@@ -26,9 +26,8 @@ std::uint32_t crc_of(const std::string& bytes, std::size_t length) {
 
 }  // namespace
 
-PatchesFile patches_from(const SvbrdfMappingResult& result, int width, int height,
-                         const SvbrdfMappingOptions& options, std::vector<std::string> channels, int terms,
-                         nlohmann::json provenance) {
+PatchesFile patches_from(const SvbrdfMappingResult& result, int width, int height, const SvbrdfMappingOptions& options,
+                         std::vector<std::string> channels, int terms, nlohmann::json provenance) {
   PatchesFile f;
   f.width = width;
   f.height = height;

@@ -50,13 +50,13 @@ SharedWeightDesign::SharedWeightDesign(const HeightField& field, const FacetVisi
     : classes_(std::move(classes)) {
   if (basis.empty()) throw Error("shared weights: the ink basis is empty");
   if (classes_.of_pair.size() != domain.pair_count())
-    throw Error("shared weights: pair classes of " + std::to_string(classes_.of_pair.size()) + " pairs for a domain of " +
-                std::to_string(domain.pair_count()));
+    throw Error("shared weights: pair classes of " + std::to_string(classes_.of_pair.size()) +
+                " pairs for a domain of " + std::to_string(domain.pair_count()));
   const Eigen::Index facets = field.facet_count(), terms = Eigen::Index(basis.size());
   // The Gram does not depend on the target.
-  gram_ = weight_normal_equations(field, visibility, domain, basis,
-                                  BrdfSamples::Zero(Eigen::Index(domain.pair_count()), 3))
-              .gram;
+  gram_ =
+      weight_normal_equations(field, visibility, domain, basis, BrdfSamples::Zero(Eigen::Index(domain.pair_count()), 3))
+          .gram;
   lipschitz_ = largest_eigenvalue(gram_);
   kd_.resize(3, terms);
   ks_.resize(3, terms);
@@ -80,7 +80,8 @@ SharedWeightDesign::SharedWeightDesign(const HeightField& field, const FacetVisi
                                 const double t = w[Eigen::Index(p)] * scale / area[o];
                                 detail::specular_factors(basis, n, wi, wo, sigma);
                                 u_(k, f) += t;
-                                for (Eigen::Index m = 0; m < terms; ++m) v_(k, f * terms + m) += t * sigma[std::size_t(m)];
+                                for (Eigen::Index m = 0; m < terms; ++m)
+                                  v_(k, f * terms + m) += t * sigma[std::size_t(m)];
                               });
   });
 }
@@ -96,8 +97,7 @@ WeightNormalEquations SharedWeightDesign::equations(const BrdfSamples& class_tar
   out.rhs.resize(facets * terms);
   const Eigen::MatrixXd ud = u_.transpose() * yd;  // facets x terms
   for (Eigen::Index f = 0; f < facets; ++f)
-    for (Eigen::Index m = 0; m < terms; ++m)
-      out.rhs[f * terms + m] = ud(f, m) + v_.col(f * terms + m).dot(ys.col(m));
+    for (Eigen::Index m = 0; m < terms; ++m) out.rhs[f * terms + m] = ud(f, m) + v_.col(f * terms + m).dot(ys.col(m));
   out.norm2 = classes_.weight.dot(class_target.matrix().rowwise().squaredNorm());
   return out;
 }

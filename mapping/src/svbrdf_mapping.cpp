@@ -213,7 +213,9 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
   const auto& dir = options.checkpoint_dir;
   if (!dir.empty()) std::filesystem::create_directories(dir);
   const auto clock = [] { return std::chrono::steady_clock::now(); };
-  const auto since = [](auto t0) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const auto since = [](auto t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   SvbrdfMappingTimes local;
   SvbrdfMappingTimes& t = times ? *times : local;
 
@@ -264,7 +266,8 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
   done = 0;
   for (std::size_t c = 0; c < k; ++c) {
     const auto& list = members[c];
-    const std::size_t blocks = (list.size() + std::size_t(options.block_pixels) - 1) / std::size_t(options.block_pixels);
+    const std::size_t blocks =
+        (list.size() + std::size_t(options.block_pixels) - 1) / std::size_t(options.block_pixels);
     std::vector<std::size_t> todo;
     for (std::size_t b = 0; b < blocks; ++b) {
       const std::size_t b0 = b * std::size_t(options.block_pixels),
@@ -274,7 +277,8 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
         todo.push_back(b);
         continue;
       }
-      std::vector<PixelMapping> loaded = load_block(file, std::uint32_t(c), b1 - b0, weight_count, ink_count, height_count);
+      std::vector<PixelMapping> loaded =
+          load_block(file, std::uint32_t(c), b1 - b0, weight_count, ink_count, height_count);
       for (std::size_t i = b0; i < b1; ++i) result.pixels[list[i]] = std::move(loaded[i - b0]);
       tick(1, n, b1 - b0);
     }
@@ -295,14 +299,15 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
     for (std::size_t b : todo) {
       const std::size_t b0 = b * std::size_t(options.block_pixels),
                         b1 = std::min(list.size(), b0 + std::size_t(options.block_pixels));
-      // Chains of consecutive members (neighbours in the image, most alike),
-      // each refit warm-started at the one before; the chains in parallel.
+      // A pixel's inks, for the equations of the heights it keeps.
       const auto finish = [&](const WeightNormalEquations& eq, PixelMapping& out) {
         const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable);
         out.printed_error = printed.error;
         out.inks.clear();
         for (const gamut::InkMatch& m : printed.facets) out.inks.insert(out.inks.end(), m.ink.begin(), m.ink.end());
       };
+      // Chains of consecutive members (neighbours in the image, most alike),
+      // each refit warm-started at the one before; the chains in parallel.
       const std::size_t chains = (b1 - b0 + kChain - 1) / kChain;
       tbb::parallel_for(std::size_t(0), chains, [&](std::size_t chain) {
         Eigen::VectorXd warm = start;
@@ -330,7 +335,8 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
       const std::size_t probes = std::size_t(options.height_probes);
       std::vector<std::size_t> candidates;
       for (std::size_t i = b0; i < b1; ++i)
-        if (list[i] != clusters.representative[c] && result.pixels[list[i]].mapped_error > rep_error + options.height_margin)
+        if (list[i] != clusters.representative[c] &&
+            result.pixels[list[i]].mapped_error > rep_error + options.height_margin)
           candidates.push_back(i);
       for (std::size_t next = 0; next < candidates.size();) {
         const std::size_t budget = kept > 0 ? candidates.size() : probes - std::min(tried, probes);
@@ -343,9 +349,9 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
           const MappingTarget target = sample_target(pixel_brdf(svbrdf, list[i]), domains);
           const BrdfMappingResult own = refine_patch(reps[c], target, basis, member_options, domains);
           if (!(own.error < out.mapped_error - 0.5 * options.height_margin)) return;
-          const WeightNormalEquations eq = weight_normal_equations(
-              own.patch.field, FacetVisibility(own.patch.field, domains.error, reported), domains.error, basis,
-              target.error);
+          const WeightNormalEquations eq =
+              weight_normal_equations(own.patch.field, FacetVisibility(own.patch.field, domains.error, reported),
+                                      domains.error, basis, target.error);
           out.own_heights = own.patch.field.heights();
           out.weights = own.patch.weights.transpose().reshaped();
           out.mapped_error = weights_error(eq, out.weights);

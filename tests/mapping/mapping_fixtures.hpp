@@ -15,7 +15,9 @@ inline const gamut::Gamut& sample_gamut() {
 }
 inline std::span<const CookTorrance> basis() { return sample_gamut().data().basis; }
 
-inline Eigen::RowVectorXd printable(std::size_t entry) { return sample_gamut().lookup_weights().row(Eigen::Index(entry)); }
+inline Eigen::RowVectorXd printable(std::size_t entry) {
+  return sample_gamut().lookup_weights().row(Eigen::Index(entry));
+}
 
 inline HeightField periodic(const std::vector<double>& free, int n, double pitch) {
   std::vector<double> h;

@@ -83,11 +83,13 @@ TEST(SharedWeightDesign, PaperGridMemberRefit) {
   const auto t2 = std::chrono::steady_clock::now();
   const PrintableWeights printed = printable_weights(eq, refit.weights, sample_gamut());
   const auto t3 = std::chrono::steady_clock::now();
-  const WeightNormalEquations full = weight_normal_equations(patch.field, vis, domain, basis(), sample_brdf(target, domain));
+  const WeightNormalEquations full =
+      weight_normal_equations(patch.field, vis, domain, basis(), sample_brdf(target, domain));
   EXPECT_NEAR(weights_error(full, refit.weights), refit.error, 1e-9);
   const auto ms = [](auto a, auto b) { return 1e3 * std::chrono::duration<double>(b - a).count(); };
-  std::printf("member on %zu classes: equations %.2f ms, refit %.2f ms, inks %.2f ms; error mapped %.2f%%, printed %.2f%%\n",
-              design.classes().count(), ms(t0, t1), ms(t1, t2), ms(t2, t3), 100 * refit.error, 100 * printed.error);
+  std::printf(
+      "member on %zu classes: equations %.2f ms, refit %.2f ms, inks %.2f ms; error mapped %.2f%%, printed %.2f%%\n",
+      design.classes().count(), ms(t0, t1), ms(t1, t2), ms(t2, t3), 100 * refit.error, 100 * printed.error);
 }
 
 TEST(PrintableWeights, NeverWorseThanTheNearestInkAndExactOnPrintableWeights) {

@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
-
 #include <unistd.h>
 
 #include <cmath>

@@ -21,14 +21,14 @@ struct PatchesFile {
   ManufacturingLimits limits;
   ThetaPhiGrid error_grid;
   int error_subdivisions = 16;
-  std::vector<std::string> channels;  ///< the gamut's ink channels
-  int terms = 0;                      ///< basis terms per facet
-  std::vector<HeightField> patches;   ///< distinct height fields: the clusters', then pixels' own
-  std::vector<std::uint32_t> patch_of, cluster;        ///< per pixel, row-major
-  std::vector<std::uint8_t> height_rounds;             ///< per pixel: 1 when it tried height rounds of its own
-  std::vector<double> mapped_error, printed_error;     ///< per pixel
-  std::vector<float> weights;        ///< per pixel, facet, term
-  std::vector<std::uint8_t> inks;    ///< per pixel, facet, channel
+  std::vector<std::string> channels;                     ///< the gamut's ink channels
+  int terms = 0;                                         ///< basis terms per facet
+  std::vector<HeightField> patches;                      ///< distinct height fields: the clusters', then pixels' own
+  std::vector<std::uint32_t> patch_of, cluster;          ///< per pixel, row-major
+  std::vector<std::uint8_t> height_rounds;               ///< per pixel: 1 when it tried height rounds of its own
+  std::vector<double> mapped_error, printed_error;       ///< per pixel
+  std::vector<float> weights;                            ///< per pixel, facet, term
+  std::vector<std::uint8_t> inks;                        ///< per pixel, facet, channel
   nlohmann::json provenance = nlohmann::json::object();  ///< no dates: equal runs give equal files
 
   std::size_t pixel_count() const { return std::size_t(width) * std::size_t(height); }
@@ -36,9 +36,8 @@ struct PatchesFile {
 };
 
 /// The file's content for a finished mapping of a width x height SVBRDF.
-PatchesFile patches_from(const SvbrdfMappingResult& result, int width, int height,
-                         const SvbrdfMappingOptions& options, std::vector<std::string> channels, int terms,
-                         nlohmann::json provenance);
+PatchesFile patches_from(const SvbrdfMappingResult& result, int width, int height, const SvbrdfMappingOptions& options,
+                         std::vector<std::string> channels, int terms, nlohmann::json provenance);
 
 /// Writes atomically (a temporary name, then a rename).
 void write_patches(const std::filesystem::path& path, const PatchesFile& patches);

@@ -78,8 +78,8 @@ class SharedWeightDesign {
   PairClasses classes_;
   Eigen::MatrixXd gram_;
   double lipschitz_ = 0.0;
-  Eigen::MatrixXd u_;  // classes x facets: class sums of sqrt(w) t_f (facet_weights.cpp's u)
-  Eigen::MatrixXd v_;  // classes x facets * terms: the same times sigma_m
+  Eigen::MatrixXd u_;         // classes x facets: class sums of sqrt(w) t_f (facet_weights.cpp's u)
+  Eigen::MatrixXd v_;         // classes x facets * terms: the same times sigma_m
   Eigen::Matrix3Xd kd_, ks_;  // per term, kd / pi and ks
 };
 

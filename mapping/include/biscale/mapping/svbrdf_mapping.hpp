@@ -77,8 +77,8 @@ struct PixelMapping {
   /// The pixel's own heights when its height rounds won, else empty: its
   /// cluster's representative patch's heights.
   std::vector<double> own_heights;
-  Eigen::VectorXd weights;          ///< mapped, facet f term m at f * terms + m
-  std::vector<std::uint8_t> inks;   ///< facet f channel c at f * channels + c
+  Eigen::VectorXd weights;         ///< mapped, facet f term m at f * terms + m
+  std::vector<std::uint8_t> inks;  ///< facet f channel c at f * channels + c
   double mapped_error = 0.0, printed_error = 0.0;
 };
 
