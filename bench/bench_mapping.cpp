@@ -36,21 +36,6 @@ double peak_rss_gib() {
   return double(u.ru_maxrss) / double(1 << 20);  // kilobytes on Linux
 }
 
-struct Distribution {
-  double mean = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
-};
-
-Distribution distribution(std::vector<double> v) {
-  Distribution d;
-  std::sort(v.begin(), v.end());
-  for (double x : v) d.mean += x / double(v.size());
-  const auto at = [&](double q) { return v[std::size_t(q * double(v.size() - 1) + 0.5)]; };
-  d.median = at(0.5);
-  d.p95 = at(0.95);
-  d.max = v.back();
-  return d;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -101,7 +86,8 @@ int main(int argc, char** argv) {
       mapped.push_back(p.mapped_error);
       printed.push_back(p.printed_error);
     }
-    const Distribution dm = distribution(mapped), dp = distribution(printed);
+    const mapping::ErrorDistribution dm = mapping::error_distribution(mapped),
+                                     dp = mapping::error_distribution(printed);
     std::printf("BRDF mapping (stage 1), %s: %d x %d = %zu pixels\n\n", argv[2], svbrdf.width, svbrdf.height, pixels);
     std::printf("| step | seconds |\n|---|---|\n");
     std::printf("| one BRDF from scratch, 1 thread (%d rounds, error %.2f%%) | %.2f |\n", one.rounds, 100 * one.error,

@@ -213,23 +213,7 @@ json options_json(const mapping::SvbrdfMappingOptions& o) {
           {"block_pixels", o.block_pixels}};
 }
 
-struct ErrorSummary {
-  double mean = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
-};
-
-ErrorSummary summarize(std::vector<double> e) {
-  ErrorSummary s;
-  if (e.empty()) return s;
-  std::sort(e.begin(), e.end());
-  for (double v : e) s.mean += v / double(e.size());
-  const auto at = [&](double q) { return e[std::min(e.size() - 1, std::size_t(q * double(e.size() - 1) + 0.5))]; };
-  s.median = at(0.5);
-  s.p95 = at(0.95);
-  s.max = e.back();
-  return s;
-}
-
-json summary_json(const ErrorSummary& s) {
+json summary_json(const mapping::ErrorDistribution& s) {
   return {{"mean", s.mean}, {"median", s.median}, {"p95", s.p95}, {"max", s.max}};
 }
 
@@ -394,7 +378,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       errors.at(x, y, 0) = mapped.at(x, y) = float(patches.mapped_error[p]);
       errors.at(x, y, 1) = printed.at(x, y) = float(patches.printed_error[p]);
     }
-    const ErrorSummary m = summarize(patches.mapped_error), pr = summarize(patches.printed_error);
+    const mapping::ErrorDistribution m = mapping::error_distribution(patches.mapped_error),
+                                     pr = mapping::error_distribution(patches.printed_error);
     std::vector<double> both = patches.mapped_error;
     both.insert(both.end(), patches.printed_error.begin(), patches.printed_error.end());
     const double scale = 100.0 * nice_scale(both);

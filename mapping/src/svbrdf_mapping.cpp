@@ -187,6 +187,18 @@ ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions&
   return c;
 }
 
+ErrorDistribution error_distribution(std::vector<double> errors) {
+  ErrorDistribution d;
+  if (errors.empty()) return d;
+  std::sort(errors.begin(), errors.end());
+  for (double e : errors) d.mean += e / double(errors.size());
+  const auto at = [&](double q) { return errors[std::size_t(q * double(errors.size() - 1) + 0.5)]; };
+  d.median = at(0.5);
+  d.p95 = at(0.95);
+  d.max = errors.back();
+  return d;
+}
+
 std::size_t estimate_svbrdf_mapping_bytes(const Svbrdf& svbrdf, const gamut::Gamut& gamut,
                                           const SvbrdfMappingOptions& options) {
   const int n_h = options.brdf.geometry.n_h, facets = 2 * n_h * n_h, terms = int(gamut.data().basis.size());

@@ -90,6 +90,13 @@ struct SvbrdfMappingResult {
   std::size_t own_heights = 0;               ///< and kept them
 };
 
+/// The distribution of per-pixel errors that runs and benchmarks report.
+struct ErrorDistribution {
+  double mean = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
+};
+/// Of `errors` (all zero when empty); quantiles are the nearest sample.
+ErrorDistribution error_distribution(std::vector<double> errors);
+
 /// What each stage of map_svbrdf costs, for benchmarks.
 struct SvbrdfMappingTimes {
   double clustering = 0.0, representatives = 0.0, designs = 0.0, members = 0.0;
