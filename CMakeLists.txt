@@ -10,12 +10,31 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(BISCALE_NATIVE "Optimize for the building machine's CPU (-march=native)" OFF)
+# A lab builds biscale on the machine that maps its prints, and mapping's
+# inner loops (Gram products, Beckmann lobes over many pairs) are several
+# times faster with the CPU's own vector width; packagers of portable
+# binaries turn this off.
+option(BISCALE_NATIVE "Optimize for the building machine's CPU (-march=native)" ON)
 option(BISCALE_BUILD_TESTS "Build the GoogleTest suite" ON)
 
 add_compile_options(-Wall -Wextra)
 if(BISCALE_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native BISCALE_HAS_MARCH_NATIVE)
+  if(NOT BISCALE_HAS_MARCH_NATIVE)
+    message(FATAL_ERROR "the compiler does not take -march=native; configure with -DBISCALE_NATIVE=OFF")
+  endif()
   add_compile_options(-march=native)
+  # Eigen's documented guard for code built with other SIMD flags than a
+  # library it links with (Debian's static Ceres): both then agree on the
+  # alignment of Eigen's allocations, and our code keeps the wide kernels.
+  add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16)
+  # GCC 12 reports its own AVX-512 intrinsics, as Eigen inlines them, as
+  # reading an uninitialized '__Y' and partial masked loads as out of bounds
+  # (a GCC 12 false positive, gone in GCC 13): hundreds of false warnings per build.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-maybe-uninitialized -Wno-array-bounds)
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

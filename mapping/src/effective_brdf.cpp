@@ -2,6 +2,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+
 #include "biscale/core/error.hpp"
 #include "facet_terms.hpp"
 
@@ -59,9 +61,51 @@ BrdfSamples effective_brdf(const HeightField& field, const FacetVisibility& visi
   if (weights.cols() != Eigen::Index(basis.size()))
     throw Error("effective BRDF: " + std::to_string(weights.cols()) + " weights per facet for " +
                 std::to_string(basis.size()) + " basis BRDFs");
-  return accumulate(field, visibility, domain, [&](int f, const Vec3& n, const Vec3& wi, const Vec3& wo) {
-    return detail::basis_mixture(basis, weights.row(f), n, wi, wo);
+  // Eq. 6 on every pair a facet sees, vectorized over the pairs of blocks of
+  // outgoing directions; each pair sums its facets in order, so the result
+  // does not depend on threads. A symmetric domain's mirror pairs follow.
+  const std::vector<double> area = projected_area(field, visibility, domain);
+  const detail::ReciprocalRows rows(domain, area);
+  const std::size_t ni = domain.incident.size(), no = domain.outgoing.size();
+  const Eigen::Index terms = weights.cols();
+  Eigen::MatrixX3d ks(terms, 3), kd(terms, 3);
+  for (Eigen::Index m = 0; m < terms; ++m) {
+    ks.row(m) = basis[std::size_t(m)].ks.matrix().transpose();
+    kd.row(m) = kInvPi * basis[std::size_t(m)].kd.matrix().transpose();
+  }
+  BrdfSamples sum = BrdfSamples::Zero(Eigen::Index(domain.pair_count()), 3);
+  const std::size_t per_block = std::max<std::size_t>(1, 4096 / std::max<std::size_t>(1, ni));
+  tbb::parallel_for(std::size_t(0), (no + per_block - 1) / per_block, [&](std::size_t b) {
+    const std::size_t o0 = b * per_block, o1 = std::min(no, o0 + per_block);
+    detail::PairGeometryBlock pairs;
+    std::vector<std::uint32_t> pair_of;
+    for (int f = 0; f < field.facet_count(); ++f) {
+      const Vec3 n = field.facet_normal(f);
+      const std::vector<VisiblePair>& all = visibility.visible_pairs(f);
+      const auto by_pair = [](const VisiblePair& a, std::size_t p) { return a.pair < p; };
+      const auto begin = std::lower_bound(all.begin(), all.end(), o0 * ni, by_pair);
+      const auto end = std::lower_bound(begin, all.end(), o1 * ni, by_pair);
+      pairs.clear();
+      pair_of.clear();
+      detail::visit_facet_pairs(field, domain, f, std::span<const VisiblePair>(begin, end),
+                                [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
+                                  if (!rows.has(p - o * ni, o)) return;
+                                  pair_of.push_back(std::uint32_t(p));
+                                  pairs.add(n, wi, wo, scale / area[o]);
+                                });
+      if (pair_of.empty()) continue;
+      const Eigen::RowVector3d diffuse = weights.row(f) * kd;
+      const Eigen::MatrixX3d specular = weights.row(f).transpose().asDiagonal() * ks;
+      const Eigen::MatrixX3d mixture = (pairs.specular_factors(basis).matrix() * specular).rowwise() + diffuse;
+      for (std::size_t k = 0; k < pair_of.size(); ++k)
+        sum.row(Eigen::Index(pair_of[k])) += pairs.weight(k) * mixture.row(Eigen::Index(k)).array();
+    }
   });
+  if (rows.mirrored())
+    for (std::size_t o = 0; o < no; ++o)
+      for (std::size_t i = 0; i < o; ++i)
+        sum.row(Eigen::Index(i * ni + o)) = rows.mirror_factor(i, o) * sum.row(Eigen::Index(o * ni + i));
+  return sum;
 }
 
 Eigen::MatrixXd effective_brdf_design(const HeightField& field, const FacetVisibility& visibility,

@@ -4,6 +4,8 @@
 // from `vis`. When `field` is the height field `vis` was computed for, this is
 // Eq. 2 exactly; when the heights have moved, it is the effective BRDF with
 // the BFVF held fixed, the model the height step of BRDF mapping optimizes.
+#include <algorithm>
+#include <cmath>
 #include <span>
 #include <utility>
 #include <vector>
@@ -52,64 +54,84 @@ void visit_facet_pairs(const HeightField& field, const FacetVisibility& vis, con
   visit_facet_pairs(field, domain, f, vis.visible_pairs(f), std::forward<Visit>(visit));
 }
 
-/// The specular factor sigma_m of every basis term at one pair seen by a
-/// facet of normal n (each term is kd_m / pi + ks_m sigma_m), into `sigma`.
-inline void specular_factors(std::span<const CookTorrance> basis, const Vec3& n, const Vec3& wi, const Vec3& wo,
-                             std::span<double> sigma) {
-  const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
-  for (std::size_t m = 0; m < basis.size(); ++m) sigma[m] = CookTorrance::specular(basis[m].alpha, basis[m].f0, pair);
-}
+/// The pairs that sums over a domain need: all, or on a symmetric domain the
+/// pairs (i, o) with i <= o. Every basis term is reciprocal and a facet sees
+/// (i, o) and (o, i) alike, so there Eq. 2's term of the mirror pair (o, i)
+/// is that of (i, o) times s = A(w_o) / A(w_i) (Eq. 2 divides by the
+/// outgoing projected area): an effective BRDF is computed on half the pairs,
+/// and in a least squares the two rows enter the Gram as the one row scaled
+/// by c = sqrt(1 + s^2), and the right-hand side with the target
+/// (y_io + s y_oi) / c. Rows are numbered by outgoing direction, then
+/// incident, as pairs are.
+class ReciprocalRows {
+ public:
+  ReciprocalRows(const AngularDomain& domain, std::span<const double> area)
+      : ni_(domain.incident.size()), mirrored_(domain.symmetric()), area_(area) {
+    for (std::size_t o = 0; o <= domain.outgoing.size(); ++o) first_.push_back(mirrored_ ? o * (o + 1) / 2 : o * ni_);
+  }
+  /// The first row of outgoing direction o (o = the count: the row count).
+  bool mirrored() const { return mirrored_; }
+  std::size_t first(std::size_t o) const { return first_[o]; }
+  bool has(std::size_t i, std::size_t o) const { return !mirrored_ || i <= o; }
+  std::size_t row(std::size_t i, std::size_t o) const { return first_[o] + i; }
+  /// s of pair (i, o) (0 when A(w_i) is 0: then no facet sees the mirror).
+  double mirror_factor(std::size_t i, std::size_t o) const {
+    return mirrored_ && i != o && area_[i] > 0.0 ? area_[o] / area_[i] : 0.0;
+  }
+  /// c of pair (i, o).
+  double scale(std::size_t i, std::size_t o) const {
+    const double s = mirror_factor(i, o);
+    return std::sqrt(1.0 + s * s);
+  }
 
-/// Eq. 6: the facet BRDF sum_m w_m rho_m on a facet of normal n, directions
-/// in the patch frame, the pair's geometry computed once for all terms.
-template <typename Weights>
-Rgb basis_mixture(std::span<const CookTorrance> basis, const Weights& w, const Vec3& n, const Vec3& wi,
-                  const Vec3& wo) {
-  const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
-  Rgb v = Rgb::Zero();
-  for (std::size_t m = 0; m < basis.size(); ++m)
-    if (w[Eigen::Index(m)] != 0.0) v += w[Eigen::Index(m)] * basis[m].eval(pair);
-  return v;
-}
-
-/// (n . wi)(n . wo) times Eq. 6's mixture: the part of a facet's term of
-/// Eq. 2 that moves with its normal n (the BFVF held fixed), and its
-/// Jacobian in n (row c: channel c), for the height step's gradient.
-struct ProjectedMixture {
-  Rgb value = Rgb::Zero();
-  Eigen::Matrix3d d_normal = Eigen::Matrix3d::Zero();
+ private:
+  std::size_t ni_;
+  bool mirrored_;
+  std::span<const double> area_;
+  std::vector<std::size_t> first_;
 };
 
-template <typename Weights>
-ProjectedMixture projected_mixture(std::span<const CookTorrance> basis, const Weights& w, const Vec3& n, const Vec3& wi,
-                                   const Vec3& wo) {
-  ProjectedMixture out;
-  const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
-  if (!pair.lit) return out;
-  const double ci = n.dot(wi), co = n.dot(wo);
-  const Vec3 h = (wi + wo).normalized();
-  const double nh = n.dot(h);
-  // The V-groove G's active branch, as a gradient of log G in n.
-  const double g_o = 2.0 * nh * co / pair.oh, g_i = 2.0 * nh * ci / pair.oh;
-  Vec3 d_log_g = Vec3::Zero();
-  if (g_o < 1.0 && g_o <= g_i)
-    d_log_g = h / nh + wo / co;
-  else if (g_i < 1.0)
-    d_log_g = h / nh + wi / ci;
-  const Vec3 d_cc = co * wi + ci * wo;
-  for (std::size_t m = 0; m < basis.size(); ++m) {
-    const double wm = w[Eigen::Index(m)];
-    if (wm == 0.0) continue;
-    const CookTorrance& b = basis[m];
-    const Rgb diffuse = wm * kInvPi * b.kd;
-    // ci co D F G / (4 ci co), with d log D / d(n.h) = 2 / (alpha^2 (n.h)^3) - 4 / (n.h) (Beckmann).
-    const double q = ci * co * CookTorrance::specular(b.alpha, b.f0, pair);
-    const Vec3 d_q = q * ((2.0 / (b.alpha * b.alpha * nh * nh * nh) - 4.0 / nh) * h + d_log_g);
-    out.value += diffuse * (ci * co) + wm * q * b.ks;
-    out.d_normal += diffuse.matrix() * d_cc.transpose() + (wm * b.ks).matrix() * d_q.transpose();
+/// The pair geometry of many pairs on one facet, from which the specular
+/// factors of every basis term come at once: CookTorrance::specular,
+/// vectorized over the pairs.
+class PairGeometryBlock {
+ public:
+  void clear() {
+    for (auto* v : {&weight_, &nh2_, &tan2_, &oh_, &g_}) v->clear();
   }
-  return out;
-}
+  void reserve(std::size_t pairs) {
+    for (auto* v : {&weight_, &nh2_, &tan2_, &oh_, &g_}) v->reserve(pairs);
+  }
+  /// A pair both of whose cosines about n are positive, with a weight of the caller's.
+  void add(const Vec3& n, const Vec3& wi, const Vec3& wo, double weight) {
+    const auto p = CookTorrance::PairGeometry::about(n, wi, wo);
+    weight_.push_back(weight);
+    nh2_.push_back(p.nh2);
+    tan2_.push_back(p.tan2);
+    oh_.push_back(p.oh);
+    g_.push_back(p.g_over_4cc);
+  }
+  std::size_t size() const { return weight_.size(); }
+  double weight(std::size_t k) const { return weight_[k]; }
+
+  /// sigma(k, m): term m's specular factor at pair k.
+  Eigen::ArrayXXd specular_factors(std::span<const CookTorrance> basis) const {
+    const Eigen::Index n = Eigen::Index(size());
+    const auto map = [n](const std::vector<double>& v) { return Eigen::Map<const Eigen::ArrayXd>(v.data(), n); };
+    const Eigen::ArrayXd m = (1.0 - map(oh_)).cwiseMax(0.0).cwiseMin(1.0);
+    const Eigen::ArrayXd schlick = m.square().square() * m;
+    const Eigen::ArrayXd lobe = map(g_) / (kPi * map(nh2_).square());
+    Eigen::ArrayXXd sigma(n, Eigen::Index(basis.size()));
+    for (std::size_t t = 0; t < basis.size(); ++t) {
+      const double inv_a2 = 1.0 / (basis[t].alpha * basis[t].alpha), f0 = basis[t].f0;
+      sigma.col(Eigen::Index(t)) = (map(tan2_) * -inv_a2).exp() * lobe * inv_a2 * (f0 + (1.0 - f0) * schlick);
+    }
+    return sigma;
+  }
+
+ private:
+  std::vector<double> weight_, nh2_, tan2_, oh_, g_;
+};
 
 /// Facet f's share of Eq. 3's A(wo) for every outgoing direction, added to `area`.
 inline void add_projected_area(const HeightField& field, const FacetVisibility& vis, const AngularDomain& domain, int f,

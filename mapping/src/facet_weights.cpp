@@ -25,7 +25,6 @@ namespace {
 struct PairSums {
   Eigen::MatrixXd uu, uv, vv, rd;
   Eigen::VectorXd rs;
-  double norm2 = 0.0;
 
   PairSums(Eigen::Index facets, Eigen::Index terms)
       : uu(Eigen::MatrixXd::Zero(facets, facets)),
@@ -40,7 +39,6 @@ struct PairSums {
     vv += o.vv;
     rd += o.rd;
     rs += o.rs;
-    norm2 += o.norm2;
   }
 };
 
@@ -79,40 +77,66 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
     kd.col(m) = basis[std::size_t(m)].kd.matrix() * kInvPi;
     ks.col(m) = basis[std::size_t(m)].ks.matrix();
   }
-  // Blocks of outgoing directions, a few thousand pairs each, summed in
+  const detail::ReciprocalRows rows(domain, area);
+  // Blocks of outgoing directions, a few thousand rows each, summed in
   // `kChunks` fixed chunks and then in order: the same sums on any threads.
   constexpr int kChunks = 8;
-  const std::size_t per_block = std::max<std::size_t>(1, 4096 / std::max<std::size_t>(1, ni));
-  const std::size_t blocks = (no + per_block - 1) / per_block;
+  std::vector<std::size_t> block_start{0};
+  for (std::size_t o = 1; o < no; ++o)
+    if (rows.first(o) - rows.first(block_start.back()) >= 4096) block_start.push_back(o);
+  block_start.push_back(no);
+  const std::size_t blocks = block_start.size() - 1;
+  std::size_t most_rows = 0;
+  for (std::size_t b = 0; b < blocks; ++b)
+    most_rows = std::max(most_rows, rows.first(block_start[b + 1]) - rows.first(block_start[b]));
   std::vector<PairSums> chunk(kChunks, PairSums(facets, terms));
   tbb::parallel_for(0, kChunks, [&](int c) {
     PairSums& sums = chunk[std::size_t(c)];
-    Eigen::MatrixXd u, v;
-    std::vector<double> sigma(basis.size());
+    // Allocated once: blocks differ in their row counts.
+    Eigen::MatrixXd u_all(Eigen::Index(most_rows), facets), v_all(Eigen::Index(most_rows), facets * terms);
+    Eigen::MatrixXd y_all(Eigen::Index(most_rows), 3);
+    detail::PairGeometryBlock pairs;
+    std::vector<Eigen::Index> row_of;
     for (std::size_t b = blocks * std::size_t(c) / kChunks; b < blocks * std::size_t(c + 1) / kChunks; ++b) {
-      const std::size_t o0 = b * per_block, o1 = std::min(no, o0 + per_block);
-      const std::size_t first = o0 * ni;
-      const Eigen::Index rows = Eigen::Index((o1 - o0) * ni);
-      u.setZero(rows, facets);
-      v.setZero(rows, facets * terms);
+      const std::size_t o0 = block_start[b], o1 = block_start[b + 1], r0 = rows.first(o0);
+      const Eigen::Index count = Eigen::Index(rows.first(o1) - r0);
+      auto u = u_all.topRows(count), v = v_all.topRows(count), y = y_all.topRows(count);
+      u.setZero();
+      v.setZero();
       for (Eigen::Index f = 0; f < facets; ++f) {
         const std::vector<VisiblePair>& all = visibility.visible_pairs(int(f));
         const auto by_pair = [](const VisiblePair& a, std::size_t p) { return a.pair < p; };
-        const auto begin = std::lower_bound(all.begin(), all.end(), first, by_pair);
+        const auto begin = std::lower_bound(all.begin(), all.end(), o0 * ni, by_pair);
         const auto end = std::lower_bound(begin, all.end(), o1 * ni, by_pair);
         const Vec3 n = field.facet_normal(int(f));
+        pairs.clear();
+        row_of.clear();
         detail::visit_facet_pairs(field, domain, int(f), std::span<const VisiblePair>(begin, end),
                                   [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
-                                    const Eigen::Index r = Eigen::Index(p - first);
-                                    const double t = sqrt_w[Eigen::Index(p)] * scale / area[o];
-                                    detail::specular_factors(basis, n, wi, wo, sigma);
-                                    u(r, f) = t;
-                                    for (Eigen::Index m = 0; m < terms; ++m)
-                                      v(r, f * terms + m) = t * sigma[std::size_t(m)];
+                                    const std::size_t i = p - o * ni;
+                                    if (!rows.has(i, o)) return;
+                                    const std::size_t r = rows.row(i, o);
+                                    row_of.push_back(Eigen::Index(r - r0));
+                                    pairs.add(n, wi, wo, rows.scale(i, o) * sqrt_w[Eigen::Index(p)] * scale / area[o]);
                                   });
+        if (row_of.empty()) continue;
+        const Eigen::ArrayXXd sigma = pairs.specular_factors(basis);
+        for (std::size_t k = 0; k < row_of.size(); ++k) {
+          const double t = pairs.weight(k);
+          u(row_of[k], f) = t;
+          for (Eigen::Index m = 0; m < terms; ++m) v(row_of[k], f * terms + m) = t * sigma(Eigen::Index(k), m);
+        }
       }
-      const Eigen::MatrixXd y = sqrt_w.segment(Eigen::Index(first), rows).asDiagonal() *
-                                target.middleRows(Eigen::Index(first), rows).matrix();
+      // Each row's target: its pair's, and its mirror's (weighted as above).
+      y.setZero();
+      for (std::size_t o = o0; o < o1; ++o)
+        for (std::size_t i = 0; i < ni; ++i) {
+          if (!rows.has(i, o)) continue;
+          const Eigen::Index p = Eigen::Index(o * ni + i), q = Eigen::Index(i * ni + o);
+          Eigen::RowVector3d t = sqrt_w[p] * target.row(p).matrix();
+          if (const double s = rows.mirror_factor(i, o); s > 0.0) t += s * sqrt_w[q] * target.row(q).matrix();
+          y.row(Eigen::Index(rows.row(i, o) - r0)) = t / rows.scale(i, o);
+        }
       sums.uu.noalias() += u.transpose() * u;
       sums.uv.noalias() += u.transpose() * v;
       sums.vv.selfadjointView<Eigen::Lower>().rankUpdate(v.transpose());
@@ -120,7 +144,6 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
       const Eigen::MatrixXd ys = y * ks;
       for (Eigen::Index f = 0; f < facets; ++f)
         for (Eigen::Index m = 0; m < terms; ++m) sums.rs[f * terms + m] += v.col(f * terms + m).dot(ys.col(m));
-      sums.norm2 += y.squaredNorm();
     }
   });
   PairSums sums = chunk.front();
@@ -140,7 +163,7 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
                                                    ds(k, m) * sums.uv(g, f * terms + m) +
                                                    ss(m, k) * sums.vv(f * terms + m, g * terms + k);
   out.rhs = sums.rd.transpose().reshaped() + sums.rs;
-  out.norm2 = sums.norm2;
+  out.norm2 = (sqrt_w.array().square() * target.rowwise().squaredNorm()).sum();
   return out;
 }
 

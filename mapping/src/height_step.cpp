@@ -109,17 +109,37 @@ HeightStep::HeightStep(const PatchGeometry& geometry, const ManufacturingLimits&
       target_(target),
       pair_weight_(detail::pair_weights(domain)) {
   norm2_ = (target.rowwise().squaredNorm().matrix().array() * pair_weight_.array()).sum();
+  const Eigen::Index terms = Eigen::Index(basis.size());
+  ks_.resize(terms, 3);
+  kd_over_pi_.resize(terms, 3);
+  two_over_a2_.resize(terms);
+  for (Eigen::Index m = 0; m < terms; ++m) {
+    const CookTorrance& b = basis[std::size_t(m)];
+    ks_.row(m) = b.ks.matrix().transpose();
+    kd_over_pi_.row(m) = kInvPi * b.kd.matrix().transpose();
+    two_over_a2_[m] = 2.0 / (b.alpha * b.alpha);
+  }
+  halfway_.resize(domain.pair_count());
+  const std::size_t ni = domain.incident.size();
+  for (std::size_t p = 0; p < halfway_.size(); ++p)
+    halfway_[p] = (domain.incident.directions[p % ni] + domain.outgoing.directions[p / ni]).normalized();
 }
 
 bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const {
   const int n = geometry_.n_h;
   const HeightField field = field_from(geometry_, std::span<const double>(x, std::size_t(NumParameters())));
   const int facets = field.facet_count();
-  std::vector<FacetTerms> terms(static_cast<std::size_t>(facets));
-  tbb::parallel_for(0, facets, [&](int f) { terms[std::size_t(f)] = facet_terms(field, f); });
+  std::vector<FacetLobes> lobes(static_cast<std::size_t>(facets));
+  tbb::parallel_for(0, facets, [&](int f) { lobes[std::size_t(f)] = facet_lobes(field, f); });
   BrdfSamples sum = BrdfSamples::Zero(target_.rows(), 3);
   std::vector<double> area(domain_.outgoing.size(), 0.0);
-  for (const FacetTerms& t : terms) add(t, sum, area);
+  for (int f = 0; f < facets; ++f) {
+    const FacetLobes& t = lobes[std::size_t(f)];
+    const double af = field.facet_area(f);
+    for (std::size_t k = 0; k < t.pair.size(); ++k)
+      sum.row(Eigen::Index(t.pair[k])) += af * t.fraction[k] * t.value.row(Eigen::Index(k));
+    for (std::size_t o = 0; o < area.size(); ++o) area[o] += t.area[o];
+  }
   if (gradient == nullptr) {
     *cost = loss(sum, area) + limit_penalty(field, limits_);
     return true;
@@ -127,23 +147,40 @@ bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const
   BrdfSamples d_sum = BrdfSamples::Zero(sum.rows(), 3);
   std::vector<double> d_area(area.size(), 0.0), d_heights(field.heights().size(), 0.0);
   *cost = loss(sum, area, &d_sum, &d_area) + limit_penalty(field, limits_, d_heights);
-  // The mixtures are evaluated again, now with their Jacobians, rather than
-  // kept from the first pass: a 3 x 3 Jacobian for every visible pair of
-  // every facet would be tens of megabytes per evaluation.
   std::vector<Vec3> d_normal(static_cast<std::size_t>(facets));
+  const std::size_t ni = domain_.incident.size();
   tbb::parallel_for(0, facets, [&](int f) {
+    const FacetLobes& t = lobes[std::size_t(f)];
     const Vec3 nf = field.facet_normal(f);
     const double af = field.facet_area(f);
+    const Eigen::Index count = Eigen::Index(t.pair.size());
+    Eigen::MatrixX3d g(count, 3);  // dL/dS_p of each pair
+    for (Eigen::Index k = 0; k < count; ++k) g.row(k) = d_sum.row(Eigen::Index(t.pair[std::size_t(k)])).matrix();
+    // The mixture's Jacobian in n applied to g. With q_m = (n.wi)(n.wo) sigma_m,
+    // d q_m / dn = q_m ((2 / (alpha_m^2 (n.h)^3) - 4 / (n.h)) h + d log G / dn)
+    // (Beckmann's D; the V-groove G's active branch), so J' g needs only the
+    // sums over terms of b_m q_m and b_m q_m 2 / alpha_m^2, b_m = w_m ks_m . g.
+    const Eigen::ArrayXXd bq = (g * specular_weights(f).transpose()).array() * t.q;  // pairs x terms
+    const Eigen::VectorXd q0 = bq.rowwise().sum().matrix(), qa = bq.matrix() * two_over_a2_;
+    const Eigen::VectorXd gd = g * diffuse_weight(f).matrix();
     Vec3 d_n = Vec3::Zero();  // dL/dn_f
     double d_a = 0.0;         // dL/dA_f
-    detail::visit_facet_pairs(field, vis_, domain_, f,
-                              [&](std::size_t p, std::size_t, double scale, const Vec3& wi, const Vec3& wo) {
-                                const auto m = detail::projected_mixture(basis_, weights_.row(f), nf, wi, wo);
-                                const Eigen::Vector3d g = d_sum.row(Eigen::Index(p)).transpose();
-                                const double a_gamma = scale / (nf.dot(wi) * nf.dot(wo));
-                                d_a += a_gamma / af * g.dot(m.value.matrix());
-                                d_n += a_gamma * m.d_normal.transpose() * g;
-                              });
+    for (Eigen::Index k = 0; k < count; ++k) {
+      const std::size_t p = t.pair[std::size_t(k)];
+      const Vec3 &wi = domain_.incident.directions[p % ni], &wo = domain_.outgoing.directions[p / ni];
+      const Vec3& h = halfway_[p];
+      const double ci = nf.dot(wi), co = nf.dot(wo), nh = nf.dot(h), oh = wo.dot(h);
+      const double g_o = 2.0 * nh * co / oh, g_i = 2.0 * nh * ci / oh;
+      Vec3 d_log_g = Vec3::Zero();
+      if (g_o < 1.0 && g_o <= g_i)
+        d_log_g = h / nh + wo / co;
+      else if (g_i < 1.0)
+        d_log_g = h / nh + wi / ci;
+      const Vec3 jg = gd[k] * (co * wi + ci * wo) + (qa[k] / (nh * nh * nh) - 4.0 * q0[k] / nh) * h + q0[k] * d_log_g;
+      const double fraction = t.fraction[std::size_t(k)];
+      d_a += fraction * g.row(k).dot(t.value.row(k).matrix());
+      d_n += af * fraction * jg;
+    }
     for (std::size_t o = 0; o < d_area.size(); ++o)
       if (const double co = nf.dot(domain_.outgoing.directions[o]); co > 0.0) {
         const double fo = vis_.fraction_out(f, o);
@@ -161,24 +198,36 @@ bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const
   return true;
 }
 
-HeightStep::FacetTerms HeightStep::facet_terms(const HeightField& field, int f) const {
-  FacetTerms t;
-  t.area.assign(domain_.outgoing.size(), 0.0);
-  t.pair.reserve(vis_.visible_pairs(f).size());
-  t.value.reserve(vis_.visible_pairs(f).size());
-  const Vec3 n = field.facet_normal(f);
-  detail::visit_facet_pairs(field, vis_, domain_, f,
-                            [&](std::size_t p, std::size_t, double scale, const Vec3& wi, const Vec3& wo) {
-                              t.pair.push_back(std::uint32_t(p));
-                              t.value.push_back(detail::basis_mixture(basis_, weights_.row(f), n, wi, wo) * scale);
-                            });
-  detail::add_projected_area(field, vis_, domain_, f, t.area);
-  return t;
+Eigen::MatrixX3d HeightStep::specular_weights(int f) const { return weights_.row(f).transpose().asDiagonal() * ks_; }
+
+Eigen::Vector3d HeightStep::diffuse_weight(int f) const {
+  return kd_over_pi_.transpose() * weights_.row(f).transpose();
 }
 
-void HeightStep::add(const FacetTerms& t, BrdfSamples& sum, std::vector<double>& area) {
-  for (std::size_t k = 0; k < t.pair.size(); ++k) sum.row(Eigen::Index(t.pair[k])) += t.value[k].transpose();
-  for (std::size_t o = 0; o < area.size(); ++o) area[o] += t.area[o];
+HeightStep::FacetLobes HeightStep::facet_lobes(const HeightField& field, int f) const {
+  FacetLobes t;
+  const Vec3 n = field.facet_normal(f);
+  const double af = field.facet_area(f);
+  PairGeometryBlock pairs;
+  const std::size_t visible = vis_.visible_pairs(f).size();
+  pairs.reserve(visible);
+  t.pair.reserve(visible);
+  t.fraction.reserve(visible);
+  detail::visit_facet_pairs(field, vis_, domain_, f,
+                            [&](std::size_t p, std::size_t, double scale, const Vec3& wi, const Vec3& wo) {
+                              const double cc = n.dot(wi) * n.dot(wo);
+                              t.pair.push_back(std::uint32_t(p));
+                              t.fraction.push_back(scale / (af * cc));
+                              pairs.add(n, wi, wo, cc);
+                            });
+  const Eigen::Index count = Eigen::Index(t.pair.size());
+  Eigen::ArrayXd cc(count);
+  for (Eigen::Index k = 0; k < count; ++k) cc[k] = pairs.weight(std::size_t(k));
+  t.q = pairs.specular_factors(basis_).colwise() * cc;
+  t.value = (t.q.matrix() * specular_weights(f) + cc.matrix() * diffuse_weight(f).transpose()).array();
+  t.area.assign(domain_.outgoing.size(), 0.0);
+  detail::add_projected_area(field, vis_, domain_, f, t.area);
+  return t;
 }
 
 // The error of the sums S_p and areas A(wo); with `d_sum` and `d_area`

@@ -44,15 +44,23 @@ class HeightStep final : public ceres::FirstOrderFunction {
   bool Evaluate(const double* x, double* cost, double* gradient) const override;
 
  private:
-  // One facet's terms of Eq. 2 before the division by A(wo).
-  struct FacetTerms {
+  // One facet's visible pairs with both cosines positive, their BFVF
+  // fractions gamma / A_f, each basis term's (n.wi)(n.wo) sigma_m (pairs x
+  // terms), the facet's projected mixture (pairs x RGB), and its share of
+  // A(wo): Eq. 2's terms before the division by A(wo), evaluated once per
+  // evaluation for the value and the gradient.
+  struct FacetLobes {
     std::vector<std::uint32_t> pair;
-    std::vector<Rgb> value;
-    std::vector<double> area;  // its share of A(wo)
+    std::vector<double> fraction;
+    Eigen::ArrayXXd q;
+    Eigen::ArrayX3d value;
+    std::vector<double> area;
   };
 
-  FacetTerms facet_terms(const HeightField& field, int f) const;
-  static void add(const FacetTerms& t, BrdfSamples& sum, std::vector<double>& area);
+  FacetLobes facet_lobes(const HeightField& field, int f) const;
+  // Facet f's w_m ks_m (terms x RGB) and sum_m w_m kd_m / pi.
+  Eigen::MatrixX3d specular_weights(int f) const;
+  Eigen::Vector3d diffuse_weight(int f) const;
   double loss(const BrdfSamples& sum, const std::vector<double>& area, BrdfSamples* d_sum = nullptr,
               std::vector<double>* d_area = nullptr) const;
 
@@ -65,6 +73,9 @@ class HeightStep final : public ceres::FirstOrderFunction {
   const BrdfSamples& target_;
   Eigen::VectorXd pair_weight_;
   double norm2_ = 1.0;
+  Eigen::MatrixX3d ks_, kd_over_pi_;  // terms x RGB
+  Eigen::VectorXd two_over_a2_;       // 2 / alpha_m^2
+  std::vector<Vec3> halfway_;         // of each pair
 };
 
 }  // namespace biscale::mapping::detail

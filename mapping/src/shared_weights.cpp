@@ -73,16 +73,19 @@ SharedWeightDesign::SharedWeightDesign(const HeightField& field, const FacetVisi
   v_ = Eigen::MatrixXd::Zero(Eigen::Index(classes_.count()), facets * terms);
   tbb::parallel_for(Eigen::Index(0), facets, [&](Eigen::Index f) {
     const Vec3 n = field.facet_normal(int(f));
-    std::vector<double> sigma(basis.size());
+    detail::PairGeometryBlock pairs;
+    std::vector<Eigen::Index> class_of;
     detail::visit_facet_pairs(field, visibility, domain, int(f),
                               [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
-                                const Eigen::Index k = classes_.of_pair[p];
-                                const double t = w[Eigen::Index(p)] * scale / area[o];
-                                detail::specular_factors(basis, n, wi, wo, sigma);
-                                u_(k, f) += t;
-                                for (Eigen::Index m = 0; m < terms; ++m)
-                                  v_(k, f * terms + m) += t * sigma[std::size_t(m)];
+                                class_of.push_back(classes_.of_pair[p]);
+                                pairs.add(n, wi, wo, w[Eigen::Index(p)] * scale / area[o]);
                               });
+    const Eigen::ArrayXXd sigma = pairs.specular_factors(basis);
+    for (std::size_t k = 0; k < class_of.size(); ++k) {
+      const double t = pairs.weight(k);
+      u_(class_of[k], f) += t;
+      for (Eigen::Index m = 0; m < terms; ++m) v_(class_of[k], f * terms + m) += t * sigma(Eigen::Index(k), m);
+    }
   });
 }
 

@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -114,11 +115,12 @@ void FacetVisibility::compute(const HeightField& field, const RayCaster& caster,
   samples_ = k * k;
   in_count_ = domain.incident.size();
   out_count_ = domain.outgoing.size();
-  const std::size_t words = std::size_t(samples_ + 63) / 64;
-  in_.assign(std::size_t(facets_) * in_count_, Mask(words, 0));
-  out_.assign(std::size_t(facets_) * out_count_, Mask(words, 0));
+  words_ = std::size_t(samples_ + 63) / 64;
+  in_.assign(std::size_t(facets_) * in_count_ * words_, 0);
+  out_.assign(std::size_t(facets_) * out_count_ * words_, 0);
   area_.resize(std::size_t(facets_));
   pairs_.resize(std::size_t(facets_));
+  const bool symmetric = domain.symmetric();
   tbb::parallel_for(0, facets_, [&](int f) {
     const auto v = field.facet_vertices(f);
     const Vec3 n = field.facet_normal(f);
@@ -132,17 +134,20 @@ void FacetVisibility::compute(const HeightField& field, const RayCaster& caster,
         points.push_back(at(a + 1.0 / 3, b + 1.0 / 3));
         if (a + b < k - 1) points.push_back(at(a + 2.0 / 3, b + 2.0 / 3));
       }
-    const auto fill = [&](const DirectionSet& dirs, std::vector<Mask>& masks, std::size_t count) {
+    const auto fill = [&](const DirectionSet& dirs, std::vector<std::uint64_t>& masks, std::size_t count) {
       for (std::size_t d = 0; d < count; ++d) {
         const Vec3& w = dirs.directions[d];
         if (n.dot(w) <= 0.0) continue;  // behind the facet
-        Mask& m = masks[std::size_t(f) * count + d];
+        std::uint64_t* m = &masks[(std::size_t(f) * count + d) * words_];
         for (std::size_t s = 0; s < points.size(); ++s)
           if (caster.visible(points[s] + offset, w)) m[s / 64] |= std::uint64_t(1) << (s % 64);
       }
     };
     fill(domain.incident, in_, in_count_);
-    fill(domain.outgoing, out_, out_count_);
+    if (symmetric)  // the same rays
+      std::copy_n(in_mask(f, 0), in_count_ * words_, &out_[std::size_t(f) * out_count_ * words_]);
+    else
+      fill(domain.outgoing, out_, out_count_);
     auto& list = pairs_[std::size_t(f)];
     for (std::size_t o = 0; o < out_count_; ++o)
       for (std::size_t i = 0; i < in_count_; ++i)
@@ -164,8 +169,9 @@ FacetVisibility FacetVisibility::unoccluded(const HeightField& field, const Angu
   v.samples_ = 1;
   v.in_count_ = domain.incident.size();
   v.out_count_ = domain.outgoing.size();
-  v.in_.assign(std::size_t(v.facets_) * v.in_count_, Mask(1, 1));
-  v.out_.assign(std::size_t(v.facets_) * v.out_count_, Mask(1, 1));
+  v.words_ = 1;
+  v.in_.assign(std::size_t(v.facets_) * v.in_count_, 1);
+  v.out_.assign(std::size_t(v.facets_) * v.out_count_, 1);
   std::vector<VisiblePair> all(domain.pair_count());
   for (std::size_t p = 0; p < all.size(); ++p) all[p] = {std::uint32_t(p), 1.0f};
   v.pairs_.assign(std::size_t(v.facets_), all);
@@ -179,22 +185,21 @@ FacetVisibility FacetVisibility::unoccluded(const HeightField& field, const Angu
 }
 
 double FacetVisibility::gamma(int facet, std::size_t i, std::size_t o) const {
-  const Mask& a = in_[std::size_t(facet) * in_count_ + i];
-  const Mask& b = out_[std::size_t(facet) * out_count_ + o];
+  const std::uint64_t *a = in_mask(facet, i), *b = out_mask(facet, o);
   int both = 0;
-  for (std::size_t w = 0; w < a.size(); ++w) both += std::popcount(a[w] & b[w]);
+  for (std::size_t w = 0; w < words_; ++w) both += std::popcount(a[w] & b[w]);
   return area_[std::size_t(facet)] * both / samples_;
 }
 
 double FacetVisibility::fraction_in(int facet, std::size_t i) const {
   int c = 0;
-  for (std::uint64_t w : in_[std::size_t(facet) * in_count_ + i]) c += std::popcount(w);
+  for (const std::uint64_t* w = in_mask(facet, i); w != in_mask(facet, i) + words_; ++w) c += std::popcount(*w);
   return double(c) / samples_;
 }
 
 double FacetVisibility::fraction_out(int facet, std::size_t o) const {
   int c = 0;
-  for (std::uint64_t w : out_[std::size_t(facet) * out_count_ + o]) c += std::popcount(w);
+  for (const std::uint64_t* w = out_mask(facet, o); w != out_mask(facet, o) + words_; ++w) c += std::popcount(*w);
   return double(c) / samples_;
 }
 

@@ -48,9 +48,10 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
     EXPECT_LT(r.fit_error, r.initial_error);
     EXPECT_NEAR(p.error_before, r.error, 1e-9);
   }
-  std::printf("known bi-scale materials (%d, 10x40x10x40): mean %.2f%%, max %.2f%% (paper 2.59%%, 4.18%%); printed "
-              "minus mapped: mean %+.3f, worst %+.3f points\n",
-              kMaterials, 100 * mean, 100 * worst, 100 * gap, 100 * worst_gap);
+  std::printf(
+      "known bi-scale materials (%d, 10x40x10x40): mean %.2f%%, max %.2f%% (paper 2.59%%, 4.18%%); printed "
+      "minus mapped: mean %+.3f, worst %+.3f points\n",
+      kMaterials, 100 * mean, 100 * worst, 100 * gap, 100 * worst_gap);
   // The issues' targets.
   EXPECT_LE(mean, 0.03);
   EXPECT_LE(worst, 0.05);
@@ -154,8 +155,11 @@ TEST(InkAssignment, PrintableWeightsQuantizeToTheirOwnInk) {
   const MappingTarget target = target_of(patch, domains);
   const InkAssignment a = assign_inks(patch, sample_gamut(), target.error, domains.error, 16);
   for (int f = 0; f < patch.field.facet_count(); ++f) EXPECT_LT(a.facets[std::size_t(f)].error, 1e-9);
-  EXPECT_LT(a.error_before, 1e-9);
-  EXPECT_LT(a.error_after, 1e-9);
+  // A patch's error is read off its normal equations (w'Gw - 2w'r + |y|^2,
+  // which cancels): its rounding floor is the square root of the machine
+  // epsilon, about 1.5e-8, so "exact" is checked at 1e-7 there.
+  EXPECT_LT(a.error_before, 1e-7);
+  EXPECT_LT(a.error_after, 1e-7);
   // Weights no ink prints are moved to the nearest printable combination.
   BiscalePatch off = patch;
   off.weights.setConstant(1.0 / 6.0);
@@ -227,8 +231,10 @@ TEST(BrdfMapping, AnInksOwnBrdfIsPrintedAsWellAsMapped) {
   const BrdfMappingResult r = map_brdf(target, basis(), options, domains);
   const InkAssignment a = assign_inks(r.patch, sample_gamut(), target.error, domains.error, options.error_subdivisions);
   const BiscalePatch flat{HeightField::flat(options.geometry),
-                          sample_gamut().weights_of({200, 120, 30, 220}).weights.transpose().replicate(
-                              options.geometry.n_h * options.geometry.n_h * 2, 1)};
+                          sample_gamut()
+                              .weights_of({200, 120, 30, 220})
+                              .weights.transpose()
+                              .replicate(options.geometry.n_h * options.geometry.n_h * 2, 1)};
   const double flat_error = patch_error(flat, basis(), target.error, domains.error, options.error_subdivisions);
   std::printf("ink 200,120,30,220: mapped %.2f%%, printed %.2f%%; a flat patch of the ink %.2f%%\n",
               100 * a.error_before, 100 * a.error_after, 100 * flat_error);

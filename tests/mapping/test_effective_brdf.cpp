@@ -116,6 +116,17 @@ TEST(EffectiveBrdf, IsLinearInTheFacetsBasisWeights) {
   const BrdfSamples direct = effective_brdf(h, vis, domain, facets);
   const Eigen::Map<const Eigen::VectorXd> d(direct.data(), direct.size());
   EXPECT_LT((mixed - d).cwiseAbs().maxCoeff(), 1e-12 * d.cwiseAbs().maxCoeff());
+  // The basis mixture's own path (half the pairs on this symmetric domain,
+  // by reciprocity), and the same on a domain whose outgoing set differs.
+  const Eigen::MatrixXd per_facet = w.reshaped(2, h.facet_count()).transpose();
+  const BrdfSamples mixture = effective_brdf(h, vis, domain, basis, per_facet);
+  EXPECT_LT((mixture - direct).abs().maxCoeff(), 1e-12 * direct.abs().maxCoeff());
+  AngularDomain asymmetric = domain;
+  asymmetric.outgoing = DirectionSet::from_grid({3, 7});
+  const FacetVisibility vis_a(h, asymmetric, {8});
+  const BrdfSamples a = effective_brdf(h, vis_a, asymmetric, basis, per_facet);
+  const BrdfSamples b = effective_brdf(h, vis_a, asymmetric, facets);
+  EXPECT_LT((a - b).abs().maxCoeff(), 1e-12 * b.abs().maxCoeff());
 }
 
 // A rough red, a sharp white and a blue: three distinct basis BRDFs.
@@ -158,23 +169,33 @@ TEST(FacetWeights, MatchTargetsMadeFromKnownWeights) {
 }
 
 // The normal equations straight from the patch (no design matrix) are the
-// design's, and the error of a solution read off them is the core metric's.
+// design's, and the error of a solution read off them is the core metric's:
+// on a symmetric domain (half the pairs, by reciprocity) and on one whose
+// outgoing directions differ from its incident ones.
 TEST(FacetWeights, NormalEquationsWithoutTheDesignMatrixAreTheDesigns) {
   const HeightField h = random_periodic(3, 0.14, 0.1, 5);
+  const std::vector<CookTorrance> basis = three_inks();
+  const Brdf lobe(CookTorrance{Rgb(0.2, 0.15, 0.1), Rgb(0.1, 0.1, 0.1), 0.4, 0.85});
+  AngularDomain asymmetric = AngularDomain::from_grid({5, 16});
+  asymmetric.outgoing = DirectionSet::from_grid({4, 11});
+  for (const AngularDomain& domain : {AngularDomain::from_grid({5, 16}), asymmetric}) {
+    const FacetVisibility vis(h, domain, {8});
+    const BrdfSamples target = sample_brdf(lobe, domain);
+    const WeightNormalEquations a =
+        weight_normal_equations(effective_brdf_design(h, vis, domain, basis), target, domain);
+    const WeightNormalEquations b = weight_normal_equations(h, vis, domain, basis, target);
+    const double gram_diff = (a.gram - b.gram).cwiseAbs().maxCoeff() / a.gram.cwiseAbs().maxCoeff();
+    const double rhs_diff = (a.rhs - b.rhs).cwiseAbs().maxCoeff() / a.rhs.cwiseAbs().maxCoeff();
+    std::printf("normal equations without the design (%s domain): Gram within %.1e, right-hand side within %.1e\n",
+                domain.symmetric() ? "symmetric" : "asymmetric", gram_diff, rhs_diff);
+    EXPECT_LT(gram_diff, 1e-12);
+    EXPECT_LT(rhs_diff, 1e-12);
+    EXPECT_NEAR(a.norm2, b.norm2, 1e-12 * a.norm2);
+  }
   const AngularDomain domain = AngularDomain::from_grid({5, 16});
   const FacetVisibility vis(h, domain, {8});
-  const std::vector<CookTorrance> basis = three_inks();
-  const BrdfSamples target =
-      sample_brdf(Brdf(CookTorrance{Rgb(0.2, 0.15, 0.1), Rgb(0.1, 0.1, 0.1), 0.4, 0.85}), domain);
-  const WeightNormalEquations a = weight_normal_equations(effective_brdf_design(h, vis, domain, basis), target, domain);
+  const BrdfSamples target = sample_brdf(lobe, domain);
   const WeightNormalEquations b = weight_normal_equations(h, vis, domain, basis, target);
-  const double gram_diff = (a.gram - b.gram).cwiseAbs().maxCoeff() / a.gram.cwiseAbs().maxCoeff();
-  const double rhs_diff = (a.rhs - b.rhs).cwiseAbs().maxCoeff() / a.rhs.cwiseAbs().maxCoeff();
-  std::printf("normal equations without the design: Gram within %.1e, right-hand side within %.1e\n", gram_diff,
-              rhs_diff);
-  EXPECT_LT(gram_diff, 1e-12);
-  EXPECT_LT(rhs_diff, 1e-12);
-  EXPECT_NEAR(a.norm2, b.norm2, 1e-12 * a.norm2);
   const FacetWeights w = solve_facet_weights(b, 3);
   const Eigen::MatrixXd per_facet =
       Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(w.weights.data(), h.facet_count(), 3);

@@ -66,6 +66,10 @@ struct AngularDomain {
   static AngularDomain isotropic_reduction(const ThetaPhiGrid& grid);
 
   std::size_t pair_count() const { return incident.size() * outgoing.size(); }
+  /// Incident and outgoing directions and weights are the same set (as on
+  /// from_grid's domains): pair (i, o) then has a mirror pair (o, i) of the
+  /// same weight, which reciprocal models share work across.
+  bool symmetric() const { return incident.directions == outgoing.directions && incident.weights == outgoing.weights; }
   double pair_weight(std::size_t i, std::size_t o) const { return incident.weights[i] * outgoing.weights[o]; }
 };
 

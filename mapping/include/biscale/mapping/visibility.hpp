@@ -96,10 +96,17 @@ class FacetVisibility {
   FacetVisibility() = default;
   void compute(const HeightField& field, const RayCaster& caster, const Vec3& offset, const AngularDomain& domain,
                const VisibilityOptions& options);
-  using Mask = std::vector<std::uint64_t>;  // one bit per sample point
+  // Which sample points see a direction: `words_` 64-bit words, one bit per
+  // point, at [(facet * count + direction) * words_].
+  const std::uint64_t* in_mask(int facet, std::size_t i) const {
+    return &in_[(std::size_t(facet) * in_count_ + i) * words_];
+  }
+  const std::uint64_t* out_mask(int facet, std::size_t o) const {
+    return &out_[(std::size_t(facet) * out_count_ + o) * words_];
+  }
   int facets_ = 0, samples_ = 0;
-  std::size_t in_count_ = 0, out_count_ = 0;
-  std::vector<Mask> in_, out_;  // [facet * count + direction]
+  std::size_t in_count_ = 0, out_count_ = 0, words_ = 0;
+  std::vector<std::uint64_t> in_, out_;
   std::vector<double> area_, projected_area_;
   std::vector<std::vector<VisiblePair>> pairs_;
 };
