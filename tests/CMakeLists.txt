@@ -1,5 +1,22 @@
 include(GoogleTest)
 
+# Every test carries a label: `unit` (fast; `ctest -L unit`), `accuracy` (the
+# long protocols that check a target against ground truth) or `cli` (the
+# program end to end). biscale_gtests(TARGET [ACCURACY test ...]) discovers a
+# test program's tests, the ACCURACY ones (gtest names) labelled and costed
+# apart so that a parallel ctest starts them first.
+function(biscale_gtests target)
+  cmake_parse_arguments(ARG "" "" "ACCURACY" ${ARGN})
+  if(NOT ARG_ACCURACY)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+    return()
+  endif()
+  list(JOIN ARG_ACCURACY ":" accuracy)
+  gtest_discover_tests(${target} TEST_FILTER "-${accuracy}" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  gtest_discover_tests(${target} TEST_FILTER "${accuracy}" DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS accuracy COST 1000)
+endfunction()
+
 add_executable(core_tests
   core/test_geometry.cpp
   core/test_microfacet.cpp
@@ -10,15 +27,17 @@ add_executable(core_tests
   core/test_measured_brdf.cpp
   core/test_svbrdf.cpp
   core/test_pbr_import.cpp
+  core/test_image_io.cpp
+  core/test_check.cpp
 )
 target_link_libraries(core_tests PRIVATE biscale_core GTest::gtest_main opencv_core opencv_imgcodecs)
 target_compile_definitions(core_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+biscale_gtests(core_tests)
 
 add_executable(charts_tests charts/test_charts.cpp)
 target_link_libraries(charts_tests PRIVATE biscale_charts GTest::gtest_main opencv_core opencv_imgproc)
 target_compile_definitions(charts_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-gtest_discover_tests(charts_tests DISCOVERY_TIMEOUT 60)
+biscale_gtests(charts_tests)
 
 add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp capture/test_session.cpp
   capture/test_rig_and_inks.cpp capture/test_camera_calibration.cpp
@@ -28,21 +47,24 @@ target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main TB
 target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
   BISCALE_CLI="$<TARGET_FILE:biscale>")
 add_dependencies(capture_tests biscale)
-gtest_discover_tests(capture_tests DISCOVERY_TIMEOUT 60)
+biscale_gtests(capture_tests ACCURACY CameraCalibration.*)
 
 add_executable(reconstruct_tests reconstruct/test_registration.cpp reconstruct/test_tile_fit.cpp
   reconstruct/test_reconstruct.cpp)
 target_link_libraries(reconstruct_tests PRIVATE biscale_reconstruct GTest::gtest_main TBB::tbb)
 target_compile_definitions(reconstruct_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-gtest_discover_tests(reconstruct_tests DISCOVERY_TIMEOUT 60)
+biscale_gtests(reconstruct_tests ACCURACY WholeChart.PerPixelFitsMakeParameterMaps
+  WholeChart.RecoversEveryInkCombinationsBrdf)
 
 add_test(NAME cli.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)
+set_tests_properties(cli.commands PROPERTIES LABELS cli COST 500)
 
 add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp)
 target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture GTest::gtest_main TBB::tbb)
 target_compile_definitions(gamut_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-gtest_discover_tests(gamut_tests DISCOVERY_TIMEOUT 60)
+biscale_gtests(gamut_tests ACCURACY Gamut.VirtualInkSetBasisInterpolationAndLookup
+  BasisFit.RecoversCombinationsOfAKnownBasis)
 
 add_executable(mapping_tests mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp
   mapping/test_shared_weights.cpp mapping/test_svbrdf_mapping.cpp)
@@ -50,10 +72,9 @@ target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTes
 # The height step's gradient test reaches the mapping module's private header.
 target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/mapping/src)
 target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-# The mapping tests hold the suite's longest (Fig. 9, about 9 minutes): a
-# high cost makes a parallel ctest start them first, beside the others.
-gtest_discover_tests(mapping_tests DISCOVERY_TIMEOUT 60 PROPERTIES COST 1000)
+biscale_gtests(mapping_tests ACCURACY BrdfMapping.KnownBiscaleMaterialsAreMappedBack BrdfMapping.BundledMeasuredBrdfs
+  BrdfMapping.AnInksOwnBrdfIsPrintedAsWellAsMapped EffectiveBrdf.MatchesAnIndependentMonteCarloRayTracer)
 
 add_test(NAME capture.gige_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/capture/gige_loopback.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)
-set_tests_properties(capture.gige_loopback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+set_tests_properties(capture.gige_loopback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS cli)

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 namespace biscale::cli {
 
@@ -45,12 +46,27 @@ Vec3 parse_direction(const std::string& text, bool degrees, const std::string& o
   return direction_from_angles(v[0], v[1], degrees, option);
 }
 
-std::pair<int, int> parse_size(const std::string& text, const std::string& option) {
+void require_finite_numbers(CLI::App& app) {
+  const CLI::Validator finite(
+      [](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        return end != text.c_str() && !std::isfinite(v) ? text + " is not a finite number" : std::string();
+      },
+      "FINITE");
+  for (CLI::Option* option : app.get_options())
+    if (option->get_type_name().find("FLOAT") != std::string::npos) option->check(finite);
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) require_finite_numbers(*sub);
+}
+
+std::pair<int, int> parse_size(const std::string& text, const std::string& option, int max_side) {
   const std::size_t x = text.find('x');
   int w = 0, h = 0;
   const bool ok = x != std::string::npos && std::from_chars(text.data(), text.data() + x, w).ptr == text.data() + x &&
                   std::from_chars(text.data() + x + 1, text.data() + text.size(), h).ptr == text.data() + text.size();
   if (!ok || w <= 0 || h <= 0) throw UsageError(option + ": expected WIDTHxHEIGHT (e.g. 128x128), got '" + text + "'");
+  if (w > max_side || h > max_side)
+    throw UsageError(option + ": " + text + " has a side over " + std::to_string(max_side));
   return {w, h};
 }
 

@@ -58,8 +58,12 @@ std::vector<double> parse_numbers(const std::string& text, std::size_t count, co
 Vec3 direction_from_angles(double theta, double phi, bool degrees, const std::string& option);
 /// Parses "THETA,PHI" into a direction.
 Vec3 parse_direction(const std::string& text, bool degrees, const std::string& option);
-/// Parses "WxH".
-std::pair<int, int> parse_size(const std::string& text, const std::string& option);
+/// Every floating-point option of `app` and its subcommands refuses NaN and
+/// infinite values (a usage error): range checks alone let NaN through.
+void require_finite_numbers(CLI::App& app);
+
+/// Parses "WxH", each side 1 to max_side (a usage error otherwise).
+std::pair<int, int> parse_size(const std::string& text, const std::string& option, int max_side = 65536);
 
 /// Informational output (suppressed by --quiet); results go to std::cout.
 void info(const GlobalOptions& g, const std::string& line);

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   add_reconstruct_commands(app, global);
   add_gamut_commands(app, global);
   add_map_commands(app, global);
+  require_finite_numbers(app);
 
   // The command that failed, for pointing at its --help.
   auto command_path = [&] {

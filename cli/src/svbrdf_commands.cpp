@@ -129,7 +129,7 @@ void add_import_pbr(CLI::App& svbrdf, const GlobalOptions& g) {
     if (!a->anisotropy.empty()) textures.anisotropy = a->anisotropy;
     if (!a->tangent.empty()) textures.tangent = a->tangent;
     PbrImportOptions options;
-    if (!a->size.empty()) std::tie(options.width, options.height) = parse_size(a->size, "--size");
+    if (!a->size.empty()) std::tie(options.width, options.height) = parse_size(a->size, "--size", kMaxSvbrdfSide);
     options.pixel_pitch_mm = a->pitch;
     SvbrdfReport report;
     const Svbrdf s = import_pbr(textures, options, &report);

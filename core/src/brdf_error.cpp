@@ -1,13 +1,15 @@
 #include "biscale/core/brdf_error.hpp"
 
-#include <cassert>
 #include <cmath>
 #include <limits>
+
+#include "biscale/core/check.hpp"
 
 namespace biscale {
 
 double relative_brdf_error(const BrdfSamples& target, const BrdfSamples& approx, const AngularDomain& domain) {
-  assert(std::size_t(target.rows()) == domain.pair_count() && target.rows() == approx.rows());
+  BISCALE_CHECK_EQ(std::size_t(target.rows()), domain.pair_count());
+  BISCALE_CHECK_EQ(target.rows(), approx.rows());
   const std::size_t ni = domain.incident.size();
   double diff = 0.0, norm = 0.0;
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o) {

@@ -1,7 +1,8 @@
 #include "biscale/core/brdf_models.hpp"
 
-#include <cassert>
 #include <numeric>
+
+#include "biscale/core/check.hpp"
 
 namespace biscale {
 namespace {
@@ -52,7 +53,7 @@ const ModelInfo& Lambertian::info() {
   return i;
 }
 Lambertian Lambertian::from_values(std::span<const double> v) {
-  assert(v.size() == 3);
+  BISCALE_CHECK_EQ(v.size(), std::size_t(3));
   return {rgb_at(v, 0)};
 }
 void Lambertian::to_values(std::span<double> v) const { put_rgb(v, 0, albedo); }
@@ -62,7 +63,7 @@ const ModelInfo& CookTorrance::info() {
   return i;
 }
 CookTorrance CookTorrance::from_values(std::span<const double> v) {
-  assert(v.size() == 8);
+  BISCALE_CHECK_EQ(v.size(), std::size_t(8));
   return {rgb_at(v, 0), rgb_at(v, 3), v[6], v[7]};
 }
 void CookTorrance::to_values(std::span<double> v) const {
@@ -84,7 +85,7 @@ const ModelInfo& Microfacet<GgxDistribution>::info() {
 }
 template <typename D>
 Microfacet<D> Microfacet<D>::from_values(std::span<const double> v) {
-  assert(v.size() == 8);
+  BISCALE_CHECK_EQ(v.size(), std::size_t(8));
   return {rgb_at(v, 0), rgb_at(v, 3), v[6], v[7]};
 }
 template <typename D>
@@ -102,7 +103,7 @@ const ModelInfo& Ward::info() {
   return i;
 }
 Ward Ward::from_values(std::span<const double> v) {
-  assert(v.size() == 8);
+  BISCALE_CHECK_EQ(v.size(), std::size_t(8));
   return {rgb_at(v, 0), rgb_at(v, 3), v[6], v[7]};
 }
 void Ward::to_values(std::span<double> v) const {

@@ -1,8 +1,8 @@
 #include "biscale/core/geometry.hpp"
 
-#include <cassert>
 #include <cmath>
 
+#include "biscale/core/check.hpp"
 #include "biscale/core/error.hpp"
 
 namespace biscale {
@@ -38,8 +38,8 @@ ShadingFrame ShadingFrame::from_normal_tangent(const Vec3& normal, const Vec3& t
 }
 
 ShadingFrame ShadingFrame::from_rotation(const Mat3& local_to_world) {
-  assert((local_to_world.transpose() * local_to_world - Mat3::Identity()).norm() < 1e-9);
-  assert(local_to_world.determinant() > 0.0);
+  BISCALE_CHECK_LT((local_to_world.transpose() * local_to_world - Mat3::Identity()).norm(), 1e-9);
+  BISCALE_CHECK_GT(local_to_world.determinant(), 0.0);
   return ShadingFrame(local_to_world);
 }
 

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -58,15 +59,97 @@ void write_exr_impl(const fs::path& path, const Image<T>& image, const std::vect
   });
 }
 
+// The most an image's pixels may take, read as 32-bit values: zlib's
+// deflate, the strongest of OpenEXR's codecs on constant data, packs at most
+// about 1032 bytes into one, and half channels double on reading, so a
+// header that claims more than this for its file's real size is damaged,
+// whatever its compression.
+std::uint64_t pixel_bytes_bound(std::uint64_t file_size) { return 4096 * file_size + (std::uint64_t(1) << 20); }
+
+// Walks an OpenEXR header before OpenEXR reads it, which allocates what each
+// attribute and the data window claim: magic, version flags, then attributes
+// (name, type, int32 size, value) up to an empty name. Refuses sizes past
+// the file's end, multi-part or deep files, and a data window with sides
+// beyond kMaxImageSide or more `values` of `value_bytes` per pixel than the
+// file can hold.
+void check_exr_header(const fs::path& path, std::size_t values, std::size_t value_bytes) {
+  const std::uint64_t size = fs::file_size(path);
+  std::ifstream in(path, std::ios::binary);
+  const auto fail = [&](const std::string& what) { throw Error(path.string() + ": damaged OpenEXR header: " + what); };
+  unsigned char start[8];
+  if (!in.read(reinterpret_cast<char*>(start), 8)) fail("shorter than 8 bytes");
+  if (start[0] != 0x76 || start[1] != 0x2f || start[2] != 0x31 || start[3] != 0x01) fail("no OpenEXR magic number");
+  if (start[5] & 0x18) fail("a deep or multi-part file; expected one scanline or tiled image");
+  const std::size_t max_name = (start[5] & 0x04) ? 255 : 31;
+  const auto read_name = [&](const char* what) {
+    std::string name;
+    for (char c; in.get(c) && c != '\0';) {
+      name.push_back(c);
+      if (name.size() > max_name) fail(std::string(what) + " longer than " + std::to_string(max_name) + " bytes");
+    }
+    if (!in) fail(std::string("truncated in ") + what);
+    return name;
+  };
+  bool window = false;
+  for (int attributes = 0;; ++attributes) {
+    if (attributes > 1024) fail("more than 1024 attributes");
+    const std::string name = read_name("an attribute name");
+    if (name.empty()) break;
+    const std::string type = read_name("an attribute type");
+    std::int32_t length = 0;
+    if (!in.read(reinterpret_cast<char*>(&length), 4)) fail("truncated in attribute '" + name + "'");
+    const std::uint64_t at = std::uint64_t(in.tellg());
+    if (length < 0 || std::uint64_t(length) > size - at)
+      fail("attribute '" + name + "' claims " + std::to_string(length) + " bytes, " + std::to_string(size - at) +
+           " remain in the file");
+    if (name == "dataWindow" && type == "box2i" && length == 16) {
+      std::int32_t box[4];
+      if (!in.read(reinterpret_cast<char*>(box), 16)) fail("truncated in attribute 'dataWindow'");
+      const std::int64_t w = std::int64_t(box[2]) - box[0] + 1, h = std::int64_t(box[3]) - box[1] + 1;
+      if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide)
+        throw Error(path.string() + ": data window of " + std::to_string(w) + " x " + std::to_string(h) +
+                    " pixels, expected sides of 1 to " + std::to_string(kMaxImageSide));
+      if (std::uint64_t(w) * std::uint64_t(h) * values * value_bytes > pixel_bytes_bound(size))
+        throw Error(path.string() + ": data window of " + std::to_string(w) + " x " + std::to_string(h) +
+                    " pixels is more than a file of " + std::to_string(size) + " bytes can hold (damaged header?)");
+      window = true;
+      continue;
+    }
+    in.seekg(length, std::ios::cur);
+  }
+  if (!window) fail("no data window");
+}
+
+// A PNG's IHDR (width, height, bit depth, colour type) checked as an EXR
+// header is, before a decoder allocates what it claims; other formats are
+// left to the decoder.
+void check_png_header(const fs::path& path) {
+  unsigned char b[26];
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(reinterpret_cast<char*>(b), 26) || std::memcmp(b, "\x89PNG\r\n\x1a\n", 8) != 0) return;
+  const auto be32 = [&](int at) {
+    return std::uint32_t(b[at]) << 24 | std::uint32_t(b[at + 1]) << 16 | std::uint32_t(b[at + 2]) << 8 | b[at + 3];
+  };
+  const std::uint64_t w = be32(16), h = be32(20), depth = b[24];
+  if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide)
+    throw Error(path.string() + ": PNG of " + std::to_string(w) + " x " + std::to_string(h) +
+                " pixels, expected sides of 1 to " + std::to_string(kMaxImageSide));
+  const std::uint64_t samples = b[25] == 2 ? 3 : b[25] == 4 ? 2 : b[25] == 6 ? 4 : 1;
+  if (w * h * samples * std::max<std::uint64_t>(depth, 8) / 8 > pixel_bytes_bound(fs::file_size(path)))
+    throw Error(path.string() + ": PNG of " + std::to_string(w) + " x " + std::to_string(h) +
+                " pixels is more than a file of " + std::to_string(fs::file_size(path)) +
+                " bytes can hold (damaged header?)");
+}
+
 template <typename T>
 Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& names, ExrAttributes* attributes) {
   if (!fs::exists(path)) throw Error(path.string() + ": file not found");
+  check_exr_header(path, names.size(), sizeof(T));
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
     const Imath::Box2i dw = header.dataWindow();
-    const int w = dw.max.x - dw.min.x + 1;
-    const int h = dw.max.y - dw.min.y + 1;
+    const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;  // checked above
     Image<T> image(w, h, int(names.size()));
     Imf::FrameBuffer fb;
     const std::size_t xs = sizeof(T) * image.channels;
@@ -121,7 +204,13 @@ ImageU32 read_exr_uint(const fs::path& path, const std::vector<std::string>& nam
 
 ImageF read_picture(const fs::path& path) {
   if (!fs::exists(path)) throw Error(path.string() + ": file not found");
-  const cv::Mat m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  check_png_header(path);
+  cv::Mat m;
+  try {
+    m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  } catch (const cv::Exception& e) {
+    throw Error(path.string() + ": not a readable image (" + e.err + ")");
+  }
   if (m.empty()) throw Error(path.string() + ": not a readable image (PNG, JPEG, TIFF, ...)");
   double scale;
   switch (m.depth()) {
@@ -226,7 +315,8 @@ void write_heat_map_png(const fs::path& path, const ImageF& values, double max_v
   if (values.channels != 1 || values.width < 1 || values.height < 1)
     throw Error(path.string() + ": internal error: a heat map needs one channel of at least one pixel");
   if (!(max_value > 0.0) || !std::isfinite(max_value))
-    throw Error(path.string() + ": internal error: a heat map's scale must be positive, not " + std::to_string(max_value));
+    throw Error(path.string() + ": internal error: a heat map's scale must be positive, not " +
+                std::to_string(max_value));
   // Small maps are enlarged (whole pixels) so that each input pixel stays visible.
   const int scale = std::max(1, 512 / std::max(values.width, values.height));
   const int w = values.width * scale, h = values.height * scale;

@@ -2,12 +2,12 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "biscale/core/check.hpp"
 #include "biscale/core/error.hpp"
 
 namespace biscale {
@@ -22,7 +22,10 @@ namespace {
 Eigen::VectorXd active_set(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
                            const std::vector<bool>& held, Eigen::VectorXd& mu) {
   const Eigen::Index n = rhs.size(), groups = n / group;
-  assert(gram.rows() == n && gram.cols() == n && n > 0 && groups * group == n);
+  BISCALE_CHECK_GT(n, 0);
+  BISCALE_CHECK_EQ(gram.rows(), n);
+  BISCALE_CHECK_EQ(gram.cols(), n);
+  BISCALE_CHECK_EQ(groups * group, n);
   const double tol = 1e-12 * (gram.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());
   std::vector<bool> passive(std::size_t(n), false);
   std::vector<Eigen::Index> faces;
@@ -107,14 +110,18 @@ void project_onto_capped_simplex(Eigen::Ref<Eigen::VectorXd> w) {
 }  // namespace
 
 double largest_eigenvalue(const Eigen::MatrixXd& gram) {
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(gram, Eigen::EigenvaluesOnly).eigenvalues().cwiseAbs().maxCoeff();
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(gram, Eigen::EigenvaluesOnly)
+      .eigenvalues()
+      .cwiseAbs()
+      .maxCoeff();
 }
 
 Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
                                           const IterativeWeightsOptions& options) {
   const Eigen::Index n = rhs.size();
   if (group <= 0) group = n;
-  if (n % group != 0 || gram.rows() != n || gram.cols() != n || (options.start.size() != 0 && options.start.size() != n))
+  if (n % group != 0 || gram.rows() != n || gram.cols() != n ||
+      (options.start.size() != 0 && options.start.size() != n))
     throw Error("bounded weights: a Gram of " + std::to_string(gram.rows()) + " x " + std::to_string(gram.cols()) +
                 ", " + std::to_string(n) + " right-hand sides, blocks of " + std::to_string(group) + ", a start of " +
                 std::to_string(options.start.size()) + " do not fit together");
@@ -163,7 +170,7 @@ Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::Vector
   const Eigen::Index n = rhs.size();
   if (group <= 0) group = n;
   if (n > kExactBoundedWeightsLimit) return bounded_weights_iterative(gram, rhs, group);
-  assert(n % group == 0);
+  BISCALE_CHECK_EQ(n % group, 0);
   const Eigen::Index groups = n / group;
   const double tol = 1e-12 * (gram.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());
   // Which sums sit at 1: hold the groups that break their bound, release

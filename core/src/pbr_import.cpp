@@ -75,6 +75,9 @@ PbrTextureSet PbrTextureSet::find_in(const fs::path& dir) {
 Svbrdf import_pbr(const PbrTextureSet& set, const PbrImportOptions& options, SvbrdfReport* report) {
   if (options.width < 0 || options.height < 0 || (options.width == 0) != (options.height == 0))
     throw Error("PBR import: give both width and height, or neither");
+  if (options.width > kMaxSvbrdfSide || options.height > kMaxSvbrdfSide)
+    throw Error("PBR import: a size of " + std::to_string(options.width) + " x " + std::to_string(options.height) +
+                " pixels; an SVBRDF has at most " + std::to_string(kMaxSvbrdfSide) + " pixels per side");
   if (!(options.pixel_pitch_mm > 0.0)) throw Error("PBR import: the pixel pitch must be positive");
 
   ImageF color = load(set.base_color, 3);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <span>
 
@@ -32,6 +33,12 @@ constexpr std::uint8_t kUInt8 = 1, kFloat32 = 10;
 std::size_t dtype_size(std::uint8_t t) {
   static constexpr std::array<std::size_t, 12> sizes{0, 1, 1, 2, 2, 4, 4, 8, 8, 2, 4, 8};
   return t < sizes.size() ? sizes[t] : 0;
+}
+
+std::string shape_text(const std::vector<std::uint64_t>& shape) {
+  std::string s;
+  for (std::uint64_t e : shape) s += (s.empty() ? "" : " x ") + std::to_string(e);
+  return s.empty() ? "scalar" : s;
 }
 
 /// Parses the header of a tensor file and checks that every field lies inside it.
@@ -70,17 +77,24 @@ std::map<std::string, TensorField> parse_tensor_file(const std::string& bytes, c
     read(field.dtype, "a field's type");
     read(field.offset, "a field's offset");
     if (ndim > 8) throw Error(where + ": field '" + name + "' has " + std::to_string(ndim) + " dimensions");
-    std::uint64_t elements = 1;
+    const std::size_t es = dtype_size(field.dtype);
+    if (es == 0) throw Error(where + ": field '" + name + "' has unknown data type " + std::to_string(field.dtype));
+    // The byte count, checked against the file's real length as it grows:
+    // no product of extents may wrap around.
+    std::uint64_t count_bytes = es;
+    bool empty = false;
     for (std::uint16_t d = 0; d < ndim; ++d) {
       std::uint64_t extent = 0;
       read(extent, "a field's shape");
-      if (extent > (1u << 28)) throw Error(where + ": field '" + name + "' has an implausible shape");
       field.shape.push_back(extent);
-      elements *= extent;
+      if (extent == 0) empty = true;
+      if (!empty && count_bytes > bytes.size() / extent)
+        throw Error(where + ": field '" + name + "' (shape " + shape_text(field.shape) +
+                    ") is larger than the file (truncated?)");
+      count_bytes *= extent;
     }
-    const std::size_t es = dtype_size(field.dtype);
-    if (es == 0) throw Error(where + ": field '" + name + "' has unknown data type " + std::to_string(field.dtype));
-    if (field.offset > bytes.size() || elements * es > bytes.size() - field.offset)
+    if (empty) count_bytes = 0;
+    if (field.offset > bytes.size() || count_bytes > bytes.size() - field.offset)
       throw Error(where + ": field '" + name + "' extends past the end of the file (truncated?)");
     fields[name] = std::move(field);
   }
@@ -168,9 +182,12 @@ class WarpTable {
     Eigen::Vector2d frac;
   };
 
+  // A NaN coordinate (from a table whose sums vanish) reads the first cell.
+  static double unit(double v) { return v > 0.0 ? std::min(v, 1.0) : 0.0; }
+
   Patch patch(const Eigen::Vector2d& u) const {
-    const double px = std::clamp(u.x(), 0.0, 1.0) * (sx_ - 1);
-    const double py = std::clamp(u.y(), 0.0, 1.0) * (sy_ - 1);
+    const double px = unit(u.x()) * (sx_ - 1);
+    const double py = unit(u.y()) * (sy_ - 1);
     const int cx = std::min(int(px), sx_ - 2), cy = std::min(int(py), sy_ - 2);
     return {std::size_t(cy) * sx_ + cx, cy, {px - cx, py - cy}};
   }
@@ -253,15 +270,21 @@ RglBrdf RglBrdf::read(const std::filesystem::path& path) {
     if (it->second.dtype != dtype || it->second.shape.size() != ndim)
       throw Error(where + ": field '" + name + "' must be a " + std::to_string(ndim) + "-D " +
                   (dtype == kFloat32 ? "float32" : "uint8") + " array");
+    for (std::uint64_t e : it->second.shape)
+      if (e == 0) throw Error(where + ": field '" + name + "' is empty (shape " + shape_text(it->second.shape) + ")");
     return it->second;
   };
-  auto floats = [&](const TensorField& f) {
+  // A field's values, all finite and of magnitude at most 1e30, so that the
+  // tables' sums stay finite; `non_negative` for densities.
+  auto floats = [&](const std::string& name, const TensorField& f, bool non_negative) {
     std::size_t n = 1;
-    for (auto e : f.shape) n *= e;
+    for (auto e : f.shape) n *= e;  // bounded by the file's length (parse_tensor_file)
     std::vector<float> v(n);
     std::memcpy(v.data(), bytes.data() + f.offset, n * sizeof(float));
     for (float x : v)
-      if (!std::isfinite(x)) throw Error(where + ": a field contains values that are not finite");
+      if (!(std::abs(x) <= 1e30f) || (non_negative && x < 0.0f))
+        throw Error(where + ": field '" + name + "' holds " + std::to_string(x) + ", expected a finite" +
+                    (non_negative ? ", non-negative" : "") + " value of magnitude at most 1e30");
     return v;
   };
 
@@ -284,18 +307,22 @@ RglBrdf RglBrdf::read(const std::filesystem::path& path) {
     if (f->shape[f->shape.size() - 1] < 2 || f->shape[f->shape.size() - 2] < 2)
       throw Error(where + ": a table has fewer than 2 x 2 samples");
 
-  const std::vector<float> theta_values = floats(theta_i), phi_values = floats(phi_i);
-  if (!std::is_sorted(theta_values.begin(), theta_values.end()))
-    throw Error(where + ": field 'theta_i' is not increasing");
+  const std::vector<float> theta_values = floats("theta_i", theta_i, false), phi_values = floats("phi_i", phi_i, false);
+  // Interpolation divides by the steps between parameter values.
+  for (const auto& [name, values] : {std::pair{"theta_i", &theta_values}, std::pair{"phi_i", &phi_values}})
+    if (std::adjacent_find(values->begin(), values->end(), std::greater_equal<>()) != values->end())
+      throw Error(where + ": field '" + name + "' is not strictly increasing");
 
   auto data = std::make_shared<Data>();
-  if (const auto it = fields.find("description"); it != fields.end() && it->second.dtype == kUInt8)
-    data->description.assign(bytes.data() + it->second.offset, it->second.shape.empty() ? 0 : it->second.shape[0]);
+  if (const auto it = fields.find("description");
+      it != fields.end() && it->second.dtype == kUInt8 && it->second.shape.size() == 1)
+    data->description.assign(bytes.data() + it->second.offset, it->second.shape[0]);
   data->jacobian = bytes[jacobian.offset] != 0;
-  data->ndf = WarpTable(floats(ndf), int(ndf.shape[1]), int(ndf.shape[0]), {}, false);
-  data->sigma = WarpTable(floats(sigma), int(sigma.shape[1]), int(sigma.shape[0]), {}, false);
-  data->vndf = WarpTable(floats(vndf), int(vndf.shape[3]), int(vndf.shape[2]), {phi_values, theta_values}, true);
-  data->rgb = WarpTable(floats(rgb), int(rgb.shape[4]), int(rgb.shape[3]),
+  data->ndf = WarpTable(floats("ndf", ndf, true), int(ndf.shape[1]), int(ndf.shape[0]), {}, false);
+  data->sigma = WarpTable(floats("sigma", sigma, true), int(sigma.shape[1]), int(sigma.shape[0]), {}, false);
+  data->vndf =
+      WarpTable(floats("vndf", vndf, true), int(vndf.shape[3]), int(vndf.shape[2]), {phi_values, theta_values}, true);
+  data->rgb = WarpTable(floats("rgb", rgb, false), int(rgb.shape[4]), int(rgb.shape[3]),
                         {phi_values, theta_values, {0.0f, 1.0f, 2.0f}}, false);
   return RglBrdf(std::move(data));
 }

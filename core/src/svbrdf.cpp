@@ -16,7 +16,7 @@ namespace {
 
 constexpr const char* kFormat = "biscale-svbrdf";
 constexpr int kVersion = 1;
-constexpr int kMaxSide = 16384;
+constexpr int kMaxSide = kMaxSvbrdfSide;
 constexpr double kUnitTolerance = 1e-3;   // |length - 1| of normals and tangents
 constexpr double kOrthoExact = 1e-5;      // |t.n| accepted silently
 constexpr double kOrthoRepairable = 0.1;  // |t.n| re-orthogonalized with a warning

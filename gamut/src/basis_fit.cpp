@@ -315,15 +315,28 @@ Eigen::VectorXd mixture_weights(const Eigen::MatrixXd& tabulated, const Eigen::M
   return bounded_weights(gram, rhs);
 }
 
+void BasisFitOptions::validate() const {
+  const auto check = [](const char* field, int value, int lo, int hi) {
+    if (value < lo || value > hi)
+      throw Error(std::string("basis fit options: ") + field + " must be " + std::to_string(lo) + " to " +
+                  std::to_string(hi) + ", not " + std::to_string(value));
+  };
+  check("terms", terms, 1, 16);
+  check("restarts", restarts, 0, 1000);
+  check("acls_iterations", acls_iterations, 1, 100000);
+  check("refine_rounds", refine_rounds, 0, 100000);
+  grid.validate("basis fit options: grid");
+}
+
 BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFitOptions& o) {
-  if (o.terms < 1 || o.terms > 16) throw Error("basis fit: terms must be 1 to 16, not " + std::to_string(o.terms));
+  o.validate();
   if (int(measured.size()) < o.terms)
     throw Error("basis fit: " + std::to_string(measured.size()) + " combinations cannot determine " +
                 std::to_string(o.terms) + " basis BRDFs");
   const AngularDomain domain = basis_fit_domain(o);
   const Tabulation t = tabulate(measured, domain);
   const Eigen::Index count = t.y.cols();
-  const int restarts = std::max(0, o.restarts), total_steps = 1 + restarts + o.refine_rounds;
+  const int restarts = o.restarts, total_steps = 1 + restarts + o.refine_rounds;
   int step = 0;
 
   // Starting bases: the hull's vertices (successive projection), and ACLS

@@ -286,7 +286,7 @@ Gamut read_gamut(const fs::path& path) {
     d.channels.push_back(c.get<std::string>());
   const json& fit = json_util::require(content, "basis_fit", at);
   d.options.basis.terms = int(json_util::get_integer(fit, "terms", at + ".basis_fit", 1, 16));
-  d.options.basis.restarts = int(json_util::get_integer(fit, "restarts", at + ".basis_fit", 1, 1000));
+  d.options.basis.restarts = int(json_util::get_integer(fit, "restarts", at + ".basis_fit", 0, 1000));
   d.options.basis.seed = std::uint64_t(json_util::get_integer(fit, "seed", at + ".basis_fit", 0, 1LL << 62));
   const json& grid = json_util::require(fit, "grid", at + ".basis_fit");
   if (!grid.is_array() || grid.size() != 2) throw Error(at + ".basis_fit: field 'grid' must be [n_theta, n_phi]");

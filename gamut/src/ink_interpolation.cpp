@@ -1,9 +1,9 @@
 #include "biscale/gamut/ink_interpolation.hpp"
 
 #include <Eigen/Dense>
-#include <cassert>
 #include <flann/flann.hpp>
 
+#include "biscale/core/check.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/nnls.hpp"
 
@@ -43,7 +43,7 @@ Eigen::Index InkInterpolation::channels() const { return index_->inks.cols(); }
 
 InterpolatedWeights InkInterpolation::interpolate(const Eigen::VectorXd& ink, std::optional<int> exclude) const {
   const Index& x = *index_;
-  assert(ink.size() == x.inks.cols());
+  BISCALE_CHECK_EQ(ink.size(), x.inks.cols());
   const int k = options_.neighbours, want = std::min<int>(k + (exclude ? 1 : 0), int(x.inks.rows()));
   std::vector<double> query(ink.data(), ink.data() + ink.size());
   std::vector<std::size_t> found(static_cast<std::size_t>(want));

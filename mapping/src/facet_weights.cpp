@@ -3,11 +3,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <string>
 #include <vector>
 
+#include "biscale/core/check.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/nnls.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
@@ -180,7 +180,7 @@ FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int ter
 }
 
 double weights_error(const WeightNormalEquations& equations, const Eigen::VectorXd& weights) {
-  assert(weights.size() == equations.rhs.size());
+  BISCALE_CHECK_EQ(weights.size(), equations.rhs.size());
   if (!(equations.norm2 > 0.0)) return 0.0;
   // Rounding can take the residual of an exact fit a hair below zero.
   const double residual = weights.dot(equations.gram * weights - 2.0 * equations.rhs) + equations.norm2;

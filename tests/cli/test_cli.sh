@@ -82,12 +82,23 @@ expect 0 "brdf bake" -- "$BISCALE" brdf bake --brdf "$CT" --grid 8x32 --out "$WO
 expect 0 "brdf error baked vs source" -- "$BISCALE" brdf error --target "$CT" --approx "$WORK/ct.exr" --grid 8x32
 check "baked table is exact on its own grid" stdout_has "relative error: 0.0000%"
 expect 2 "bake needs .exr" -- "$BISCALE" brdf bake --brdf "$CT" --out "$WORK/ct.txt"
+# A range check alone lets NaN through; every floating-point option refuses it.
+expect 2 "--exposure nan refused" -- "$BISCALE" brdf slice --brdf "$CT" --exposure nan --out "$WORK/slice_nan"
+check "--exposure nan: why" stderr_has "--exposure: nan is not a finite number"
+for bad in nan inf 1e999; do
+  expect 2 "--exposure $bad refused" -- "$BISCALE" brdf slice --brdf "$CT" --exposure "$bad" --out "$WORK/slice_$bad"
+  check "--exposure $bad: one line" one_line_stderr
+  check "--exposure $bad: naming it" stderr_has "usage error: --exposure: "
+done
 
 # SVBRDF: import, validate, info, slices.
 expect 0 "import-pbr" -- "$BISCALE" svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --size 32x32 --out "$WORK/metal"
 check "import-pbr manifest" test -s "$WORK/metal/svbrdf.json"
 expect 1 "import-pbr refuses to overwrite" -- "$BISCALE" svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --out "$WORK/metal"
 check "overwrite: explained" stderr_has "already exists"
+expect 2 "import-pbr refuses a size beyond the format's 16384" -- "$BISCALE" svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --size 99999999x1 --out "$WORK/metal_huge"
+check "one line" one_line_stderr
+check "naming --size and the limit" stderr_has "--size: 99999999x1 has a side over 16384"
 expect 0 "validate" -- "$BISCALE" svbrdf validate "$WORK/metal"
 check "validate says ok" stdout_has "ok: "
 expect 0 "validate the bundled SVBRDF" -- "$BISCALE" svbrdf validate "$SAMPLES/svbrdf/bricks102"

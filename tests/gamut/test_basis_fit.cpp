@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
+#include "biscale/core/error.hpp"
 #include "biscale/gamut/basis_fit.hpp"
 
 namespace biscale::gamut {
@@ -39,6 +41,33 @@ TEST(BasisFit, RecoversCombinationsOfAKnownBasis) {
     EXPECT_GE(fit.weights.row(c).minCoeff(), 0.0);
     EXPECT_LE(fit.weights.row(c).sum(), 1.0 + 1e-9);
   }
+}
+
+// Every field out of range is refused, by name; no restarts (the
+// deterministic start alone) is a valid fit that a gamut file records.
+TEST(BasisFit, OptionsAreValidatedByField) {
+  BasisFitOptions o;
+  EXPECT_NO_THROW(o.validate());
+  o.restarts = 0;
+  EXPECT_NO_THROW(o.validate());
+  const auto message = [](BasisFitOptions bad) {
+    try {
+      bad.validate();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  BasisFitOptions bad;
+  bad.restarts = -1;
+  EXPECT_EQ(message(bad), "basis fit options: restarts must be 0 to 1000, not -1");
+  bad = {};
+  bad.terms = 17;
+  EXPECT_EQ(message(bad), "basis fit options: terms must be 1 to 16, not 17");
+  bad = {};
+  bad.refine_rounds = -3;
+  EXPECT_EQ(message(bad), "basis fit options: refine_rounds must be 0 to 100000, not -3");
+  EXPECT_THROW(fit_brdf_basis({}, bad), Error);
 }
 
 }  // namespace

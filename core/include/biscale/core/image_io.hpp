@@ -44,9 +44,15 @@ void write_exr(const std::filesystem::path& path, const ImageF& image, const std
 void write_exr(const std::filesystem::path& path, const ImageU32& image, const std::vector<std::string>& channel_names,
                const ExrAttributes& attributes = {}, ExrCompression compression = ExrCompression::zip);
 
+/// The longest side an image read by biscale may have.
+inline constexpr int kMaxImageSide = 65536;
+
 /// Reads the named channels of an OpenEXR file (float or half channels as
 /// float; uint channels as uint); throws biscale::Error naming the file and
-/// the missing or mistyped channel. String attributes are returned in `attributes`.
+/// the missing or mistyped channel. String attributes are returned in
+/// `attributes`. The header is checked before anything is allocated: every
+/// attribute within the file, sides of at most kMaxImageSide, and no more
+/// pixels than the file's size can hold under any lossless compression.
 ImageF read_exr_float(const std::filesystem::path& path, const std::vector<std::string>& channel_names,
                       ExrAttributes* attributes = nullptr);
 ImageU32 read_exr_uint(const std::filesystem::path& path, const std::vector<std::string>& channel_names,

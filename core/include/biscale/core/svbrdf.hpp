@@ -18,6 +18,9 @@
 
 namespace biscale {
 
+/// The longest side of an SVBRDF (docs/formats.md).
+inline constexpr int kMaxSvbrdfSide = 16384;
+
 struct SvbrdfParameterMaps {
   const ModelInfo* model = nullptr;
   /// value_count() floats per pixel, pixels row-major (y * width + x), values

@@ -32,6 +32,9 @@ struct BasisFitOptions {
   std::uint64_t seed = 1;
   ThetaPhiGrid grid = ThetaPhiGrid::paper();
   ProgressCallback progress;  ///< over restarts, then refinement rounds
+
+  /// Throws biscale::Error naming the field and value that is out of range.
+  void validate() const;
 };
 
 struct BasisFitSummary {
