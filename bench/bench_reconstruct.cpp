@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <thread>
 
+#include "biscale/capture/session.hpp"
 #include "biscale/core/error.hpp"
-#include "biscale/core/json_util.hpp"
 #include "biscale/reconstruct/reconstruct.hpp"
 
 using namespace biscale;
@@ -20,18 +20,17 @@ int main(int argc, char** argv) {
   }
   try {
     const std::filesystem::path session = argv[1];
-    const auto manifest = json_util::parse_file(session / "session.json");
-    const auto& rig = manifest.at("rig");
+    const capture::Session recorded = capture::read_session(session);
     reconstruct::ReconstructOptions o;
-    o.fit.radiometric_scale = rig.at("virtual").at("sensitivity").get<double>();
+    o.fit.radiometric_scale = recorded.rig.virtual_lab.at("sensitivity").get<double>();
     o.fit.fixed_f0 = 0.661;
     if (argc > 3) o.fit.max_pixels = std::atoi(argv[3]);
     const charts::InkChart chart = charts::read_chart_manifest(argv[2]);
     const reconstruct::Measurements m = reconstruct::reconstruct_session(session, chart, argv[2], o);
     const auto& t = m.times;
     std::printf("reconstruct, %d x %d camera (%.1f MP), %zu frames, %zu tiles, %d pixels per tile, %u threads\n",
-                m.camera_width, m.camera_height, m.camera_width * double(m.camera_height) / 1e6,
-                manifest.at("frames").size(), m.tiles.size(), o.fit.max_pixels, std::thread::hardware_concurrency());
+                m.camera_width, m.camera_height, m.camera_width * double(m.camera_height) / 1e6, recorded.frames.size(),
+                m.tiles.size(), o.fit.max_pixels, std::thread::hardware_concurrency());
     std::printf("%-34s %10s\n", "stage", "seconds");
     std::printf("%-34s %10.1f\n", "registration (mean of all frames)", t.registration);
     std::printf("%-34s %10.1f\n", "read frames, gather traces", t.reading);

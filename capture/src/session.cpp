@@ -38,15 +38,46 @@ void check_writable(const fs::path& dir) {
   if (!ok) throw Error(dir.string() + ": cannot write to the session folder (permissions? read-only file system?)");
 }
 
-json read_manifest(const fs::path& out) {
-  const fs::path path = out / "session.json";
-  if (!fs::exists(path)) throw Error(out.string() + ": not a capture session (no session.json); nothing to resume");
-  const json m = json_util::parse_file(path);
-  json_util::require_format(m, kFormat, kVersion, path.string());
-  return m;
-}
-
 }  // namespace
+
+Session read_session(const fs::path& dir) {
+  const fs::path path = dir / "session.json";
+  if (!fs::exists(path)) throw Error(dir.string() + ": not a capture session (no session.json)");
+  const json m = json_util::parse_file(path);
+  const std::string where = path.string();
+  json_util::require_format(m, kFormat, kVersion, where);
+  Session s;
+  s.dir = dir;
+  s.rig = rig_from_json(json_util::require(m, "rig", where), where + ": rig");
+  s.camera_id = json_util::get_string(json_util::require(m, "camera", where), "id", where + ": camera");
+  s.status = json_util::get_string(m, "status", where);
+  if (s.status != "complete" && s.status != "in-progress" && s.status != "interrupted")
+    throw Error(where + ": status: '" + s.status + "', expected complete, in-progress or interrupted");
+  if (const auto it = m.find("context"); it != m.end()) s.context = *it;
+  const json& frames = json_util::require(m, "frames", where);
+  if (!frames.is_array()) throw Error(where + ": frames: expected an array");
+  if (frames.size() > s.rig.positions.size())
+    throw Error(where + ": frames: " + std::to_string(frames.size()) + " frames for the rig's " +
+                std::to_string(s.rig.positions.size()) + " light positions; the manifest does not match its rig");
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const std::string at = where + ": frames[" + std::to_string(k) + "]";
+    const json& f = frames[k];
+    if (json_util::get_integer(f, "index", at, 0, 1 << 30) != std::int64_t(k))
+      throw Error(at + ": index: expected " + std::to_string(k) + " (frames are listed in order)");
+    // A frame is a file of the session's own: a relative name that stays in the folder.
+    const fs::path name = fs::path(json_util::get_string(f, "file", at)).lexically_normal();
+    if (name.empty() || name.is_absolute() || name.has_root_name() || *name.begin() == "..")
+      throw Error(at + ": file: '" + f["file"].get<std::string>() + "' leaves the session folder");
+    SessionFrameEntry e;
+    e.file = dir / name;
+    const json& p = json_util::require(f, "light_position_mm", at);
+    if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() || !p[2].is_number())
+      throw Error(at + ": light_position_mm: expected [x, y, z] in mm");
+    e.light_position_mm = Vec3(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+    s.frames.push_back(std::move(e));
+  }
+  return s;
+}
 
 SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera& camera, LightStage& stage,
                           const SessionOptions& o) {
@@ -58,19 +89,22 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
   if (fs::exists(out) && !fs::is_empty(out)) {
     if (!o.resume)
       throw Error(out.string() + ": already holds a session; pass --resume to continue it, or choose another folder");
-    manifest = read_manifest(out);
+    if (!fs::exists(out / "session.json"))
+      throw Error(out.string() + ": not a capture session (no session.json); nothing to resume");
+    const Session previous = read_session(out);  // checked; the manifest itself is extended below
+    manifest = json_util::parse_file(manifest_path);
     if (manifest["rig"] != rig_to_json(rig))
       throw Error(manifest_path.string() + ": the session was captured with another rig; start a new session");
     if (manifest["context"] != o.context)
       throw Error(manifest_path.string() + ": the session was captured with other settings (" +
                   manifest["context"].dump() + "); start a new session");
-    if (manifest["camera"]["id"] != camera.id())
-      throw Error(manifest_path.string() + ": the session was captured with camera '" +
-                  manifest["camera"]["id"].get<std::string>() + "', not '" + camera.id() + "'");
-    done = manifest["frames"].size();
-    for (std::size_t k = 0; k < done; ++k)
-      if (!fs::exists(out / frame_name(k)))
-        throw Error((out / frame_name(k)).string() + ": listed in session.json but missing; the session is damaged");
+    if (previous.camera_id != camera.id())
+      throw Error(manifest_path.string() + ": the session was captured with camera '" + previous.camera_id +
+                  "', not '" + camera.id() + "'");
+    done = previous.frames.size();
+    for (const SessionFrameEntry& f : previous.frames)
+      if (!fs::exists(f.file))
+        throw Error(f.file.string() + ": listed in session.json but missing; the session is damaged");
   } else {
     if (o.resume) throw Error(out.string() + ": no session to resume there");
     std::error_code ec;

@@ -150,12 +150,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
                                  std::to_string(rig.positions.size()) +
                                  " frames are complete; continue with the same command and --resume");
     // A picture to look at: the middle frame, exposed for its diffuse parts.
-    const fs::path middle =
-        fs::path(a->out) / "frames" /
-        fs::path(json_util::parse_file(fs::path(a->out) / "session.json")["frames"][rig.positions.size() / 2]["file"]
-                     .get<std::string>())
-            .filename();
-    const SessionFrame frame = read_session_frame(middle);
+    const SessionFrame frame = read_session_frame(read_session(a->out).frames[rig.positions.size() / 2].file);
     write_png(fs::path(a->out) / "preview.png", frame.radiance, auto_exposure(frame.radiance));
     info(g, "session complete: " + std::to_string(rig.positions.size()) + " frames in " + a->out + " (" +
                 std::to_string(result.frames_taken) + " taken now); preview.png shows frame " +

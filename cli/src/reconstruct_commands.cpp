@@ -2,8 +2,8 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "biscale/capture/session.hpp"
 #include "biscale/core/error.hpp"
-#include "biscale/core/json_util.hpp"
 #include "biscale/reconstruct/reconstruct.hpp"
 #include "cli_util.hpp"
 
@@ -35,16 +35,16 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");
   cmd->callback([a, &g] {
     const fs::path session(a->session);
-    const auto manifest = json_util::parse_file(session / "session.json");
+    const capture::Session recorded = capture::read_session(session);
     reconstruct::ReconstructOptions options;
     options.fit.max_pixels = a->max_pixels;
     options.per_pixel = a->per_pixel;
     if (a->f0 >= 0.0) options.fit.fixed_f0 = a->f0;
     if (a->scale > 0.0) {
       options.fit.radiometric_scale = a->scale;
-    } else if (manifest.value("camera", nlohmann::json::object()).value("id", "") == "virtual" &&
-               manifest["rig"].contains("virtual") && manifest["rig"]["virtual"].contains("sensitivity")) {
-      options.fit.radiometric_scale = manifest["rig"]["virtual"]["sensitivity"].get<double>();
+    } else if (recorded.camera_id == "virtual" && recorded.rig.virtual_lab.contains("sensitivity") &&
+               recorded.rig.virtual_lab["sensitivity"].is_number()) {
+      options.fit.radiometric_scale = recorded.rig.virtual_lab["sensitivity"].get<double>();
     } else {
       throw UsageError("--radiometric-scale: required for sessions of a real camera (a radiometric calibration)");
     }

@@ -26,20 +26,15 @@ constexpr const char* kFormat = "biscale-measurements";
 
 Measurements reconstruct_session(const fs::path& session_dir, const charts::InkChart& chart, const fs::path& chart_path,
                                  const ReconstructOptions& options) {
-  const fs::path manifest_path = session_dir / "session.json";
-  if (!fs::exists(manifest_path)) throw Error(session_dir.string() + ": not a capture session (no session.json)");
-  const json manifest = json_util::parse_file(manifest_path);
-  const std::string where = manifest_path.string();
-  const capture::Rig rig = capture::rig_from_json(json_util::require(manifest, "rig", where), where + ": rig");
-  const json& frames = json_util::require(manifest, "frames", where);
-  if (frames.size() > rig.positions.size())
-    throw Error(where + ": the session lists " + std::to_string(frames.size()) + " frames for its rig's " +
-                std::to_string(rig.positions.size()) + " light positions; the manifest does not match its rig");
-  if (json_util::get_string(manifest, "status", where) != "complete" || frames.size() != rig.positions.size())
+  const capture::Session session = capture::read_session(session_dir);
+  const std::string where = (session_dir / "session.json").string();
+  const capture::Rig& rig = session.rig;
+  const auto& frames = session.frames;
+  if (!session.complete())
     throw Error(where + ": the session has " + std::to_string(frames.size()) + " of its rig's " +
                 std::to_string(rig.positions.size()) + " frames; finish it with 'biscale capture --resume'");
-  if (const auto ctx = manifest.find("context"); ctx != manifest.end() && ctx->contains("chart")) {
-    const fs::path recorded = (*ctx)["chart"].get<std::string>();
+  if (session.context.is_object() && session.context.contains("chart")) {
+    const fs::path recorded = session.context["chart"].get<std::string>();
     if (fs::exists(recorded) && fs::exists(chart_path) && !fs::equivalent(recorded, chart_path))
       throw Error(where + ": the session was captured of " + recorded.string() + ", not of " + chart_path.string());
   }
@@ -73,7 +68,7 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
     traces[t].valid.assign(used[t].size(), std::vector<bool>(frames.size()));
   }
   std::vector<fs::path> files;
-  for (const json& f : frames) files.push_back(session_dir / json_util::get_string(f, "file", where));
+  for (const auto& f : frames) files.push_back(f.file);
   capture::read_session_frames(files, [&](std::size_t f, const capture::SessionFrame& frame) {
     if (frame.radiance.width != rig.camera.width || frame.radiance.height != rig.camera.height)
       throw Error(files[f].string() + ": frame is " + std::to_string(frame.radiance.width) + " x " +

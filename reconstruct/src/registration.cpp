@@ -20,13 +20,10 @@ double ChartPose::in_plane_rotation() const {
 double ChartPose::tilt() const { return std::acos(std::clamp(chart_to_world_rotation(2, 2), -1.0, 1.0)); }
 
 ImageF session_mean_image(const fs::path& session_dir) {
-  const fs::path manifest = session_dir / "session.json";
-  if (!fs::exists(manifest)) throw Error(session_dir.string() + ": not a capture session (no session.json)");
-  const auto m = json_util::parse_file(manifest);
-  const auto& frames = json_util::require(m, "frames", manifest.string());
-  if (!frames.is_array() || frames.empty()) throw Error(manifest.string() + ": the session has no frames");
+  const capture::Session session = capture::read_session(session_dir);
+  if (session.frames.empty()) throw Error((session_dir / "session.json").string() + ": the session has no frames");
   std::vector<fs::path> files;
-  for (const auto& f : frames) files.push_back(session_dir / json_util::get_string(f, "file", manifest.string()));
+  for (const auto& f : session.frames) files.push_back(f.file);
   ImageF mean;
   capture::read_session_frames(files, [&](std::size_t k, const capture::SessionFrame& frame) {
     if (mean.data.empty()) mean = ImageF(frame.radiance.width, frame.radiance.height, 3);

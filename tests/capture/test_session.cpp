@@ -100,6 +100,44 @@ TEST_F(SessionTest, WritesFramesAndAManifest) {
   EXPECT_GT(sum, 0.0);
 }
 
+// read_session: the one reader of session.json, and what it refuses.
+TEST_F(SessionTest, ReadSessionChecksTheManifest) {
+  run(dir_ / "s", false);
+  const Session s = read_session(dir_ / "s");
+  EXPECT_TRUE(s.complete());
+  EXPECT_EQ(s.camera_id, "virtual");
+  ASSERT_EQ(s.frames.size(), 10u);
+  EXPECT_EQ(s.frames[4].file, dir_ / "s" / "frames" / "frame_00004.exr");
+  EXPECT_EQ(s.rig.positions.size(), 10u);
+  EXPECT_NEAR((s.frames[4].light_position_mm - s.rig.positions[4]).norm(), 0.0, 1e-12);
+  const json good = json_util::parse_file(dir_ / "s" / "session.json");
+  const auto refused = [&](const std::string& what, const json& m, const std::string& expected) {
+    fs::create_directories(dir_ / what);
+    json_util::write_file(dir_ / what / "session.json", m);
+    const std::string e = test::error_of([&] { read_session(dir_ / what); });
+    EXPECT_NE(e.find((dir_ / what / "session.json").string()), std::string::npos) << what << ": " << e;
+    EXPECT_NE(e.find(expected), std::string::npos) << what << ": " << e;
+  };
+  json newer = good;
+  newer["version"] = 2;
+  refused("newer", newer, "version 2");
+  for (const std::string name : {"../../etc/passwd", "/etc/passwd", "frames/../../x.exr"}) {
+    json outside = good;
+    outside["frames"][3]["file"] = name;
+    refused("outside", outside, "frames[3]: file: '" + name + "' leaves the session folder");
+  }
+  json shuffled = good;
+  std::swap(shuffled["frames"][1], shuffled["frames"][2]);
+  refused("shuffled", shuffled, "frames[1]: index: expected 1");
+  json extra = good;
+  extra["frames"].push_back(good["frames"][0]);
+  refused("extra", extra, "11 frames for the rig's 10 light positions");
+  json status = good;
+  status["status"] = "done";
+  refused("status", status, "status: 'done'");
+  EXPECT_NE(test::error_of([&] { read_session(dir_ / "nowhere"); }).find("not a capture session"), std::string::npos);
+}
+
 TEST_F(SessionTest, CancelledAndResumedEqualsUninterrupted) {
   run(dir_ / "full", false);
   std::atomic<bool> cancel{false};

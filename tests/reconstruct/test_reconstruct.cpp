@@ -115,7 +115,7 @@ TEST_F(WholeChart, RefusesIncompleteSessionsAndOtherCharts) {
   json_util::write_file(other / "s" / "session.json", m);
   EXPECT_NE(test::error_of([&] {
               reconstruct_session(other / "s", chart_, chart_path(), o);
-            }).find("lists 65 frames for its rig's 64 light positions"),
+            }).find("65 frames for the rig's 64 light positions"),
             std::string::npos);
   // A frame file gone from a complete session.
   json_util::write_file(other / "s" / "session.json", json_util::parse_file(session() / "session.json"));

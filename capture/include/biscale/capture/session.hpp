@@ -46,6 +46,32 @@ struct SessionResult {
 SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera& camera, LightStage& stage,
                           const SessionOptions& options);
 
+/// One frame as a session's manifest lists it.
+struct SessionFrameEntry {
+  std::filesystem::path file;  ///< the session folder joined with the frame's name there
+  Vec3 light_position_mm = Vec3::Zero();
+};
+
+/// A capture session's manifest (session.json, docs/formats.md), read and
+/// checked: format and version, the rig, the camera, the status and every
+/// frame in order, each a file inside the session folder.
+struct Session {
+  std::filesystem::path dir;
+  Rig rig;
+  std::string camera_id;
+  std::string status;  ///< complete, in-progress or interrupted
+  nlohmann::json context = nlohmann::json::object();
+  std::vector<SessionFrameEntry> frames;
+
+  /// Every light position of the rig has its frame.
+  bool complete() const { return status == "complete" && frames.size() == rig.positions.size(); }
+};
+
+/// Reads dir/session.json. Throws biscale::Error naming the file and the
+/// field: no manifest, a newer version, a frame listed out of order, more
+/// frames than the rig has positions, a frame name that leaves the folder.
+Session read_session(const std::filesystem::path& dir);
+
 /// A session frame: radiance (channels R, G, B; camera units per second) and
 /// the per-pixel validity of the merge (channel "valid", 0 or 1).
 struct SessionFrame {
