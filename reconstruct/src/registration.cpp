@@ -7,7 +7,6 @@
 
 #include "biscale/capture/session.hpp"
 #include "biscale/core/error.hpp"
-#include "biscale/core/json_util.hpp"
 
 namespace fs = std::filesystem;
 
