@@ -30,8 +30,10 @@ WeightNormalEquations weight_normal_equations(const Eigen::MatrixXd& design, con
 /// paper's 160,000 pairs would take 1.2 GB: every basis term is kd/pi + ks
 /// sigma_m (sigma_m its specular factor), so a pair's three channel rows are
 /// combinations of one value per facet and one per (facet, term), and the
-/// Gram matrix needs one rank update over the pairs instead of three. Pairs
-/// are summed in a fixed order, whatever the thread count.
+/// Gram matrix needs one rank update over the pairs instead of three; on a
+/// symmetric domain over half of them, each mirror pair folded into its
+/// pair's row by reciprocity. Pairs are summed in a fixed order, whatever
+/// the thread count.
 WeightNormalEquations weight_normal_equations(const HeightField& field, const FacetVisibility& visibility,
                                               const AngularDomain& domain, std::span<const CookTorrance> basis,
                                               const BrdfSamples& target);
