@@ -310,6 +310,11 @@ InkChart read_chart_manifest(const fs::path& path) {
     if (!same)
       throw Error(where + ": tile " + std::to_string(k) + " does not match the layout its options describe (edited?)");
   }
+  // So must everything else it records (grid, rectangles in px and mm, the
+  // markers): the first field that differs is named.
+  if (const json patch = json::diff(chart_manifest(chart), m); !patch.empty())
+    throw Error(where + ": field " + patch[0].value("path", std::string("?")) +
+                " does not match the layout its options describe (edited?)");
   return chart;
 }
 

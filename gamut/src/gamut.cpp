@@ -87,8 +87,20 @@ Eigen::MatrixXd lookup_weights_of(const std::vector<InkValues>& entries, const I
   return w;
 }
 
+// Ink channel names: each a name of its own (they label the print's TIFF channels).
+void check_channels(const std::vector<std::string>& channels, const std::string& where) {
+  if (channels.empty()) throw Error(where + ": no ink channels");
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    if (channels[c].empty()) throw Error(where + ": ink channel " + std::to_string(c) + " has an empty name");
+    for (std::size_t e = 0; e < c; ++e)
+      if (channels[e] == channels[c])
+        throw Error(where + ": ink channel '" + channels[c] + "' is named twice (channels " + std::to_string(e) +
+                    " and " + std::to_string(c) + ")");
+  }
+}
+
 void validate(const GamutData& d, const std::string& where) {
-  if (d.channels.empty()) throw Error(where + ": no ink channels");
+  check_channels(d.channels, where);
   if (d.basis.empty()) throw Error(where + ": no basis BRDFs");
   if (d.measured_inks.empty()) throw Error(where + ": no measured combinations");
   if (d.options.lut_levels < 2 || d.options.lut_levels > 256)
@@ -147,8 +159,13 @@ GamutInput read_measurements(const fs::path& path, const GamutOptions& options) 
   json_util::require_format(m, "biscale-measurements", 1, where);
   GamutInput in;
   const json& inks = json_util::require(m, "inks", where);
-  for (const json& c : json_util::require(inks, "channels", where + ": inks"))
+  const json& channels = json_util::require(inks, "channels", where + ": inks");
+  if (!channels.is_array()) throw Error(where + ": inks.channels: expected an array of names");
+  for (const json& c : channels) {
+    if (!c.is_string()) throw Error(where + ": inks.channels: expected names, found " + c.dump());
     in.channels.push_back(c.get<std::string>());
+  }
+  check_channels(in.channels, where + ": inks.channels");
   const AngularDomain domain = basis_fit_domain(options.basis);
   int flagged = 0, controls = 0;
   const json& tiles = json_util::require(m, "tiles", where);

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <set>
+#include <tuple>
 
 #include "../core/test_util.hpp"
 #include "biscale/charts/chart_detection.hpp"
@@ -108,6 +109,22 @@ TEST(InkChart, ManifestEditsAndNewerVersionsAreRefused) {
   json_util::write_file(dir / "e.json", edited);
   EXPECT_NE(test::error_of([&] { read_chart_manifest(dir / "e.json"); }).find("tile 3 does not match"),
             std::string::npos);
+  // Rectangles and the grid, which the reader once took as written.
+  for (const auto& [name, pointer, value] :
+       {std::tuple{"rect.json", "/tiles/5/rect_px/0", nlohmann::json(1)},
+        std::tuple{"rect_mm.json", "/tiles/5/interior_mm/2", nlohmann::json(99.0)},
+        std::tuple{"grid.json", "/grid/cols", nlohmann::json(0)},
+        std::tuple{"marker.json", "/fiducials/markers/1/rect_px/1", nlohmann::json(-4)}}) {
+    auto changed = m;
+    changed[nlohmann::json::json_pointer(pointer)] = value;
+    json_util::write_file(dir / name, changed);
+    EXPECT_NE(test::error_of([&] {
+                read_chart_manifest(dir / name);
+              }).find(std::string("field ") + pointer + " does not match the layout"),
+              std::string::npos)
+        << name;
+  }
+  EXPECT_NO_THROW(read_chart_manifest(dir / "c" / "chart.json"));
   auto newer = m;
   newer["version"] = 2;
   json_util::write_file(dir / "n.json", newer);

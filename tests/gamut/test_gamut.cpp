@@ -178,6 +178,10 @@ TEST(Gamut, RefusesDamagedFilesAndBadInput) {
   GamutInput black = in;
   black.samples[4].setZero();
   EXPECT_NE(test::error_of([&] { build_gamut(black, o); }).find("combination 4 is black"), std::string::npos);
+  GamutInput twice = in;
+  twice.channels[2] = twice.channels[0];
+  EXPECT_NE(test::error_of([&] { build_gamut(twice, o); }).find("ink channel '" + in.channels[0] + "' is named twice"),
+            std::string::npos);
   EXPECT_NE(test::error_of([&] { g.weights_of({1, 2}); }).find("the gamut has 4 channels"), std::string::npos);
   EXPECT_NE(test::error_of([&] { g.lookup().query(Eigen::VectorXd::Zero(2)); }).find("the basis has 6 terms"),
             std::string::npos);
@@ -228,6 +232,20 @@ TEST(Gamut, ReadsTheMeasurementsFileOfReconstruct) {
   json_util::write_file(dir / "dup.json", m);
   EXPECT_NE(test::error_of([&] { read_measurements(dir / "dup.json", o); }).find("appears twice"), std::string::npos);
   EXPECT_NE(test::error_of([&] { read_measurements(dir / "none.json", o); }).find("file not found"), std::string::npos);
+  // Channel names: a list of distinct names.
+  m["tiles"][2]["values"] = {0, 0, 0, 255};  // as it was
+  const auto refused = [&](const std::string& name, const nlohmann::json& channels) {
+    m["inks"]["channels"] = channels;
+    json_util::write_file(dir / name, m);
+    return test::error_of([&] { read_measurements(dir / name, o); });
+  };
+  EXPECT_NE(refused("twice.json", {"R", "G", "R", "W"})
+                .find("twice.json: inks.channels: ink channel 'R' is named twice (channels 0 and 2)"),
+            std::string::npos);
+  EXPECT_NE(refused("text.json", "RGBW").find("text.json: inks.channels: expected an array of names"),
+            std::string::npos);
+  EXPECT_NE(refused("numbers.json", {1, 2, 3, 4}).find("numbers.json: inks.channels: expected names, found 1"),
+            std::string::npos);
 }
 
 }  // namespace
