@@ -12,7 +12,6 @@
 #include <vector>
 
 #include "biscale/capture/devices.hpp"
-#include "biscale/capture/v4l2_camera.hpp"  // CameraListing
 
 namespace biscale::capture {
 

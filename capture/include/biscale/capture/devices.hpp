@@ -20,6 +20,12 @@ struct RawFrame {
   double max_value() const { return double((1u << bit_depth) - 1u); }
 };
 
+/// A camera found by a backend's enumeration.
+struct CameraListing {
+  std::string id;           ///< what --camera takes, e.g. "v4l2:/dev/video0"
+  std::string description;  ///< card and driver
+};
+
 class Camera {
  public:
   virtual ~Camera() = default;

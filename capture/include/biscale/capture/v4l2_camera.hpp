@@ -32,11 +32,6 @@ class V4l2Io {
 /// libv4l2 (v4l2_open, v4l2_ioctl, v4l2_mmap, ...) and poll(2).
 std::unique_ptr<V4l2Io> libv4l2_io();
 
-struct CameraListing {
-  std::string id;           ///< what --camera takes, e.g. "v4l2:/dev/video0"
-  std::string description;  ///< card and driver
-};
-
 /// The video capture devices among dir/video* (sorted); devices that do not
 /// open or are not capture devices are left out.
 std::vector<CameraListing> list_v4l2_cameras(V4l2Io& io, const std::string& dir = "/dev");
