@@ -14,7 +14,11 @@ endif()
 # inner loops (Gram products, Beckmann lobes over many pairs) are several
 # times faster with the CPU's own vector width; packagers of portable
 # binaries turn this off.
-option(BISCALE_NATIVE "Optimize for the building machine's CPU (-march=native)" ON)
+# Off by default: with -march=native Eigen's AVX reductions sum in an order
+# that depends on each vector's address modulo 64, since Debian's static Ceres
+# pins Eigen's allocations to 16-byte alignment; results then differ in their
+# last bits between runs, which the mapping's alternation amplifies.
+option(BISCALE_NATIVE "Optimize for the building machine's CPU (-march=native: faster, not bit-reproducible)" OFF)
 option(BISCALE_BUILD_TESTS "Build the GoogleTest suite" ON)
 
 add_compile_options(-Wall -Wextra)
