@@ -65,7 +65,7 @@ void add_slice(CLI::App& brdf, const GlobalOptions& g) {
   CLI::App* cmd = brdf.add_subcommand(
       "slice", "image of rho cos(theta_i) for a fixed view over all light directions (paper Figs. 3, 9)");
   cmd->add_option("--brdf", args->brdf, kBrdfHelp)->required();
-  cmd->add_option("--view", args->view, "view direction THETA,PHI (default 0,0: top view)");
+  cmd->add_option("--view", args->view, "view direction THETA,PHI (0,0: top view)");
   cmd->add_flag("--degrees", args->degrees, "angles in degrees");
   cmd->add_option("--size", args->size, "image size in pixels")->check(CLI::Range(2, 8192));
   cmd->add_option("--exposure", args->exposure, "PNG exposure (default: 99th percentile to white)")
@@ -95,7 +95,7 @@ void add_error(CLI::App& brdf, const GlobalOptions&) {
   CLI::App* cmd = brdf.add_subcommand("error", "relative BRDF error (Ngan et al. 2005, cosine-weighted)");
   cmd->add_option("--target", args->target, kBrdfHelp)->required();
   cmd->add_option("--approx", args->approx, "the BRDF compared with the target (same forms)")->required();
-  cmd->add_option("--grid", args->grid, "THETAxPHI samples per direction (default 10x40, the paper's)");
+  cmd->add_option("--grid", args->grid, "THETAxPHI samples per direction (the paper's)");
   cmd->callback([args] {
     const ThetaPhiGrid grid = parse_grid(args->grid);
     grid.validate("--grid");
@@ -113,7 +113,7 @@ void add_bake(CLI::App& brdf, const GlobalOptions& g) {
   auto args = std::make_shared<Args>();
   CLI::App* cmd = brdf.add_subcommand("bake", "tabulate a BRDF on a (theta, phi) grid (tabulated .exr)");
   cmd->add_option("--brdf", args->brdf, kBrdfHelp)->required();
-  cmd->add_option("--grid", args->grid, "THETAxPHI samples per direction (default 10x40)");
+  cmd->add_option("--grid", args->grid, "THETAxPHI samples per direction");
   cmd->add_option("--out", args->out, "output file (.exr)")->required();
   cmd->callback([args, &g] {
     const ThetaPhiGrid grid = parse_grid(args->grid);

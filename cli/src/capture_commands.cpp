@@ -54,7 +54,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--rig", a->rig, "rig.json: camera, pose, light, trajectory, exposures")->required();
   cmd->add_option("--camera", a->camera,
                   "camera: virtual (the virtual lab), v4l2:/dev/videoN or aravis:ID (see 'biscale cameras')");
-  cmd->add_option("--interfaces", a->interfaces, "Aravis interfaces to search: gige,usb3,fake (default gige,usb3)")
+  cmd->add_option("--interfaces", a->interfaces, "Aravis interfaces to search: gige,usb3,fake")
       ->check(kInterfaces);
   cmd->add_option("--pixel-format", a->pixel_format, "Aravis pixel format (Mono8, Mono16, RGB8, Bayer..8)");
   cmd->add_option("--gain", a->gain, "Aravis gain (default: as the camera is set)");
@@ -65,7 +65,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
       ->check(CLI::IsMember({"virtual", "command", "manual"}));
   cmd->add_option("--stage-command", a->stage_command,
                   "command template for --stage command, with {step}, {x}, {y}, {z} (mm), e.g. 'stagectl --y {y}'");
-  cmd->add_option("--stage-timeout", a->stage_timeout, "seconds a stage command may take (default 120)")
+  cmd->add_option("--stage-timeout", a->stage_timeout, "seconds a stage command may take")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--chart", a->chart, "chart.json of the printed chart (the virtual lab renders it)");
   cmd->add_option("--out", a->out, "session folder")->required();
@@ -175,7 +175,7 @@ void add_calibrate_geometry(CLI::App& calibrate, const GlobalOptions& g) {
   cam->add_option("--target", a->target, "checkerboard (default) or charuco (ArUco DICT_4X4_50 markers)")
       ->check(CLI::IsMember({"checkerboard", "charuco"}));
   cam->add_option("--board", a->board,
-                  "checkerboard: inner corners per row x per column (default 9x6); charuco: squares x by y");
+                  "checkerboard: inner corners per row x per column; charuco: squares x by y");
   cam->add_option("--marker-mm", a->marker_mm, "charuco: side of the markers in millimetres");
   cam->add_option("--square-mm", a->square_mm, "side of one square in millimetres")
       ->required()
@@ -250,8 +250,8 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
       ->required()
       ->take_all();
   cmd->add_option("--exposures", a->exposures, "their exposure times in seconds, comma-separated")->required();
-  cmd->add_option("--levels", a->levels, "raw value bins of the solve (default 256)");
-  cmd->add_option("--smoothness", a->smoothness, "weight of the smoothness term (default 50)");
+  cmd->add_option("--levels", a->levels, "raw value bins of the solve");
+  cmd->add_option("--smoothness", a->smoothness, "weight of the smoothness term");
   cmd->add_option("--out", a->out, "response.json")->required();
   cmd->callback([a, &g] {
     const auto exposures = parse_numbers(a->exposures, a->images.size(), "--exposures");
@@ -281,7 +281,7 @@ void add_cameras(CLI::App& app) {
   auto interfaces = std::make_shared<std::string>("gige,usb3");
   CLI::App* cmd = app.add_subcommand("cameras", "list the cameras this machine can capture with");
   cmd->add_option("--interfaces", *interfaces,
-                  "Aravis interfaces to search: gige,usb3,fake (default gige,usb3; GigE discovery broadcasts)")
+                  "Aravis interfaces to search: gige,usb3,fake (GigE discovery broadcasts)")
       ->check(kInterfaces);
   cmd->callback([interfaces] {
     configure_aravis_interfaces(AravisInterfaces::parse(*interfaces));

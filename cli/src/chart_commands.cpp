@@ -47,16 +47,16 @@ void add_ink(CLI::App& chart, const GlobalOptions& g) {
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = chart.add_subcommand("ink", "the ink-combination chart: printer TIFF, preview PNG, chart.json");
-  cmd->add_option("--inks", a->inks, "ink channels, comma-separated (default R,G,B,W)");
-  cmd->add_option("--levels", a->levels, "levels per channel (default 8: 8^4 = 4096 tiles)");
-  cmd->add_option("--tile-px", a->options.tile_px, "tile side in printer pixels (default 20)");
-  cmd->add_option("--inset-px", a->options.inset_px, "measurement interior inset from tile edges (default 4)");
-  cmd->add_option("--dpi", a->options.dpi, "printing resolution (default 325.12: 1280 px = 100 mm)");
+  cmd->add_option("--inks", a->inks, "ink channels, comma-separated");
+  cmd->add_option("--levels", a->levels, "levels per channel (8: 8^4 = 4096 tiles)");
+  cmd->add_option("--tile-px", a->options.tile_px, "tile side in printer pixels");
+  cmd->add_option("--inset-px", a->options.inset_px, "measurement interior inset from tile edges");
+  cmd->add_option("--dpi", a->options.dpi, "printing resolution (325.12: 1280 px = 100 mm)");
   cmd->add_flag("--randomize", a->options.randomize, "shuffle the tiles (with --seed)");
   cmd->add_option("--control", a->controls, "NAME:LEVELS[:COUNT] control tiles, repeatable (e.g. base:0,0,0,0:8)")
       ->take_all();
   cmd->add_flag("--no-fiducials", a->no_fiducials, "no ArUco markers and margin");
-  cmd->add_option("--marker-px", a->options.marker_px, "ArUco marker side in pixels (default 48)");
+  cmd->add_option("--marker-px", a->options.marker_px, "ArUco marker side in pixels");
   cmd->add_option("--out", a->out, "output directory")->required();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
@@ -82,13 +82,13 @@ void add_vernier(CLI::App& chart, const GlobalOptions& g) {
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = chart.add_subcommand("vernier", "Vernier registration scales: geometry data and colour-scale images");
-  cmd->add_option("--marks", a->options.marks, "marks -N..N on each scale (default 10)");
-  cmd->add_option("--dpi", a->options.dpi, "UV printer resolution (default 1440)");
-  cmd->add_option("--colour-interval-px", a->options.colour_interval_px, "colour scale interval (default 10)");
-  cmd->add_option("--bar-px", a->options.bar_width_px, "bar width in pixels (default 2)");
-  cmd->add_option("--ridge-mm", a->options.ridge_height_mm, "relief of the geometry bars (default 0.3 mm)");
-  cmd->add_option("--inks", a->inks, "ink channels of the colour scale images (default R,G,B,W)");
-  cmd->add_option("--light-ink", a->light, "the ink left off the bars (default W)");
+  cmd->add_option("--marks", a->options.marks, "marks -N..N on each scale");
+  cmd->add_option("--dpi", a->options.dpi, "UV printer resolution");
+  cmd->add_option("--colour-interval-px", a->options.colour_interval_px, "colour scale interval");
+  cmd->add_option("--bar-px", a->options.bar_width_px, "bar width in pixels");
+  cmd->add_option("--ridge-mm", a->options.ridge_height_mm, "relief of the geometry bars, mm");
+  cmd->add_option("--inks", a->inks, "ink channels of the colour scale images");
+  cmd->add_option("--light-ink", a->light, "the ink left off the bars");
   cmd->add_option("--out", a->out, "output directory")->required();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
@@ -124,7 +124,7 @@ void add_register(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--ink", a->ink, "ink image to print (TIFF)")->required();
   cmd->add_option("--x-mark", a->mark_x, "number of the aligned mark on the x scale")->required();
   cmd->add_option("--y-mark", a->mark_y, "number of the aligned mark on the y scale")->required();
-  cmd->add_option("--marks", a->options.marks, "the scales' mark range -N..N (default 10)");
+  cmd->add_option("--marks", a->options.marks, "the scales' mark range -N..N");
   cmd->add_option("--inks", a->inks, "expected ink channels, comma-separated (checked against the image)");
   cmd->add_option("--out", a->out, "output ink image (TIFF)")->required();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output file");

@@ -40,11 +40,11 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
   cmd->add_option("--measurements", a->measurements, "measurements.json (or its folder) from 'biscale reconstruct'")
       ->required();
   cmd->add_option("--out", a->out, "gamut file to write (e.g. inks.gamut)")->required();
-  cmd->add_option("--terms", a->options.basis.terms, "basis BRDFs N_m (default 6)")->check(CLI::Range(1, 16));
-  cmd->add_option("--restarts", a->options.basis.restarts, "random ACLS starts (default 4)")->check(CLI::Range(0, 100));
-  cmd->add_option("--neighbours", a->options.interpolation.neighbours, "K of the ink interpolation (default 5)")
+  cmd->add_option("--terms", a->options.basis.terms, "basis BRDFs N_m")->check(CLI::Range(1, 16));
+  cmd->add_option("--restarts", a->options.basis.restarts, "random ACLS starts")->check(CLI::Range(0, 100));
+  cmd->add_option("--neighbours", a->options.interpolation.neighbours, "K of the ink interpolation")
       ->check(CLI::Range(1, 64));
-  cmd->add_option("--lut-levels", a->options.lut_levels, "lookup-table samples per ink channel (default 16)")
+  cmd->add_option("--lut-levels", a->options.lut_levels, "lookup-table samples per ink channel")
       ->check(CLI::Range(2, 256));
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing gamut file");
   cmd->callback([a, &g] {

@@ -14,9 +14,12 @@ int main(int argc, char** argv) {
   GlobalOptions global;
   CLI::App app{"biscale: bi-scale appearance fabrication toolkit", "biscale"};
   app.require_subcommand(1);
-  app.add_option("--threads", global.threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  // --help shows every option's default, read from the variable it sets
+  // (subcommands inherit this).
+  app.option_defaults()->always_capture_default();
+  app.add_option("--threads", global.threads, "worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", global.quiet, "print only results, errors and warnings");
-  app.add_option("--seed", global.seed, "seed of every randomized step (default 1)");
+  app.add_option("--seed", global.seed, "seed of every randomized step");
   app.fallthrough();
 
   std::unique_ptr<tbb::global_control> threads;

@@ -29,7 +29,7 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--radiometric-scale", a->scale,
                   "frame value per unit radiance and second (default for virtual sessions: the lab's sensitivity)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-pixels", a->max_pixels, "pixels per tile in the fit (default 8)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--max-pixels", a->max_pixels, "pixels per tile in the fit")->check(CLI::Range(1, 4096));
   cmd->add_flag("--per-pixel", a->per_pixel,
                 "also fit each used pixel on its own and write the parameter maps (pixel_fits.exr)");
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");

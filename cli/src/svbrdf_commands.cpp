@@ -108,7 +108,7 @@ void add_import_pbr(CLI::App& svbrdf, const GlobalOptions& g) {
   cmd->add_option("--normal-convention", a->convention, "opengl (+Y up) or directx (-Y); --set infers it")
       ->check(CLI::IsMember({"opengl", "directx"}));
   cmd->add_option("--size", a->size, "resample to WIDTHxHEIGHT pixels");
-  cmd->add_option("--pitch-mm", a->pitch, "pixel pitch in mm (default 0.7, the paper's patch)")
+  cmd->add_option("--pitch-mm", a->pitch, "pixel pitch in mm (the paper's patch)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", a->out, "output SVBRDF folder")->required();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");
@@ -152,7 +152,7 @@ void add_slices(CLI::App& svbrdf, const GlobalOptions& g) {
   cmd->add_option("dir", a->dir, "SVBRDF folder")->required();
   cmd->add_option("--pixel", a->pixels, "X,Y of a pixel (repeatable); default: an evenly spaced grid")->take_all();
   cmd->add_option("--grid", a->grid, "N: an N x N grid of pixels when no --pixel is given")->check(CLI::Range(1, 32));
-  cmd->add_option("--view", a->view, "view direction THETA,PHI in the global frame (default 0,0)");
+  cmd->add_option("--view", a->view, "view direction THETA,PHI in the global frame");
   cmd->add_flag("--degrees", a->degrees, "angles in degrees");
   cmd->add_option("--size", a->size, "pixels per slice")->check(CLI::Range(8, 1024));
   cmd->add_option("--out", a->out, "output directory (sheet.exr, sheet.png, sheet.json)")->required();
