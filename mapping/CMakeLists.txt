@@ -5,6 +5,7 @@ add_library(biscale_mapping
   src/facet_weights.cpp
   src/height_step.cpp
   src/brdf_mapping.cpp
+  src/shading_frame_mapping.cpp
   src/ink_assignment.cpp
   src/brdf_clusters.cpp
   src/shared_weights.cpp

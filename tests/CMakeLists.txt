@@ -18,6 +18,7 @@ function(biscale_gtests target)
 endfunction()
 
 add_executable(core_tests
+  core/test_atomic_file.cpp
   core/test_geometry.cpp
   core/test_microfacet.cpp
   core/test_brdf_models.cpp
@@ -67,7 +68,7 @@ biscale_gtests(gamut_tests ACCURACY Gamut.VirtualInkSetBasisInterpolationAndLook
   BasisFit.RecoversCombinationsOfAKnownBasis)
 
 add_executable(mapping_tests mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp
-  mapping/test_shared_weights.cpp mapping/test_svbrdf_mapping.cpp)
+  mapping/test_shared_weights.cpp mapping/test_svbrdf_mapping.cpp mapping/test_shading_frame_mapping.cpp)
 target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTest::gtest_main TBB::tbb Ceres::ceres)
 # The height step's gradient test reaches the mapping module's private header.
 target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/mapping/src)

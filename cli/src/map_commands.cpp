@@ -16,11 +16,13 @@
 #include "biscale/core/image_io.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/core/provenance.hpp"
+#include "biscale/core/rotated_brdf.hpp"
 #include "biscale/core/svbrdf.hpp"
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
 #include "biscale/mapping/patches_file.hpp"
+#include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
 #include "cli_util.hpp"
 
@@ -41,8 +43,11 @@ ImageF side_by_side(const std::vector<ImageF>& images) {
   return out;
 }
 
+// `unrotated`: stage 1's result when the patch was mapped in a shading frame
+// (stage 2, `r`), else null.
 json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignment& inks,
-                const mapping::BrdfMappingOptions& o, const std::string& brdf, const std::string& gamut_path) {
+                const mapping::BrdfMappingOptions& o, const std::string& brdf, const std::string& gamut_path,
+                const ShadingFrame& frame, const mapping::BrdfMappingResult* unrotated) {
   json facets = json::array();
   for (int f = 0; f < r.patch.field.facet_count(); ++f) {
     const auto& m = inks.facets[std::size_t(f)];
@@ -51,14 +56,18 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
                       {"ink_weights", std::vector<double>(m.weights.begin(), m.weights.end())},
                       {"ink_error", m.error}});
   }
-  return {
+  const auto vec = [](const Vec3& v) { return std::vector<double>{v.x(), v.y(), v.z()}; };
+  const mapping::Ramp ramp = r.patch.field.ramp();
+  json doc = {
       {"format", "biscale-patch"},
       {"version", 1},
       {"geometry",
        {{"n_h", o.geometry.n_h},
         {"pitch_mm", o.geometry.pitch_mm},
         {"diagonal", "(i,j)-(i+1,j+1)"},
-        {"heights_mm", r.patch.field.heights()}}},
+        {"heights_mm", r.patch.field.heights()},
+        {"ramp_mm", {ramp.x_mm, ramp.y_mm}}}},
+      {"frame", {{"normal", vec(frame.normal())}, {"tangent", vec(frame.tangent())}}},
       {"facets", facets},
       {"error",
        {{"initial_fit", r.initial_error},
@@ -75,11 +84,13 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
       {"limits", {{"max_height_range_mm", o.limits.max_height_range_mm}, {"max_slope_rad", o.limits.max_slope_rad}}},
       {"provenance",
        {{"brdf", brdf}, {"gamut", gamut_path}, {"date", utc_timestamp()}, {"software", "biscale " BISCALE_VERSION}}}};
+  if (unrotated) doc["error"]["unrotated"] = {{"mapped", unrotated->error}, {"rounds", unrotated->rounds}};
+  return doc;
 }
 
 void add_patch(CLI::App& parent, const GlobalOptions& g) {
   struct Args {
-    std::string brdf, gamut, out, view = "0,0";
+    std::string brdf, gamut, out, view = "0,0", normal = "0,0", tangent = "90,0";
     mapping::BrdfMappingOptions options;
     double max_slope_deg = 70.0;
     int slice_size = 128;
@@ -92,25 +103,24 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
       ->required();
   cmd->add_option("--gamut", a->gamut, "gamut file from 'biscale gamut build'")->required();
   cmd->add_option("--out", a->out, "output directory (patch.json, slices.png, slices.exr)")->required();
-  cmd->add_option("--nh", a->options.geometry.n_h, "cells per patch side N_h (default 5)")->check(CLI::Range(2, 16));
-  cmd->add_option("--pitch", a->options.geometry.pitch_mm, "grid pitch in mm (default 0.14)")
+  cmd->add_option("--nh", a->options.geometry.n_h, "cells per patch side N_h")->check(CLI::Range(2, 16));
+  cmd->add_option("--pitch", a->options.geometry.pitch_mm, "grid pitch in mm")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-height-range", a->options.limits.max_height_range_mm, "highest minus lowest vertex, mm")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-height-range", a->options.limits.max_height_range_mm,
-                  "highest minus lowest vertex, mm (default 0.5)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-slope", a->max_slope_deg, "steepest facet, degrees (default 70)")
-      ->check(CLI::Range(1.0, 89.0));
-  cmd->add_option("--step-phi", a->options.step_phi,
-                  "error-grid directions per theta row that each height step draws (default 8)")
+  cmd->add_option("--max-slope", a->max_slope_deg, "steepest facet, degrees")->check(CLI::Range(1.0, 89.0));
+  cmd->add_option("--step-phi", a->options.step_phi, "error-grid directions per theta row that each height step draws")
       ->check(CLI::Range(1, 4096));
-  cmd->add_option("--rounds", a->options.max_rounds, "most rounds of the alternation (default 16)")
-      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--rounds", a->options.max_rounds, "most rounds of the alternation")->check(CLI::Range(1, 1000));
   cmd->add_option("--min-reduction", a->options.min_reduction,
-                  "stop when 3 rounds in a row lower the error by less than this fraction (default 0.01)")
+                  "stop when 3 rounds in a row lower the error by less than this fraction")
       ->check(CLI::Range(0.0, 0.99));
-  cmd->add_option("--view", a->view, "view direction THETA,PHI of the slices, degrees (default 0,0: top view)");
-  cmd->add_option("--slice-size", a->slice_size, "slice images' size in pixels (default 128)")
-      ->check(CLI::Range(16, 2048));
+  cmd->add_option("--normal", a->normal,
+                  "shading normal THETA,PHI, degrees (0,0: +Z); a tilted frame adds shading-frame mapping "
+                  "(paper Sec. 4.2)");
+  cmd->add_option("--tangent", a->tangent,
+                  "shading tangent THETA,PHI, degrees, projected onto the plane normal to --normal (90,0: +X)");
+  cmd->add_option("--view", a->view, "view direction THETA,PHI of the slices, degrees (0,0: top view)");
+  cmd->add_option("--slice-size", a->slice_size, "slice images' size in pixels")->check(CLI::Range(16, 2048));
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
     const fs::path out(a->out);
@@ -119,29 +129,52 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
     a->options.seed = g.seed;
     a->options.validate();
     const Vec3 wo = parse_direction(a->view, true, "--view");
+    const Vec3 normal = parse_direction(a->normal, true, "--normal");
+    const Vec3 tangent = parse_direction(a->tangent, true, "--tangent");
+    if (std::acos(std::clamp(normal.z(), -1.0, 1.0)) > a->options.limits.max_slope_rad)
+      throw UsageError("--normal: the normal " + a->normal + " is tilted more than --max-slope (" +
+                       std::to_string(a->max_slope_deg) + " degrees): no patch that the printer can build has it");
+    if (normal.cross(tangent).norm() < 1e-3)
+      throw UsageError("--tangent: " + a->tangent + " is parallel to --normal " + a->normal);
+    const ShadingFrame frame = ShadingFrame::from_normal_tangent(normal, tangent);
+    const bool framed = (frame.local_to_world() - ShadingFrame().local_to_world()).norm() > 1e-12;
     const Brdf brdf = load_brdf(a->brdf);
     const gamut::Gamut gamut = gamut::read_gamut(a->gamut);
     const auto& basis = gamut.data().basis;
     const mapping::MappingDomains domains(a->options);
     const mapping::MappingTarget target = mapping::sample_target(brdf, domains);
 
-    ProgressBar bar(g, "BRDF mapping");
-    a->options.on_round = [&](int round, int rounds) { bar.update(std::size_t(round), std::size_t(rounds)); };
-    const mapping::BrdfMappingResult r = mapping::map_brdf(target, basis, a->options, domains);
-    bar.finish();
+    std::optional<ProgressBar> bar(std::in_place, g, "BRDF mapping");
+    a->options.on_round = [&](int round, int rounds) { bar->update(std::size_t(round), std::size_t(rounds)); };
+    const mapping::BrdfMappingResult unrotated = mapping::map_brdf(target, basis, a->options, domains);
+    bar->finish();
+    // In a frame, stage 2 maps the rotated BRDF (Eq. 9) from the rotated patch.
+    const RotatedBrdf rotated(brdf, frame);
+    const mapping::MappingTarget rotated_target =
+        framed ? mapping::sample_target(rotated, domains) : mapping::MappingTarget{};
+    std::optional<mapping::BrdfMappingResult> in_frame;
+    if (framed) {
+      bar.emplace(g, "shading-frame mapping");
+      in_frame = mapping::map_shading_frame(unrotated.patch, frame, rotated_target, basis, a->options, domains);
+      bar->finish();
+    }
+    const mapping::BrdfMappingResult& r = framed ? *in_frame : unrotated;
+    const BrdfSamples& want_error = framed ? rotated_target.error : target.error;
     const mapping::InkAssignment inks =
-        mapping::assign_inks(r.patch, gamut, target.error, domains.error, a->options.error_subdivisions);
+        mapping::assign_inks(r.patch, gamut, want_error, domains.error, a->options.error_subdivisions);
 
     // Slices have many light directions: 8 x 8 subdivisions (64 visibility
     // points per facet) suffice for a picture.
     const int size = a->slice_size;
-    const ImageF want = render_slice([&](const Vec3& wi, const Vec3& o) { return brdf.eval_cosine(wi, o); }, wo, size);
+    const ImageF want = render_slice(
+        [&](const Vec3& wi, const Vec3& o) { return framed ? rotated.eval_cosine(wi, o) : brdf.eval_cosine(wi, o); },
+        wo, size);
     std::vector<ImageF> images = {want};
     for (ImageF& i : mapping::render_patch_slices(r.patch.field, basis,
                                                   std::vector{r.patch.weights, inks.printed.weights}, wo, size, 8))
       images.push_back(std::move(i));
     const ImageF slices = side_by_side(images);
-    const json doc = patch_json(r, inks, a->options, a->brdf, a->gamut);
+    const json doc = patch_json(r, inks, a->options, a->brdf, a->gamut, frame, framed ? &unrotated : nullptr);
     write_directory_atomically(out, a->overwrite, [&](const fs::path& dir) {
       write_text_atomically(dir / "patch.json", doc.dump(2) + "\n");
       write_exr(dir / "slices.exr", slices, {"R", "G", "B"},
@@ -153,6 +186,9 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
                   a->options.error_grid.n_theta, a->options.error_grid.n_phi, a->options.error_grid.n_theta,
                   a->options.error_grid.n_phi, 100 * inks.error_before, 100 * inks.error_after, 100 * r.fit_error,
                   r.rounds, to_string(r.stop).c_str());
+    if (framed)
+      std::printf("unrotated BRDF (stage 1): mapped %.2f%% (%d rounds); in its frame (stage 2):\n",
+                  100 * unrotated.error, unrotated.rounds);
     std::printf("%s\n", line);
     info(g, "wrote " + (out / "patch.json").string() + " and " + (out / "slices.png").string() +
                 " (target | mapped | printed)");

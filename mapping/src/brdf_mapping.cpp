@@ -278,8 +278,13 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   if (target.error.rows() != Eigen::Index(domains.error.pair_count()))
     throw Error("BRDF mapping: the target's error samples do not match the error domain");
 
-  HeightField field =
-      detail::field_from(options.geometry, detail::free_heights_of(detail::within_limits(start.field, options.limits)));
+  // A tilted start (shading-frame mapping) keeps its ramp: the tilt is the
+  // frame's, and only the relief is fitted.
+  if (!start.field.is_periodic())
+    throw Error("BRDF mapping: the start patch does not tile (opposite edges must differ by one ramp)");
+  const Ramp ramp = start.field.ramp();
+  HeightField field = detail::field_from(
+      options.geometry, detail::free_heights_of(detail::within_limits(start.field, options.limits)), ramp);
   Eigen::MatrixXd weights = start.weights;
   // The weights step's normal equations on the whole error grid for the
   // current heights; they also give any weights' exact error there.
@@ -316,9 +321,10 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
     const double step_start =
         relative_brdf_error(step.target, effective_brdf(field, vis, step.domain, basis, weights), step.domain);
     std::vector<double> x = detail::free_heights_of(field);
-    minimize(new detail::HeightStep(options.geometry, options.limits, vis, step.domain, basis, weights, step.target), x,
-             options.height_iterations);
-    HeightField candidate = detail::within_limits(detail::field_from(options.geometry, x), options.limits);
+    minimize(
+        new detail::HeightStep(options.geometry, ramp, options.limits, vis, step.domain, basis, weights, step.target),
+        x, options.height_iterations);
+    HeightField candidate = detail::within_limits(detail::field_from(options.geometry, x, ramp), options.limits);
     for (int attempt = 0; attempt < 3; ++attempt) {
       if (exact_error(candidate, weights, step.domain, step.target) < step_start) {
         field = candidate;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "biscale/core/error.hpp"
 
@@ -28,11 +29,39 @@ HeightField HeightField::flat(PatchGeometry geometry) {
 double HeightField::max_height() const { return *std::max_element(heights_.begin(), heights_.end()); }
 double HeightField::min_height() const { return *std::min_element(heights_.begin(), heights_.end()); }
 
+Ramp HeightField::ramp() const {
+  // Within is_periodic's tolerance an edge difference is rounding (a
+  // pyramid's closing sum), not a ramp.
+  const auto rise = [](double d) { return std::abs(d) <= 1e-12 ? 0.0 : d; };
+  return {rise(height(n(), 0) - height(0, 0)), rise(height(0, n()) - height(0, 0))};
+}
+
 bool HeightField::is_periodic() const {
+  const Ramp r = ramp();
   for (int k = 0; k <= n(); ++k)
-    if (std::abs(height(0, k) - height(n(), k)) > 1e-12 || std::abs(height(k, 0) - height(k, n())) > 1e-12)
+    if (std::abs(height(n(), k) - height(0, k) - r.x_mm) > 1e-12 ||
+        std::abs(height(k, n()) - height(k, 0) - r.y_mm) > 1e-12)
       return false;
   return true;
+}
+
+double HeightField::relief(int i, int j) const {
+  const Ramp r = ramp();
+  return height(i, j) - (i * r.x_mm + j * r.y_mm) / n();
+}
+
+double HeightField::max_relief() const {
+  double top = -std::numeric_limits<double>::infinity();
+  for (int j = 0; j <= n(); ++j)
+    for (int i = 0; i <= n(); ++i) top = std::max(top, relief(i, j));
+  return top;
+}
+
+double HeightField::min_relief() const {
+  double bottom = std::numeric_limits<double>::infinity();
+  for (int j = 0; j <= n(); ++j)
+    for (int i = 0; i <= n(); ++i) bottom = std::min(bottom, relief(i, j));
+  return bottom;
 }
 
 std::array<std::array<int, 2>, 3> HeightField::facet_vertex_indices(int facet) const {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "biscale/core/error.hpp"
 #include "facet_terms.hpp"
 
 namespace biscale::mapping::detail {
@@ -32,13 +33,14 @@ void add_facet_normal_gradient(const HeightField& field, int f, const Vec3& d_no
 
 }  // namespace
 
-HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights) {
+HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights, const Ramp& ramp) {
   const int n = g.n_h;
   std::vector<double> h(std::size_t((n + 1) * (n + 1)));
   for (int b = 0; b <= n; ++b)
     for (int a = 0; a <= n; ++a) {
       const int u = (b % n) * n + (a % n);
-      h[std::size_t(b * (n + 1) + a)] = u == 0 ? 0.0 : free_heights[std::size_t(u - 1)];
+      h[std::size_t(b * (n + 1) + a)] =
+          (u == 0 ? 0.0 : free_heights[std::size_t(u - 1)]) + (a == n ? ramp.x_mm : 0.0) + (b == n ? ramp.y_mm : 0.0);
     }
   return {g, std::move(h)};
 }
@@ -50,21 +52,56 @@ std::vector<double> free_heights_of(const HeightField& field) {
   return x;
 }
 
-// Scales the heights about their mean just enough to meet both limits: the
-// range and every facet's slope tangent scale linearly with the heights.
+namespace {
+
+// Every vertex's relief (HeightField::relief), as heights() orders them.
+std::vector<double> reliefs(const HeightField& field) {
+  std::vector<double> r;
+  for (int j = 0; j <= field.n(); ++j)
+    for (int i = 0; i <= field.n(); ++i) r.push_back(field.relief(i, j));
+  return r;
+}
+
+}  // namespace
+
+// Scales the relief about its mean just enough to meet both limits: the
+// relief's range and (the mean plane being within the slope limit) every
+// facet's slope tangent shrink as the relief is scaled down.
 HeightField within_limits(const HeightField& field, const ManufacturingLimits& limits) {
-  double steepest = 0.0;
-  for (int f = 0; f < field.facet_count(); ++f) steepest = std::max(steepest, facet_slope_tan(field, f));
-  const double range = field.max_height() - field.min_height();
+  const std::vector<double> r = reliefs(field);
+  const auto steepest = [&](double s) {
+    double t = 0.0;
+    const std::vector<double>& h = field.heights();
+    std::vector<double> scaled(h.size());
+    for (std::size_t k = 0; k < h.size(); ++k) scaled[k] = h[k] - (1.0 - s) * r[k];
+    const HeightField f(field.geometry(), std::move(scaled));
+    for (int k = 0; k < f.facet_count(); ++k) t = std::max(t, facet_slope_tan(f, k));
+    return t;
+  };
+  const double range = *std::max_element(r.begin(), r.end()) - *std::min_element(r.begin(), r.end());
+  const double max_tan = std::tan(limits.max_slope_rad);
   double s = 1.0;
-  if (range > limits.max_height_range_mm) s = std::min(s, limits.max_height_range_mm / range);
-  if (steepest > std::tan(limits.max_slope_rad)) s = std::min(s, std::tan(limits.max_slope_rad) / steepest);
+  if (range > limits.max_height_range_mm) s = limits.max_height_range_mm / range;
+  if (steepest(s) > max_tan) {
+    // Without a ramp the slopes scale with the heights; with one, bisect on
+    // the scale (the ramp alone must meet the limit).
+    const Ramp ramp = field.ramp();
+    if (ramp.x_mm == 0.0 && ramp.y_mm == 0.0) {
+      s = std::min(s, max_tan / steepest(1.0));
+    } else {
+      double lo = 0.0, hi = s;
+      if (steepest(0.0) > max_tan)
+        throw Error("BRDF mapping: the patch's mean plane alone is steeper than the maximum facet slope");
+      for (int it = 0; it < 60; ++it) (steepest(0.5 * (lo + hi)) > max_tan ? hi : lo) = 0.5 * (lo + hi);
+      s = lo;
+    }
+  }
   if (s >= 1.0) return field;
-  const std::vector<double>& h = field.heights();
   double mean = 0.0;
-  for (double v : h) mean += v / double(h.size());
+  for (double v : r) mean += v / double(r.size());
+  const std::vector<double>& h = field.heights();
   std::vector<double> out(h.size());
-  for (std::size_t k = 0; k < h.size(); ++k) out[k] = mean + s * (h[k] - mean);
+  for (std::size_t k = 0; k < h.size(); ++k) out[k] = h[k] - r[k] + mean + s * (r[k] - mean);
   return {field.geometry(), std::move(out)};
 }
 
@@ -83,7 +120,7 @@ double limit_penalty(const HeightField& field, const ManufacturingLimits& limits
           field, f, 2.0 * kStiffness * excess * Vec3(n.x() / lateral, n.y() / lateral, -lateral / n.z()) / n.z(),
           d_heights);
   }
-  const std::vector<double>& h = field.heights();
+  const std::vector<double> h = reliefs(field);
   const double r = limits.max_height_range_mm;
   for (std::size_t a = 0; a < h.size(); ++a)
     for (std::size_t b = a + 1; b < h.size(); ++b)
@@ -97,10 +134,11 @@ double limit_penalty(const HeightField& field, const ManufacturingLimits& limits
   return p;
 }
 
-HeightStep::HeightStep(const PatchGeometry& geometry, const ManufacturingLimits& limits, const FacetVisibility& vis,
-                       const AngularDomain& domain, std::span<const CookTorrance> basis, const Eigen::MatrixXd& weights,
-                       const BrdfSamples& target)
+HeightStep::HeightStep(const PatchGeometry& geometry, const Ramp& ramp, const ManufacturingLimits& limits,
+                       const FacetVisibility& vis, const AngularDomain& domain, std::span<const CookTorrance> basis,
+                       const Eigen::MatrixXd& weights, const BrdfSamples& target)
     : geometry_(geometry),
+      ramp_(ramp),
       limits_(limits),
       vis_(vis),
       domain_(domain),
@@ -127,7 +165,7 @@ HeightStep::HeightStep(const PatchGeometry& geometry, const ManufacturingLimits&
 
 bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const {
   const int n = geometry_.n_h;
-  const HeightField field = field_from(geometry_, std::span<const double>(x, std::size_t(NumParameters())));
+  const HeightField field = field_from(geometry_, std::span<const double>(x, std::size_t(NumParameters())), ramp_);
   const int facets = field.facet_count();
   std::vector<FacetLobes> lobes(static_cast<std::size_t>(facets));
   tbb::parallel_for(0, facets, [&](int f) { lobes[std::size_t(f)] = facet_lobes(field, f); });

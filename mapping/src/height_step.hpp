@@ -16,18 +16,20 @@
 namespace biscale::mapping::detail {
 
 /// The periodic height parameterization: u(i, j), 0 <= i, j < N_h, with
-/// u(0, 0) = 0 fixed and vertex (a, b) at u(a mod N_h, b mod N_h); the free
-/// heights are u in the order j N_h + i, from 1.
-HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights);
+/// u(0, 0) = 0 fixed and vertex (a, b) at u(a mod N_h, b mod N_h), raised by
+/// `ramp` on the far edges (a = N_h, b = N_h); the free heights are u in the
+/// order j N_h + i, from 1. The ramp is the patch's tilt, not a variable.
+HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights, const Ramp& ramp = {});
 std::vector<double> free_heights_of(const HeightField& field);
 
-/// The field scaled about its mean just enough to meet both limits.
+/// The field's relief scaled about its mean just enough to meet both limits
+/// (the ramp kept).
 HeightField within_limits(const HeightField& field, const ManufacturingLimits& limits);
 
 /// A smooth penalty on limit violations, which keeps L-BFGS near the
 /// feasible set (within_limits then enforces the limits exactly). With
-/// `d_heights` (one per vertex height, as HeightField::heights()), its
-/// gradient is added there.
+/// `d_heights` (one per vertex height, as HeightField::heights(); the ramp
+/// held fixed), its gradient is added there.
 double limit_penalty(const HeightField& field, const ManufacturingLimits& limits, std::span<double> d_heights = {});
 
 /// The height step's objective: the squared relative error of Eq. 2 with the
@@ -36,9 +38,9 @@ double limit_penalty(const HeightField& field, const ManufacturingLimits& limits
 /// normal and area only, and those with its three vertex heights.
 class HeightStep final : public ceres::FirstOrderFunction {
  public:
-  HeightStep(const PatchGeometry& geometry, const ManufacturingLimits& limits, const FacetVisibility& vis,
-             const AngularDomain& domain, std::span<const CookTorrance> basis, const Eigen::MatrixXd& weights,
-             const BrdfSamples& target);
+  HeightStep(const PatchGeometry& geometry, const Ramp& ramp, const ManufacturingLimits& limits,
+             const FacetVisibility& vis, const AngularDomain& domain, std::span<const CookTorrance> basis,
+             const Eigen::MatrixXd& weights, const BrdfSamples& target);
 
   int NumParameters() const override { return geometry_.n_h * geometry_.n_h - 1; }
   bool Evaluate(const double* x, double* cost, double* gradient) const override;
@@ -65,6 +67,7 @@ class HeightStep final : public ceres::FirstOrderFunction {
               std::vector<double>* d_area = nullptr) const;
 
   PatchGeometry geometry_;
+  Ramp ramp_;
   ManufacturingLimits limits_;
   const FacetVisibility& vis_;
   const AngularDomain& domain_;

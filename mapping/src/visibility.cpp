@@ -32,9 +32,17 @@ int wrap(int k, int n) { return ((k % n) + n) % n; }
 }  // namespace
 
 RayCaster::RayCaster(const HeightField& field, Boundary boundary)
-    : boundary_(boundary), n_(field.n()), pitch_(field.pitch()), size_(field.size_mm()), top_(field.max_height()) {
+    : boundary_(boundary), n_(field.n()), pitch_(field.pitch()), size_(field.size_mm()) {
   if (boundary == Boundary::periodic && !field.is_periodic())
-    throw Error("visibility: a periodically tiled patch needs equal heights on opposite edges");
+    throw Error(
+        "visibility: a periodically tiled patch needs equal heights on opposite edges, or edges that differ by one "
+        "ramp");
+  if (boundary == Boundary::periodic) {
+    ramp_ = field.ramp();
+    top_ = field.max_relief();
+  } else {
+    top_ = field.max_height();
+  }
   for (int f = 0; f < field.facet_count(); ++f) triangles_.push_back(field.facet_vertices(f));
   for (int c = 0; c < n_ * n_; ++c) {
     double top = -std::numeric_limits<double>::infinity();
@@ -46,7 +54,13 @@ RayCaster::RayCaster(const HeightField& field, Boundary boundary)
 
 bool RayCaster::visible(const Vec3& p, const Vec3& w) const {
   if (w.z() <= 0.0) return false;
-  const double t_exit = (top_ - p.z()) / w.z();
+  // Heights and the ray are measured from the mean plane (the base plane
+  // when the tiling has no ramp): a ray that does not climb it never clears
+  // the tiling, and one that does is clear once above the highest relief.
+  const double gx = ramp_.x_mm / size_, gy = ramp_.y_mm / size_;
+  const double climb = w.z() - gx * w.x() - gy * w.y();
+  if (climb <= 0.0) return false;
+  const double t_exit = (top_ - (p.z() - gx * p.x() - gy * p.y())) / climb;
   if (t_exit <= 0.0) return true;
   const int n = n_;
   const double pitch = pitch_, t_min = 1e-9 * size_;
@@ -61,9 +75,10 @@ bool RayCaster::visible(const Vec3& p, const Vec3& w) const {
   for (double t_cell = 0.0; t_cell <= t_exit;) {
     if (boundary_ == Boundary::open && (ci < 0 || cj < 0 || ci >= n || cj >= n)) return true;
     const int i = wrap(ci, n), j = wrap(cj, n);
+    // The copy (ci - i, cj - j) / n periods away, raised by as many ramps.
+    const Vec3 shift((ci - i) * pitch, (cj - j) * pitch, ((ci - i) * ramp_.x_mm + (cj - j) * ramp_.y_mm) / n);
     // The ray rises, so it cannot hit a cell it enters above the cell's top.
-    if (p.z() + t_cell * w.z() <= cell_top_[std::size_t(j * n + i)]) {
-      const Vec3 shift((ci - i) * pitch, (cj - j) * pitch, 0.0);
+    if (p.z() + t_cell * w.z() <= cell_top_[std::size_t(j * n + i)] + shift.z()) {
       for (int k = 0; k < 2; ++k) {
         const auto& v = triangles_[std::size_t(2 * (j * n + i) + k)];
         const double t = intersect(p, w, v[0] + shift, v[1] + shift, v[2] + shift);

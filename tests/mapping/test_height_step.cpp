@@ -11,7 +11,7 @@ namespace {
 
 // The analytic gradient of the height step against central differences of
 // its own objective, on a shadowing patch, with and without the limit
-// penalty active.
+// penalty active, and on a patch tilted by a ramp (shading-frame mapping).
 TEST(HeightStep, AnalyticGradientMatchesDifferences) {
   const gamut::Gamut g = gamut::read_gamut(BISCALE_SAMPLES_DIR "/gamut/virtual_inks.gamut");
   const std::span<const CookTorrance> basis = g.data().basis;
@@ -36,12 +36,15 @@ TEST(HeightStep, AnalyticGradientMatchesDifferences) {
   ManufacturingLimits loose, tight;
   tight.max_height_range_mm = 0.05;
   tight.max_slope_rad = 0.35;
-  for (const bool limited : {false, true}) {
+  for (const auto& [limited, ramp] : {std::pair{false, Ramp{}}, std::pair{true, Ramp{}},
+                                      std::pair{false, Ramp{0.25, -0.1}}, std::pair{true, Ramp{0.25, -0.1}}}) {
     const ManufacturingLimits limits = limited ? tight : loose;
     const auto [free, weights] = random_patch(0.1);
-    const HeightField field = detail::field_from(geometry, free);
+    const HeightField field = detail::field_from(geometry, free, ramp);
+    EXPECT_TRUE(field.is_periodic());
+    EXPECT_NEAR(field.ramp().x_mm, ramp.x_mm, 1e-15);
     const FacetVisibility vis(field, domain, {6});
-    const detail::HeightStep step(geometry, limits, vis, domain, basis, weights, target);
+    const detail::HeightStep step(geometry, ramp, limits, vis, domain, basis, weights, target);
     const int n = step.NumParameters();
     double cost = 0.0;
     Eigen::VectorXd analytic(n), differences(n);
@@ -58,8 +61,9 @@ TEST(HeightStep, AnalyticGradientMatchesDifferences) {
       differences[k] = (ca - cb) / (2.0 * kStep);
     }
     const double penalty = detail::limit_penalty(field, limits);
-    std::printf("height step, penalty %.3g: cost %.6f, |gradient| %.4g, differences off by %.3g\n", penalty, cost,
-                differences.norm(), (analytic - differences).norm());
+    std::printf(
+        "height step, ramp (%.2f, %.2f) mm, penalty %.3g: cost %.6f, |gradient| %.4g, differences off by %.3g\n",
+        ramp.x_mm, ramp.y_mm, penalty, cost, differences.norm(), (analytic - differences).norm());
     EXPECT_EQ(penalty > 0.0, limited);
     EXPECT_LT((analytic - differences).norm(), 1e-6 * differences.norm());
   }

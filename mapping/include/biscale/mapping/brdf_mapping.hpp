@@ -28,7 +28,8 @@
 //
 // Heights are in millimetres; the patch is tiled periodically (an area of one
 // BRDF), so opposite edges share heights: N_h^2 free heights, one of them
-// fixed at 0 (a constant offset changes nothing).
+// fixed at 0 (a constant offset changes nothing). A start tilted by a ramp
+// (shading-frame mapping) keeps its ramp; its relief is fitted.
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>

@@ -12,13 +12,23 @@
 //
 // Tiled periodically (an area of one BRDF), a patch must have equal heights
 // on opposite edges (h(0, j) = h(N_h, j), h(i, 0) = h(i, N_h)), or tiling
-// would leave walls.
+// would leave walls. A patch in a tilted shading frame (Sec. 4.2) is an area
+// of one rotated BRDF: its mean plane rises by a constant `ramp` over each
+// period, h(N_h, j) = h(0, j) + ramp.x_mm and h(i, N_h) = h(i, 0) + ramp.y_mm,
+// and it tiles with each copy shifted up by the ramps it is away from the
+// first. Its relief (heights above the mean plane) is what the printer's
+// height range limits.
 #include <array>
 #include <vector>
 
 #include "biscale/core/geometry.hpp"
 
 namespace biscale::mapping {
+
+/// The height gained over one period along x and along y (mm).
+struct Ramp {
+  double x_mm = 0.0, y_mm = 0.0;
+};
 
 struct PatchGeometry {
   int n_h = 5;             ///< cells per side
@@ -40,8 +50,16 @@ class HeightField {
   double height(int i, int j) const { return heights_[std::size_t(j * (n() + 1) + i)]; }
   double max_height() const;
   double min_height() const;
-  /// Whether opposite edges match (within 1e-12 mm), as periodic tiling needs.
+  /// h(N_h, 0) - h(0, 0) and h(0, N_h) - h(0, 0); zero within 1e-12 mm.
+  Ramp ramp() const;
+  /// Whether opposite edges differ by the ramp (within 1e-12 mm) everywhere,
+  /// as tiling needs; a ramp of zero is plain periodicity.
   bool is_periodic() const;
+  /// The height of vertex (i, j) above the mean plane through vertex (0, 0)
+  /// that rises by the ramp over a period; the height itself when the ramp is zero.
+  double relief(int i, int j) const;
+  double max_relief() const;
+  double min_relief() const;
 
   int facet_count() const { return 2 * n() * n(); }
   /// The grid indices (i, j) of the facet's vertices, in facet_vertices' order.

@@ -13,23 +13,27 @@ namespace biscale::mapping {
 
 /// How a height field continues beyond its grid.
 enum class Boundary {
-  periodic,  ///< tiled in x and y: an area of one BRDF
+  periodic,  ///< tiled in x and y (each copy raised by the ramps it is away): an area of one BRDF
   open,      ///< nothing beyond: rays leaving the grid's footprint escape
 };
 
 /// V(p, w) against a height field. The ray from p towards w (w.z > 0) is
 /// walked cell by cell over the grid (2D DDA; over the infinite tiling when
 /// periodic) and tested against both facets of each cell until it rises above
-/// the highest vertex or, when open, leaves the footprint.
+/// the highest vertex (of the relief, above the mean plane, when periodic)
+/// or, when open, leaves the footprint. Periodic, a ray that does not climb
+/// the mean plane is blocked.
 class RayCaster {
  public:
-  /// Throws biscale::Error for a periodic boundary unless opposite edges match.
+  /// Throws biscale::Error for a periodic boundary unless opposite edges
+  /// match up to the field's ramp.
   RayCaster(const HeightField& field, Boundary boundary);
   /// True when nothing blocks the ray (p on the surface, w a unit vector).
   bool visible(const Vec3& p, const Vec3& w) const;
 
  private:
   Boundary boundary_;
+  Ramp ramp_;  // zero when open
   int n_;
   double pitch_, size_, top_;
   std::vector<std::array<Vec3, 3>> triangles_;  // facet_vertices, cached for the inner loop

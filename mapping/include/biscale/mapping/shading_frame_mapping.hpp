@@ -1,0 +1,40 @@
+#pragma once
+// Shading-frame mapping (paper Sec. 4.2, Fig. 5): the patch of a pixel's
+// unrotated BRDF (BRDF mapping, Sec. 4.1) rotated into the pixel's shading
+// frame, resampled on the axis-aligned grid, and refined against the rotated
+// BRDF (Eq. 9) by the same alternation.
+//
+// A rotated patch is an area of one rotated BRDF: its mean plane is the
+// frame's tangent plane, so it tiles periodically up to a ramp (height_field.hpp)
+// and its visibility is cast against that tilted tiling. The ramp is the
+// frame's and stays fixed; the relief above it is what the alternation fits
+// and what the height range limit bounds.
+#include "biscale/core/geometry.hpp"
+#include "biscale/mapping/brdf_mapping.hpp"
+
+namespace biscale::mapping {
+
+/// The ramp of a patch whose mean plane has normal `normal` (z > 0): the
+/// plane n . p = 0 rises by -n_x / n_z and -n_y / n_z per millimetre.
+Ramp frame_ramp(const PatchGeometry& geometry, const Vec3& normal);
+
+/// Fig. 5 (a, b): `patch` rotated about its centre into `frame` (its x axis
+/// onto the tangent, its z axis onto the normal) and resampled on the
+/// axis-aligned grid. Each vertex takes the height of the topmost rotated
+/// facet above or below it; outside the rotated patch's projection, that of
+/// the nearest point of it (the paper's rule). Each facet takes the weights
+/// of the rotated facet under its centroid, found the same way. The
+/// resampled relief is then made to tile: vertices that the tiling makes one
+/// (opposite edges, the four corners) take their mean relief, on the frame's
+/// ramp. Throws biscale::Error when the frame's normal is not above the
+/// base plane (n_z >= 0.01).
+BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame);
+
+/// Stage 2 for one pixel: rotate_patch of its unrotated patch, then
+/// refine_patch against `rotated_target`, the pixel's BRDF in its frame
+/// (RotatedBrdf) sampled on the mapping domains.
+BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, const ShadingFrame& frame,
+                                    const MappingTarget& rotated_target, std::span<const CookTorrance> basis,
+                                    const BrdfMappingOptions& options, const MappingDomains& domains);
+
+}  // namespace biscale::mapping

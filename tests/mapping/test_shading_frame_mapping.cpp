@@ -1,0 +1,107 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "biscale/core/error.hpp"
+#include "biscale/mapping/effective_brdf.hpp"
+#include "biscale/mapping/shading_frame_mapping.hpp"
+#include "biscale/mapping/visibility.hpp"
+#include "mapping_fixtures.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+using namespace test;
+
+HeightField with_ramp(const HeightField& periodic_field, const Ramp& ramp) {
+  const int n = periodic_field.n();
+  std::vector<double> h;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) h.push_back(periodic_field.height(i, j) + (i * ramp.x_mm + j * ramp.y_mm) / n);
+  return {periodic_field.geometry(), h};
+}
+
+// A tilted patch among explicit copies of itself, each raised by the ramps
+// it is away, sees what the tiling up to a ramp shows for every direction
+// that climbs the mean plane steeply enough to clear the copies before
+// leaving them (relief under 0.1 mm, five copies a side); a direction that
+// does not climb the mean plane is blocked.
+TEST(Visibility, TilingUpToARampMatchesExplicitNeighbours) {
+  const int n = 5, copies = 5, big = n * copies;
+  const HeightField relief = random_material(3).field;
+  const Ramp ramp{0.7 * std::tan(0.3), -0.7 * std::tan(0.2)};
+  const HeightField h = with_ramp(relief, ramp);
+  ASSERT_TRUE(h.is_periodic());
+  std::vector<double> heights;
+  for (int j = 0; j <= big; ++j)
+    for (int i = 0; i <= big; ++i)
+      heights.push_back(relief.height(i % n, j % n) + ((i - 2 * n) * ramp.x_mm + (j - 2 * n) * ramp.y_mm) / n);
+  const Surroundings tiled{HeightField({big, 0.14}, heights), 2 * n, 2 * n};
+  const AngularDomain domain = AngularDomain::from_grid({8, 24});
+  const FacetVisibility tilted(h, domain, {8}), among(h, tiled, domain, {8});
+  const Vec3 mean_normal = Vec3(-ramp.x_mm / 0.7, -ramp.y_mm / 0.7, 1.0).normalized();
+  int differ = 0, compared = 0, below = 0;
+  for (std::size_t d = 0; d < domain.outgoing.size(); ++d) {
+    const double elevation = std::asin(std::clamp(mean_normal.dot(domain.outgoing.directions[d]), -1.0, 1.0));
+    for (int f = 0; f < h.facet_count(); ++f) {
+      if (elevation <= 0.0) {
+        ++below;
+        EXPECT_EQ(tilted.fraction_out(f, d), 0.0) << "facet " << f << ", direction " << d;
+      } else if (elevation > 20 * kPi / 180) {
+        ++compared;
+        differ += tilted.fraction_out(f, d) != among.fraction_out(f, d);
+      }
+    }
+  }
+  std::printf(
+      "tiling up to a ramp vs explicit neighbours: %d of %d visible fractions differ; %d below the mean plane\n",
+      differ, compared, below);
+  EXPECT_GT(below, 0);
+  EXPECT_LE(differ, compared / 1000);
+  // An untiled field is refused.
+  std::vector<double> bent = h.heights();
+  bent[std::size_t(n)] += 0.01;  // vertex (n, 0): the ramp along x no longer matches row 1
+  EXPECT_THROW(RayCaster(HeightField(h.geometry(), bent), Boundary::periodic), Error);
+}
+
+TEST(ShadingFrameMapping, AFlatPatchRotatesOntoItsFramesPlane) {
+  BiscalePatch flat{HeightField::flat({5, 0.14}), {}};
+  flat.weights = printable(77).replicate(flat.field.facet_count(), 1);
+  const Vec3 normal = Vec3(0.3, -0.2, 1.0).normalized();
+  const ShadingFrame frame = ShadingFrame::from_normal_tangent(normal, Vec3(0.4, 1.0, 0.0));
+  const BiscalePatch r = rotate_patch(flat, frame);
+  const Ramp ramp = frame_ramp(r.field.geometry(), normal);
+  EXPECT_TRUE(r.field.is_periodic());
+  EXPECT_NEAR(r.field.ramp().x_mm, ramp.x_mm, 1e-12);
+  EXPECT_NEAR(r.field.ramp().y_mm, ramp.y_mm, 1e-12);
+  EXPECT_NEAR(r.field.max_relief() - r.field.min_relief(), 0.0, 1e-12);
+  for (int f = 0; f < r.field.facet_count(); ++f) {
+    EXPECT_LT((r.field.facet_normal(f) - normal).norm(), 1e-12) << "facet " << f;
+    EXPECT_EQ(r.weights.row(f), flat.weights.row(f));
+  }
+  // The identity frame changes nothing.
+  const BiscalePatch known = random_material(5);
+  const BiscalePatch same = rotate_patch(known, ShadingFrame());
+  for (int j = 0; j <= 5; ++j)
+    for (int i = 0; i <= 5; ++i)
+      EXPECT_NEAR(same.field.height(i, j) - same.field.height(0, 0),
+                  known.field.height(i, j) - known.field.height(0, 0), 1e-12);
+  EXPECT_EQ(same.weights, known.weights);
+  EXPECT_THROW(rotate_patch(known, ShadingFrame::from_normal_tangent(Vec3(1.0, 0.0, -0.1), Vec3::UnitY())), Error);
+}
+
+// A quarter turn about the normal maps the grid onto itself: every vertex
+// takes the height of the vertex that turns onto it.
+TEST(ShadingFrameMapping, AQuarterTurnMovesVerticesOntoVertices) {
+  const BiscalePatch known = random_material(9);
+  const int n = known.field.n();
+  const BiscalePatch turned = rotate_patch(known, ShadingFrame::from_normal_tangent(Vec3::UnitZ(), Vec3::UnitY()));
+  // Local (a, b) goes to world (n - b, a) about the centre.
+  double offset = turned.field.height(n, 0) - known.field.height(0, 0);
+  for (int b = 0; b <= n; ++b)
+    for (int a = 0; a <= n; ++a)
+      EXPECT_NEAR(turned.field.height(n - b, a) - offset, known.field.height(a, b), 1e-12) << a << ", " << b;
+}
+
+}  // namespace
+}  // namespace biscale::mapping
