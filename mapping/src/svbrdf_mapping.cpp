@@ -10,11 +10,13 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <span>
 #include <string>
 
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/facet_weights.hpp"
+#include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/shared_weights.hpp"
 #include "byte_io.hpp"
 
@@ -129,15 +131,19 @@ void SvbrdfMappingOptions::validate() const {
     throw Error("SVBRDF mapping: block pixels must be 1 to 1048576, not " + std::to_string(block_pixels));
 }
 
-ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions& options) {
-  options.validate();
+namespace {
+
+// The greedy cover of step 1 over `count` BRDFs (`brdf_of(k)`, anything with
+// eval_cosine); `isotropic_of(k)` says whether BRDF k is isotropic about +Z.
+template <typename BrdfOf, typename IsotropicOf>
+ShapeClusters cover_by_shape(std::size_t n, const BrdfOf& brdf_of, const IsotropicOf& isotropic_of,
+                             const SvbrdfMappingOptions& options) {
   const AngularDomain domain = AngularDomain::from_grid(options.shape_grid);
-  const std::size_t pairs = domain.pair_count(), ni = domain.incident.size(), n = svbrdf.pixel_count();
-  if (n == 0) throw Error("SVBRDF mapping: the SVBRDF has no pixels");
+  const std::size_t pairs = domain.pair_count(), ni = domain.incident.size();
   std::vector<float> root_w(pairs);
   for (std::size_t p = 0; p < pairs; ++p) root_w[p] = float(std::sqrt(domain.pair_weight(p % ni, p / ni)));
-  const auto shape_of = [&](std::size_t pixel, Eigen::Ref<Eigen::VectorXf> out) {
-    const Brdf brdf = pixel_brdf(svbrdf, pixel);
+  const auto shape_of = [&](std::size_t k, Eigen::Ref<Eigen::VectorXf> out) {
+    const auto brdf = brdf_of(k);
     for (std::size_t p = 0; p < pairs; ++p) {
       const Rgb v = brdf.eval_cosine(domain.incident.directions[p % ni], domain.outgoing.directions[p / ni]);
       out[Eigen::Index(p)] = root_w[p] * float(0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2]);
@@ -154,7 +160,7 @@ ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions&
     chunk.resize(Eigen::Index(pairs), Eigen::Index(count));
     tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) { shape_of(first + k, chunk.col(Eigen::Index(k))); });
     // The nearest earlier representative of each (squared distances of unit
-    // or zero vectors), then, in pixel order, those made within the chunk.
+    // or zero vectors), then, in order, those made within the chunk.
     const Eigen::Index known = reps.cols();
     std::vector<float> best(count, std::numeric_limits<float>::infinity());
     std::vector<std::uint32_t> nearest(count, 0);
@@ -182,9 +188,19 @@ ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions&
     }
   }
   c.isotropic.assign(c.representative.size(), true);
-  for (std::size_t p = 0; p < n; ++p)
-    if (c.isotropic[c.label[p]] && !pixel_brdf(svbrdf, p).isotropic()) c.isotropic[c.label[p]] = false;
+  for (std::size_t k = 0; k < n; ++k)
+    if (c.isotropic[c.label[k]] && !isotropic_of(k)) c.isotropic[c.label[k]] = false;
   return c;
+}
+
+}  // namespace
+
+ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions& options) {
+  options.validate();
+  if (svbrdf.pixel_count() == 0) throw Error("SVBRDF mapping: the SVBRDF has no pixels");
+  return cover_by_shape(
+      svbrdf.pixel_count(), [&](std::size_t p) { return pixel_brdf(svbrdf, p); },
+      [&](std::size_t p) { return pixel_brdf(svbrdf, p).isotropic(); }, options);
 }
 
 ErrorDistribution error_distribution(std::vector<double> errors) {
@@ -214,32 +230,37 @@ std::size_t estimate_svbrdf_mapping_bytes(const Svbrdf& svbrdf, const gamut::Gam
   return design + visibility + svbrdf.pixel_count() * per_pixel + threads * (visibility + 3 * pairs * sizeof(double));
 }
 
-SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
-                               const SvbrdfProgress& progress, SvbrdfMappingTimes* times) {
-  options.validate();
+namespace {
+
+// One stage's two tiers (steps 1 and 2 above) over the pixels `mapped`,
+// clustered by `clusters` (labels and representatives index `mapped`):
+// `target_of(pixel)` is the BRDF a pixel's patch must reproduce, and
+// `rep_start(pixel, target)` a representative's patch. Appends the clusters
+// to `result` (their labels offset by the clusters it holds) and fills its
+// pixels of `mapped`.
+template <typename TargetOf, typename RepStart>
+void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clusters, const TargetOf& target_of,
+               const RepStart& rep_start, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
+               const MappingDomains& domains, const SvbrdfProgress& progress, SvbrdfMappingTimes& t,
+               SvbrdfMappingResult& result) {
   const auto& basis = gamut.data().basis;
-  if (basis.empty()) throw Error("SVBRDF mapping: the gamut's ink basis is empty");
   const int terms = int(basis.size());
   const std::size_t channels = gamut.data().channels.size();
-  const MappingDomains domains(options.brdf);
   const auto& dir = options.checkpoint_dir;
   if (!dir.empty()) std::filesystem::create_directories(dir);
   const auto clock = [] { return std::chrono::steady_clock::now(); };
   const auto since = [](auto t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  SvbrdfMappingTimes local;
-  SvbrdfMappingTimes& t = times ? *times : local;
+  const std::size_t k = clusters.representative.size(), n = mapped.size();
+  const std::uint32_t offset = std::uint32_t(result.cluster_heights.size());
+  for (std::size_t c = 0; c < k; ++c) {
+    result.clusters.representative.push_back(mapped[clusters.representative[c]]);
+    result.clusters.isotropic.push_back(clusters.isotropic[c]);
+  }
 
+  // Representatives.
   auto t0 = clock();
-  SvbrdfMappingResult result;
-  result.clusters = cluster_by_shape(svbrdf, options);
-  const ShapeClusters& clusters = result.clusters;
-  const std::size_t k = clusters.representative.size(), n = svbrdf.pixel_count();
-  t.clustering = since(t0);
-
-  // Representatives from scratch.
-  t0 = clock();
   std::vector<BiscalePatch> reps(k);
   std::atomic<std::size_t> done{0};
   std::mutex report;
@@ -255,29 +276,30 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
     if (!file.empty() && std::filesystem::exists(file)) {
       reps[c] = load_rep(file, options.brdf, terms);
     } else {
-      const MappingTarget target = sample_target(pixel_brdf(svbrdf, clusters.representative[c]), domains);
-      reps[c] = map_brdf(target, basis, options.brdf, domains).patch;
+      const std::uint32_t pixel = mapped[clusters.representative[c]];
+      reps[c] = rep_start(pixel, sample_target(target_of(pixel), domains));
       if (!file.empty()) save_rep(file, reps[c]);
     }
     tick(0, k, 1);
   });
   for (const BiscalePatch& p : reps) result.cluster_heights.push_back(p.field);
-  t.representatives = since(t0);
+  t.representatives += since(t0);
 
   // Every pixel on its cluster's heights, cluster by cluster (one design held).
   std::vector<std::vector<std::uint32_t>> members(k);
-  for (std::size_t p = 0; p < n; ++p) members[clusters.label[p]].push_back(std::uint32_t(p));
-  result.pixels.resize(n);
+  for (std::size_t i = 0; i < n; ++i) members[clusters.label[i]].push_back(mapped[i]);
   const PairClasses isotropic = PairClasses::isotropic(options.brdf.error_grid);
   BrdfMappingOptions member_options = options.brdf;
   member_options.max_rounds = options.member_rounds;
-  const std::size_t weight_count = std::size_t(reps.empty() ? 0 : reps[0].field.facet_count()) * std::size_t(terms);
+  const std::size_t weight_count = std::size_t(options.brdf.geometry.n_h * options.brdf.geometry.n_h * 2) * terms;
   const std::size_t ink_count = weight_count / std::size_t(terms) * channels;
   const std::size_t height_count = std::size_t((options.brdf.geometry.n_h + 1) * (options.brdf.geometry.n_h + 1));
   const VisibilityOptions reported{options.brdf.error_subdivisions};
   done = 0;
   for (std::size_t c = 0; c < k; ++c) {
     const auto& list = members[c];
+    const std::uint32_t label = offset + std::uint32_t(c);
+    const std::uint32_t rep_pixel = mapped[clusters.representative[c]];
     const std::size_t blocks =
         (list.size() + std::size_t(options.block_pixels) - 1) / std::size_t(options.block_pixels);
     std::vector<std::size_t> todo;
@@ -289,8 +311,7 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
         todo.push_back(b);
         continue;
       }
-      std::vector<PixelMapping> loaded =
-          load_block(file, std::uint32_t(c), b1 - b0, weight_count, ink_count, height_count);
+      std::vector<PixelMapping> loaded = load_block(file, label, b1 - b0, weight_count, ink_count, height_count);
       for (std::size_t i = b0; i < b1; ++i) result.pixels[list[i]] = std::move(loaded[i - b0]);
       tick(1, n, b1 - b0);
     }
@@ -300,12 +321,12 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
     const SharedWeightDesign design(field, FacetVisibility(field, domains.error, reported), domains.error, basis,
                                     clusters.isotropic[c] ? isotropic : PairClasses::identity(domains.error));
     const Eigen::VectorXd start = reps[c].weights.transpose().reshaped();
-    const auto refit_of = [&](const Brdf& brdf, const Eigen::VectorXd& warm) {
+    const auto refit_of = [&](const auto& brdf, const Eigen::VectorXd& warm) {
       const WeightNormalEquations eq = design.equations(sample_classes(brdf, domains.error, design.classes()));
       return std::pair(eq, refit_weights(design, eq, warm, options.refit_tolerance));
     };
     // The representative's own refit: what members are measured against.
-    const double rep_error = refit_of(pixel_brdf(svbrdf, clusters.representative[c]), start).second.error;
+    const double rep_error = refit_of(target_of(rep_pixel), start).second.error;
     t.designs += since(td);
     td = clock();
     for (std::size_t b : todo) {
@@ -324,11 +345,11 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
       tbb::parallel_for(std::size_t(0), chains, [&](std::size_t chain) {
         Eigen::VectorXd warm = start;
         for (std::size_t i = b0 + chain * kChain; i < std::min(b1, b0 + (chain + 1) * kChain); ++i) {
-          auto [eq, refit] = refit_of(pixel_brdf(svbrdf, list[i]), warm);
+          auto [eq, refit] = refit_of(target_of(list[i]), warm);
           warm = refit.weights;
           PixelMapping& out = result.pixels[list[i]];
           out = {};
-          out.cluster = std::uint32_t(c);
+          out.cluster = label;
           out.weights = std::move(refit.weights);
           out.mapped_error = refit.error;
           finish(eq, out);
@@ -347,8 +368,7 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
       const std::size_t probes = std::size_t(options.height_probes);
       std::vector<std::size_t> candidates;
       for (std::size_t i = b0; i < b1; ++i)
-        if (list[i] != clusters.representative[c] &&
-            result.pixels[list[i]].mapped_error > rep_error + options.height_margin)
+        if (list[i] != rep_pixel && result.pixels[list[i]].mapped_error > rep_error + options.height_margin)
           candidates.push_back(i);
       for (std::size_t next = 0; next < candidates.size();) {
         const std::size_t budget = kept > 0 ? candidates.size() : probes - std::min(tried, probes);
@@ -358,7 +378,7 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
           const std::size_t i = candidates[k];
           PixelMapping& out = result.pixels[list[i]];
           out.height_rounds = true;
-          const MappingTarget target = sample_target(pixel_brdf(svbrdf, list[i]), domains);
+          const MappingTarget target = sample_target(target_of(list[i]), domains);
           const BrdfMappingResult own = refine_patch(reps[c], target, basis, member_options, domains);
           if (!(own.error < out.mapped_error - 0.5 * options.height_margin)) return;
           const WeightNormalEquations eq =
@@ -384,10 +404,118 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
     }
     t.members += since(td);
   }
-  for (const PixelMapping& p : result.pixels) {
-    result.height_refits += p.height_rounds ? 1 : 0;
-    result.own_heights += p.own_heights.empty() ? 0 : 1;
+  for (const std::uint32_t p : mapped) {
+    result.clusters.label[p] = result.pixels[p].cluster;
+    result.height_refits += result.pixels[p].height_rounds ? 1 : 0;
+    result.own_heights += result.pixels[p].own_heights.empty() ? 0 : 1;
   }
+  result.pixels_mapped += n;
+}
+
+bool is_identity(const ShadingFrame& frame, bool isotropic) {
+  return frame.normal().z() > 1.0 - 1e-9 && (isotropic || frame.tangent().x() > 1.0 - 1e-9);
+}
+
+}  // namespace
+
+SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
+                               const SvbrdfProgress& progress, SvbrdfMappingTimes* times) {
+  options.validate();
+  const auto& basis = gamut.data().basis;
+  if (basis.empty()) throw Error("SVBRDF mapping: the gamut's ink basis is empty");
+  const MappingDomains domains(options.brdf);
+  SvbrdfMappingTimes local;
+  SvbrdfMappingTimes& t = times ? *times : local;
+  const auto t0 = std::chrono::steady_clock::now();
+  const ShapeClusters clusters = cluster_by_shape(svbrdf, options);
+  t.clustering = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<std::uint32_t> all(svbrdf.pixel_count());
+  for (std::size_t p = 0; p < all.size(); ++p) all[p] = std::uint32_t(p);
+  SvbrdfMappingResult result;
+  result.clusters.label.resize(all.size());
+  result.pixels.resize(all.size());
+  map_tiers(
+      all, clusters, [&](std::uint32_t p) { return pixel_brdf(svbrdf, p); },
+      [&](std::uint32_t, const MappingTarget& target) { return map_brdf(target, basis, options.brdf, domains).patch; },
+      gamut, options, domains, progress, t, result);
+  return result;
+}
+
+BiscalePatch pixel_patch(const SvbrdfMappingResult& result, std::size_t pixel) {
+  const PixelMapping& p = result.pixels.at(pixel);
+  HeightField field = p.own_heights.empty()
+                          ? result.cluster_heights.at(p.cluster)
+                          : HeightField(result.cluster_heights.at(p.cluster).geometry(), p.own_heights);
+  const Eigen::Index facets = field.facet_count();
+  if (facets == 0 || p.weights.size() % facets != 0)
+    throw Error("SVBRDF mapping: pixel " + std::to_string(pixel) + " has " + std::to_string(p.weights.size()) +
+                " weights, not a multiple of its " + std::to_string(facets) + " facets");
+  Eigen::MatrixXd weights = p.weights.reshaped(p.weights.size() / facets, facets).transpose();
+  return {std::move(field), std::move(weights)};
+}
+
+SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut& gamut,
+                                       const SvbrdfMappingResult& unrotated, const SvbrdfMappingOptions& options,
+                                       const SvbrdfProgress& progress, SvbrdfMappingTimes* times) {
+  options.validate();
+  const auto& basis = gamut.data().basis;
+  if (basis.empty()) throw Error("shading-frame mapping: the gamut's ink basis is empty");
+  const std::size_t n = svbrdf.pixel_count();
+  if (unrotated.pixels.size() != n || unrotated.clusters.label.size() != n)
+    throw Error("shading-frame mapping: the BRDF mapping holds " + std::to_string(unrotated.pixels.size()) +
+                " pixels, the SVBRDF " + std::to_string(n));
+  const MappingDomains domains(options.brdf);
+  SvbrdfMappingTimes local;
+  SvbrdfMappingTimes& t = times ? *times : local;
+  const auto t0 = std::chrono::steady_clock::now();
+
+  // Pixels in their own frame keep their BRDF mapping; of the clusters only
+  // those such pixels use stay, in their order.
+  std::vector<std::uint32_t> framed;
+  std::vector<std::int64_t> kept(unrotated.cluster_heights.size(), -1);
+  SvbrdfMappingResult result;
+  result.clusters.label.resize(n);
+  result.pixels.resize(n);
+  const double max_tilt = options.brdf.limits.max_slope_rad;
+  for (std::size_t p = 0; p < n; ++p) {
+    const int x = int(p % std::size_t(svbrdf.width)), y = int(p / std::size_t(svbrdf.width));
+    const ShadingFrame frame = svbrdf.frame_at(x, y);
+    if (!is_identity(frame, pixel_brdf(svbrdf, p).isotropic())) {
+      const double tilt = std::acos(std::clamp(frame.normal().z(), -1.0, 1.0));
+      if (tilt > max_tilt)
+        throw Error("shading-frame mapping: pixel (" + std::to_string(x) + ", " + std::to_string(y) +
+                    "): its normal is tilted " + std::to_string(tilt * 180.0 / kPi) +
+                    " degrees, more than the steepest facet the printer builds (" +
+                    std::to_string(max_tilt * 180.0 / kPi) + " degrees)");
+      framed.push_back(std::uint32_t(p));
+      continue;
+    }
+    const std::uint32_t c = unrotated.pixels[p].cluster;
+    if (kept.at(c) < 0) {
+      kept[c] = std::int64_t(result.cluster_heights.size());
+      result.cluster_heights.push_back(unrotated.cluster_heights[c]);
+      result.clusters.representative.push_back(unrotated.clusters.representative[c]);
+      result.clusters.isotropic.push_back(unrotated.clusters.isotropic[c]);
+    }
+    result.pixels[p] = unrotated.pixels[p];
+    result.pixels[p].cluster = std::uint32_t(kept[c]);
+    result.clusters.label[p] = std::uint32_t(kept[c]);
+  }
+  const auto target_of = [&](std::uint32_t p) {
+    return svbrdf.rotated_brdf_at(int(p % std::uint32_t(svbrdf.width)), int(p / std::uint32_t(svbrdf.width)));
+  };
+  // A rotated lobe is isotropic about +Z only in an untilted frame, which
+  // leaves no framed pixel.
+  const ShapeClusters clusters = cover_by_shape(
+      framed.size(), [&](std::size_t k) { return target_of(framed[k]); }, [](std::size_t) { return false; }, options);
+  t.clustering = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  map_tiers(
+      framed, clusters, target_of,
+      [&](std::uint32_t p, const MappingTarget& target) {
+        return map_shading_frame(pixel_patch(unrotated, p), target_of(p).frame(), target, basis, options.brdf, domains)
+            .patch;
+      },
+      gamut, options, domains, progress, t, result);
   return result;
 }
 

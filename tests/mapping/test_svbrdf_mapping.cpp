@@ -2,6 +2,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -9,6 +10,7 @@
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/patches_file.hpp"
+#include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
 #include "mapping_fixtures.hpp"
 
@@ -141,6 +143,94 @@ TEST(SvbrdfMapping, SameResultOnAnyThreadsAndAfterAResume) {
   write_text_atomically(path, bytes.substr(0, 40));
   EXPECT_THROW(read_patches(path), Error);
   fs::remove(path);
+}
+
+// Two pixels share a tilted frame, one an anisotropic lobe turned about +Z,
+// one is tilted the other way; the rest keep the identity frame.
+Svbrdf framed_svbrdf() {
+  Svbrdf s = small_svbrdf();
+  const auto direction = [](double theta_deg, double phi_deg) {
+    const double t = theta_deg * kPi / 180.0, p = phi_deg * kPi / 180.0;
+    return Eigen::Vector3f(float(std::sin(t) * std::cos(p)), float(std::sin(t) * std::sin(p)), float(std::cos(t)));
+  };
+  const auto set = [&](int pixel, const Eigen::Vector3f& n, const Eigen::Vector3f& t) {
+    s.normals[std::size_t(pixel)] = n;
+    s.tangents[std::size_t(pixel)] = (t - t.dot(n) * n).normalized();
+  };
+  set(1, direction(20, 30), Eigen::Vector3f::UnitX());
+  set(2, direction(20, 30), Eigen::Vector3f::UnitX());
+  set(6, Eigen::Vector3f::UnitZ(), direction(90, 60));
+  set(4, direction(15, 200), Eigen::Vector3f::UnitY());
+  return s;
+}
+
+TEST(SvbrdfMapping, ShadingFramesMapTheTurnedPixelsAndKeepTheRest) {
+  const Svbrdf s = framed_svbrdf();
+  const SvbrdfMappingOptions o = small_options();
+  const MappingDomains domains(o.brdf);
+  const SvbrdfMappingResult unrotated = map_svbrdf(s, sample_gamut(), o);
+  const fs::path dir = fs::temp_directory_path() / ("biscale_frames_mapping_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  SvbrdfMappingOptions checkpointed = o;
+  checkpointed.checkpoint_dir = dir;
+  const auto run = [&](int threads, const SvbrdfMappingOptions& options) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    return map_shading_frames(s, sample_gamut(), unrotated, options);
+  };
+  const SvbrdfMappingResult a = run(2, checkpointed);
+  EXPECT_EQ(a.pixels_mapped, 4u);
+  // Pixels 1 and 2 share their frame and lobe shape, so one cluster.
+  EXPECT_EQ(a.clusters.label[1], a.clusters.label[2]);
+  const std::vector<std::uint32_t> turned{1, 2, 4, 6};
+  for (std::uint32_t p = 0; p < 8; ++p) {
+    const bool framed = std::find(turned.begin(), turned.end(), p) != turned.end();
+    const BiscalePatch before = pixel_patch(unrotated, p), after = pixel_patch(a, p);
+    const RotatedBrdf target = s.rotated_brdf_at(int(p % 4), int(p / 4));
+    const BrdfSamples want = sample_brdf(target, domains.error);
+    if (!framed) {
+      EXPECT_EQ(after.field.heights(), before.field.heights()) << "pixel " << p;
+      EXPECT_EQ(a.pixels[p].weights, unrotated.pixels[p].weights) << "pixel " << p;
+      EXPECT_EQ(a.pixels[p].mapped_error, unrotated.pixels[p].mapped_error);
+      continue;
+    }
+    // The tilted pixels' patches rise along their frame's plane; the error
+    // reported is the patch's own against the rotated BRDF, and far below
+    // that of the unrotated patch left as it was.
+    const Ramp ramp = after.field.ramp(),
+               plane = frame_ramp(o.brdf.geometry, s.frame_at(int(p % 4), int(p / 4)).normal());
+    EXPECT_NEAR(ramp.x_mm, plane.x_mm, 1e-9) << "pixel " << p;
+    EXPECT_NEAR(ramp.y_mm, plane.y_mm, 1e-9) << "pixel " << p;
+    const double error = patch_error(after, basis(), want, domains.error, o.brdf.error_subdivisions);
+    EXPECT_NEAR(a.pixels[p].mapped_error, error, 1e-6) << "pixel " << p;
+    const double left = patch_error(before, basis(), want, domains.error, o.brdf.error_subdivisions);
+    std::printf(
+        "pixel %u: stage 1 %.2f%% in the identity frame; in its own, the unrotated patch %.2f%%, mapped %.2f%%, "
+        "printed %.2f%%\n",
+        p, 100 * unrotated.pixels[p].mapped_error, 100 * left, 100 * error, 100 * a.pixels[p].printed_error);
+    if (p == 6)  // turned about +Z: the rotation carries the anisotropy that stage 1 mapped
+      EXPECT_LT(error, unrotated.pixels[p].mapped_error + 0.05);
+    else
+      EXPECT_LT(error, 0.7 * left) << "pixel " << p;
+    EXPECT_GE(a.pixels[p].printed_error, a.pixels[p].mapped_error - 1e-9);
+  }
+  // Equal on one thread, after a resume that lost some of the work, and
+  // without checkpoints.
+  fs::remove(dir / "rep-0.bin");
+  fs::remove(dir / "block-1-0.bin");
+  EXPECT_TRUE(same(a, run(1, checkpointed)));
+  EXPECT_TRUE(same(a, run(1, o)));
+  fs::remove_all(dir);
+
+  // A normal steeper than the printer's steepest facet names its pixel.
+  Svbrdf steep = s;
+  steep.normals[5] = Eigen::Vector3f(0.95f, 0.0f, 0.3122499f);
+  steep.tangents[5] = Eigen::Vector3f(-0.3122499f, 0.0f, 0.95f);
+  try {
+    map_shading_frames(steep, sample_gamut(), unrotated, o);
+    ADD_FAILURE() << "a normal tilted beyond the limits was mapped";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pixel (1, 1)"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SvbrdfMapping, RefusesBadOptions) {

@@ -19,6 +19,13 @@
 //     `height_probes` of a cluster do, the others only when one of those
 //     kept its heights (a cluster limited by colour gains nothing from them).
 //
+// Shading-frame mapping (Sec. 4.2) of every pixel runs the same two tiers on
+// the pixels' rotated BRDFs (Eq. 1, normal and tangent maps): their lobes in
+// the global frame are clustered alike, a representative's patch is its
+// unrotated one rotated into its frame and refined (map_shading_frame), and
+// members refit their weights on it. Pixels in the identity frame (normal +Z,
+// tangent +X or an isotropic BRDF) keep their BRDF mapping.
+//
 // Every reported error is on the options' error grid with error_subdivisions
 // visibility points, exactly (the Gram of the final heights). The result of
 // a pixel depends on nothing but its target and its cluster, so it is the
@@ -64,7 +71,7 @@ struct SvbrdfMappingOptions {
 /// The heights tier.
 struct ShapeClusters {
   std::vector<std::uint32_t> label;           ///< per pixel, row-major
-  std::vector<std::uint32_t> representative;  ///< per cluster, its first pixel
+  std::vector<std::uint32_t> representative;  ///< per cluster, the pixel its heights were mapped for
   std::vector<bool> isotropic;                ///< per cluster: every member isotropic
 };
 
@@ -86,9 +93,13 @@ struct SvbrdfMappingResult {
   ShapeClusters clusters;
   std::vector<HeightField> cluster_heights;  ///< per cluster, its representative's heights
   std::vector<PixelMapping> pixels;          ///< row-major
-  std::size_t height_refits = 0;             ///< members that tried height rounds of their own
+  std::size_t pixels_mapped = 0;             ///< pixels this stage mapped (the others kept an earlier stage's)
+  std::size_t height_refits = 0;             ///< of those, members that tried height rounds of their own
   std::size_t own_heights = 0;               ///< and kept them
 };
+
+/// A pixel's patch in `result`: its heights (own or its cluster's) and weights.
+BiscalePatch pixel_patch(const SvbrdfMappingResult& result, std::size_t pixel);
 
 /// The distribution of per-pixel errors that runs and benchmarks report.
 struct ErrorDistribution {
@@ -110,8 +121,18 @@ using SvbrdfProgress = std::function<void(int stage, std::size_t done, std::size
 std::size_t estimate_svbrdf_mapping_bytes(const Svbrdf& svbrdf, const gamut::Gamut& gamut,
                                           const SvbrdfMappingOptions& options);
 
-/// Steps 1 and 2 above; in parallel (TBB).
+/// BRDF mapping, steps 1 and 2 above on every pixel's unrotated BRDF; in
+/// parallel (TBB).
 SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
                                const SvbrdfProgress& progress = {}, SvbrdfMappingTimes* times = nullptr);
+
+/// Shading-frame mapping of every pixel not in the identity frame, from
+/// `unrotated` (map_svbrdf's result for the same SVBRDF and options); the
+/// other pixels keep theirs. The result holds the clusters still used, those
+/// of `unrotated` first. Throws biscale::Error naming the pixel whose normal
+/// is tilted more than the limits' steepest facet.
+SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut& gamut,
+                                       const SvbrdfMappingResult& unrotated, const SvbrdfMappingOptions& options,
+                                       const SvbrdfProgress& progress = {}, SvbrdfMappingTimes* times = nullptr);
 
 }  // namespace biscale::mapping
