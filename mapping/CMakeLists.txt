@@ -11,6 +11,7 @@ add_library(biscale_mapping
   src/shared_weights.cpp
   src/svbrdf_mapping.cpp
   src/patches_file.cpp
+  src/whole_surface.cpp
 )
 target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_mapping

@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -118,7 +119,8 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
                   "shading normal THETA,PHI, degrees (0,0: +Z); a tilted frame adds shading-frame mapping "
                   "(paper Sec. 4.2)");
   cmd->add_option("--tangent", a->tangent,
-                  "shading tangent THETA,PHI, degrees, projected onto the plane normal to --normal (90,0: +X)");
+                  "shading tangent THETA,PHI, degrees, projected onto the plane normal to --normal (90,0: +X); an "
+                  "isotropic BRDF, whose tangent is free, takes the frame that turns its patch least");
   cmd->add_option("--view", a->view, "view direction THETA,PHI of the slices, degrees (0,0: top view)");
   cmd->add_option("--slice-size", a->slice_size, "slice images' size in pixels")->check(CLI::Range(16, 2048));
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
@@ -136,9 +138,11 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
                        std::to_string(a->max_slope_deg) + " degrees): no patch that the printer can build has it");
     if (normal.cross(tangent).norm() < 1e-3)
       throw UsageError("--tangent: " + a->tangent + " is parallel to --normal " + a->normal);
-    const ShadingFrame frame = ShadingFrame::from_normal_tangent(normal, tangent);
-    const bool framed = (frame.local_to_world() - ShadingFrame().local_to_world()).norm() > 1e-12;
     const Brdf brdf = load_brdf(a->brdf);
+    // An isotropic BRDF's tangent is free: its patch takes the frame that turns it least.
+    const ShadingFrame frame =
+        brdf.isotropic() ? mapping::least_turned_frame(normal) : ShadingFrame::from_normal_tangent(normal, tangent);
+    const bool framed = (frame.local_to_world() - ShadingFrame().local_to_world()).norm() > 1e-12;
     const gamut::Gamut gamut = gamut::read_gamut(a->gamut);
     const auto& basis = gamut.data().basis;
     const mapping::MappingDomains domains(a->options);
@@ -264,17 +268,67 @@ double nice_scale(std::vector<double> values) {
   return 10.0 * decade;
 }
 
+// The stages of 'biscale map', as run.json names them.
+constexpr std::array<const char*, 2> kStageNames{"brdf", "frames"};
+
+// Whether run.json records stage `s` (1-based) and all before it as done,
+// with their patches files in place.
+bool stage_done(const json& run, const fs::path& out, int s) {
+  for (int k = 1; k <= s; ++k) {
+    const char* key = kStageNames[std::size_t(k - 1)];
+    if (!run["stages"].contains(key) || !run["stages"][key].value("done", false) ||
+        !fs::exists(out / ("stage" + std::to_string(k)) / "patches.bin"))
+      return false;
+  }
+  return true;
+}
+
+// A stage's folder: its patches file and error maps (EXR, PNG with a colour
+// bar); returns the distributions of mapped and printed errors.
+std::pair<mapping::ErrorDistribution, mapping::ErrorDistribution> write_stage(
+    const fs::path& stage_dir, const mapping::PatchesFile& patches, const mapping::SvbrdfMappingOptions& options,
+    int stage) {
+  const int w = patches.width, h = patches.height;
+  ImageF errors(w, h, 2), mapped(w, h, 1), printed(w, h, 1);
+  for (std::size_t p = 0; p < patches.pixel_count(); ++p) {
+    const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
+    errors.at(x, y, 0) = mapped.at(x, y) = float(patches.mapped_error[p]);
+    errors.at(x, y, 1) = printed.at(x, y) = float(patches.printed_error[p]);
+  }
+  std::vector<double> both = patches.mapped_error;
+  both.insert(both.end(), patches.printed_error.begin(), patches.printed_error.end());
+  const double scale = 100.0 * nice_scale(both);
+  for (float& v : mapped.data) v *= 100.0f;
+  for (float& v : printed.data) v *= 100.0f;
+  write_directory_atomically(stage_dir, true, [&](const fs::path& dir) {
+    mapping::write_patches(dir / "patches.bin", patches);
+    write_exr(dir / "errors.exr", errors, {"mapped", "printed"},
+              {{"biscale.content", "per-pixel core relative error (fraction) of stage " + std::to_string(stage) +
+                                       ", on the " + std::to_string(options.brdf.error_grid.n_theta) + "x" +
+                                       std::to_string(options.brdf.error_grid.n_phi) + " grid squared"}});
+    write_heat_map_png(dir / "error_mapped.png", mapped, scale, "%.1f%%");
+    write_heat_map_png(dir / "error_printed.png", printed, scale, "%.1f%%");
+  });
+  return {mapping::error_distribution(patches.mapped_error), mapping::error_distribution(patches.printed_error)};
+}
+
 void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   struct Args {
     std::string svbrdf, gamut, out;
     mapping::SvbrdfMappingOptions options;
     double max_slope_deg = 70.0, memory_limit_gib = 0.0;
+    int stages = 2;
     bool resume = false, overwrite = false;
   };
   auto a = std::make_shared<Args>();
   map.add_option("--svbrdf", a->svbrdf, "input SVBRDF folder (svbrdf.json and its maps)");
   map.add_option("--gamut", a->gamut, "gamut file from 'biscale gamut build'");
-  map.add_option("--out", a->out, "the run folder (run.json, stage1/, checkpoints while it runs)");
+  map.add_option("--out", a->out, "the run folder (run.json, stage1/, stage2/, checkpoints while it runs)");
+  map.add_option("--stages", a->stages,
+                 "run the first N stages: 1 BRDF mapping (Sec. 4.1), 2 shading-frame mapping (Sec. 4.2); a "
+                 "resumed run continues with the later ones")
+      ->check(CLI::Range(1, 2))
+      ->capture_default_str();
   map.add_flag("--resume", a->resume, "continue the run in --out (same input, gamut and options)");
   map.add_flag("--overwrite", a->overwrite, "start again in an existing run folder, discarding it");
   auto& o = a->options;
@@ -355,8 +409,10 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
             throw Error(run_file.string() + ": options." + key + ": this run used " +
                         (run["options"].contains(key) ? run["options"][key].dump() : "no value") + ", not " +
                         value.dump() + "; resume with the run's options or use another --out");
-        if (run["stages"].contains("brdf") && run["stages"]["brdf"].value("done", false)) {
-          info(g, a->out + ": stage 1 (BRDF mapping) is already done; nothing to resume");
+        if (stage_done(run, out, a->stages)) {
+          info(g, a->out + ": " +
+                      (a->stages == 1 ? "stage 1 is" : "stages 1 to " + std::to_string(a->stages) + " are") +
+                      " already done; nothing to resume");
           return;
         }
       } else {
@@ -382,56 +438,48 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     fs::create_directories(out);
     json_util::write_file(run_file, run);
 
-    options.checkpoint_dir = out / "checkpoint";
-    std::optional<ProgressBar> bar;
-    int stage = -1;
-    const auto t0 = std::chrono::steady_clock::now();
-    mapping::SvbrdfMappingTimes times;
-    const mapping::SvbrdfMappingResult result = mapping::map_svbrdf(
-        svbrdf, gamut, options,
-        [&](int s, std::size_t done, std::size_t total) {
-          if (s != stage) {
-            if (bar) bar->finish();
-            bar.emplace(g, s == 0 ? "representatives (heights tier)" : "pixels (weights tier)");
-            stage = s;
-          }
-          bar->update(done, total);
-        },
-        &times);
-    if (bar) bar->finish();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
+    // Stage 1, or the one a resumed run finished; then stage 2 from the
+    // file's content, so that a resumed stage 2 starts where a whole run does.
     const int terms = int(gamut.data().basis.size());
-    const mapping::PatchesFile patches =
-        mapping::patches_from(result, svbrdf.width, svbrdf.height, options, gamut.data().channels, terms,
-                              {{"svbrdf", inputs["svbrdf"]["fingerprint"]},
-                               {"gamut", inputs["gamut"]["fingerprint"]},
-                               {"software", "biscale " BISCALE_VERSION}});
-    ImageF errors(svbrdf.width, svbrdf.height, 2), mapped(svbrdf.width, svbrdf.height, 1),
-        printed(svbrdf.width, svbrdf.height, 1);
-    for (std::size_t p = 0; p < patches.pixel_count(); ++p) {
-      const int x = int(p % std::size_t(svbrdf.width)), y = int(p / std::size_t(svbrdf.width));
-      errors.at(x, y, 0) = mapped.at(x, y) = float(patches.mapped_error[p]);
-      errors.at(x, y, 1) = printed.at(x, y) = float(patches.printed_error[p]);
-    }
-    const mapping::ErrorDistribution m = mapping::error_distribution(patches.mapped_error),
-                                     pr = mapping::error_distribution(patches.printed_error);
-    std::vector<double> both = patches.mapped_error;
-    both.insert(both.end(), patches.printed_error.begin(), patches.printed_error.end());
-    const double scale = 100.0 * nice_scale(both);
-    for (float& v : mapped.data) v *= 100.0f;
-    for (float& v : printed.data) v *= 100.0f;
-    write_directory_atomically(out / "stage1", true, [&](const fs::path& dir) {
-      mapping::write_patches(dir / "patches.bin", patches);
-      write_exr(dir / "errors.exr", errors, {"mapped", "printed"},
-                {{"biscale.content", "per-pixel core relative error (fraction) of stage 1, on the " +
-                                         std::to_string(options.brdf.error_grid.n_theta) + "x" +
-                                         std::to_string(options.brdf.error_grid.n_phi) + " grid squared"}});
-      write_heat_map_png(dir / "error_mapped.png", mapped, scale, "%.1f%%");
-      write_heat_map_png(dir / "error_printed.png", printed, scale, "%.1f%%");
-    });
-    run["stages"]["brdf"] = {{"done", true},
-                             {"pixels", patches.pixel_count()},
+    const json provenance = {{"svbrdf", inputs["svbrdf"]["fingerprint"]},
+                             {"gamut", inputs["gamut"]["fingerprint"]},
+                             {"software", "biscale " BISCALE_VERSION}};
+    std::optional<mapping::PatchesFile> previous;
+    for (int s = 1; s <= a->stages; ++s) {
+      const std::string name = kStageNames[std::size_t(s - 1)];
+      const fs::path stage_dir = out / ("stage" + std::to_string(s));
+      if (stage_done(run, out, s)) {
+        previous = mapping::read_patches(stage_dir / "patches.bin");
+        continue;
+      }
+      options.checkpoint_dir = out / "checkpoint" / ("stage" + std::to_string(s));
+      std::optional<ProgressBar> bar;
+      int step = -1;
+      const auto progress = [&](int k, std::size_t done, std::size_t total) {
+        if (k != step) {
+          if (bar) bar->finish();
+          bar.emplace(g, "stage " + std::to_string(s) + ": " +
+                             (k == 0 ? "representatives (heights tier)" : "pixels (weights tier)"));
+          step = k;
+        }
+        bar->update(done, total);
+      };
+      const auto t0 = std::chrono::steady_clock::now();
+      mapping::SvbrdfMappingTimes times;
+      const mapping::SvbrdfMappingResult result =
+          s == 1 ? mapping::map_svbrdf(svbrdf, gamut, options, progress, &times)
+                 : mapping::map_shading_frames(svbrdf, gamut, mapping::mapping_from(*previous, svbrdf), options,
+                                               progress, &times);
+      if (bar) bar->finish();
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      json stage_provenance = provenance;
+      stage_provenance["stage"] = name;
+      previous = mapping::patches_from(result, svbrdf.width, svbrdf.height, options, gamut.data().channels, terms,
+                                       stage_provenance);
+      const auto [m, pr] = write_stage(stage_dir, *previous, options, s);
+      run["stages"][name] = {{"done", true},
+                             {"pixels", previous->pixel_count()},
+                             {"pixels_mapped", result.pixels_mapped},
                              {"clusters", result.cluster_heights.size()},
                              {"height_refits", result.height_refits},
                              {"own_heights", result.own_heights},
@@ -444,16 +492,18 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                                {"designs", times.designs},
                                {"members", times.members}}},
                              {"finished", utc_timestamp()}};
-    json_util::write_file(run_file, run);
-    fs::remove_all(options.checkpoint_dir);
-    std::printf(
-        "stage 1 (BRDF mapping): %d x %d pixels, %zu clusters, %zu tried heights of their own (%zu kept); error "
-        "mapped mean %.2f%% (p95 %.2f%%, max %.2f%%), printed mean %.2f%% (p95 %.2f%%, max %.2f%%); %.1f s, %.1f "
-        "pixels/s\n",
-        svbrdf.width, svbrdf.height, result.cluster_heights.size(), result.height_refits, result.own_heights,
-        100 * m.mean, 100 * m.p95, 100 * m.max, 100 * pr.mean, 100 * pr.p95, 100 * pr.max, seconds,
-        double(patches.pixel_count()) / seconds);
-    info(g, "wrote " + (out / "stage1").string() + " (patches.bin, errors.exr, error_mapped.png, error_printed.png)");
+      json_util::write_file(run_file, run);
+      fs::remove_all(options.checkpoint_dir);
+      std::printf(
+          "stage %d (%s): %d x %d pixels, %zu mapped in %zu clusters, %zu tried heights of their own (%zu kept); "
+          "error mapped mean %.2f%% (p95 %.2f%%, max %.2f%%), printed mean %.2f%% (p95 %.2f%%, max %.2f%%); %.1f s, "
+          "%.1f pixels/s\n",
+          s, s == 1 ? "BRDF mapping" : "shading frames", svbrdf.width, svbrdf.height, result.pixels_mapped,
+          result.cluster_heights.size(), result.height_refits, result.own_heights, 100 * m.mean, 100 * m.p95,
+          100 * m.max, 100 * pr.mean, 100 * pr.p95, 100 * pr.max, seconds, double(previous->pixel_count()) / seconds);
+      info(g, "wrote " + stage_dir.string() + " (patches.bin, errors.exr, error_mapped.png, error_printed.png)");
+    }
+    fs::remove_all(out / "checkpoint");
   });
 }
 
@@ -462,8 +512,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
 void add_map_commands(CLI::App& app, const GlobalOptions& g) {
   CLI::App* map = app.add_subcommand(
       "map",
-      "bi-scale mapping of an SVBRDF: every pixel's BRDF onto a printable patch (stage 1, paper Sec. 4.1); "
-      "'map patch' maps one BRDF");
+      "bi-scale mapping of an SVBRDF: every pixel's BRDF onto a printable patch (stage 1, paper Sec. 4.1), then "
+      "into its shading frame (stage 2, Sec. 4.2); 'map patch' maps one BRDF");
   map->require_subcommand(0, 1);
   add_patch(*map, g);
   add_map_svbrdf(*map, g);

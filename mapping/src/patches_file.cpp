@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -55,6 +56,47 @@ PatchesFile patches_from(const SvbrdfMappingResult& result, int width, int heigh
     f.inks.insert(f.inks.end(), p.inks.begin(), p.inks.end());
   }
   return f;
+}
+
+SvbrdfMappingResult mapping_from(const PatchesFile& f, const Svbrdf& svbrdf) {
+  const std::size_t n = f.pixel_count();
+  if (f.width != svbrdf.width || f.height != svbrdf.height)
+    throw Error("patches file: it holds " + std::to_string(f.width) + " x " + std::to_string(f.height) +
+                " pixels, the SVBRDF " + std::to_string(svbrdf.width) + " x " + std::to_string(svbrdf.height));
+  std::uint32_t clusters = 0;
+  for (std::uint32_t c : f.cluster) clusters = std::max(clusters, c + 1);
+  if (clusters > f.patches.size()) throw Error("patches file: more clusters than patches");
+  SvbrdfMappingResult r;
+  r.cluster_heights.assign(f.patches.begin(), f.patches.begin() + clusters);
+  r.clusters.label = f.cluster;
+  r.clusters.representative.assign(clusters, std::uint32_t(-1));
+  r.clusters.isotropic.assign(clusters, true);
+  r.pixels.resize(n);
+  const std::size_t weights = std::size_t(f.facet_count()) * std::size_t(f.terms);
+  const std::size_t inks = std::size_t(f.facet_count()) * f.channels.size();
+  for (std::size_t p = 0; p < n; ++p) {
+    const std::uint32_t c = f.cluster[p];
+    if (f.patch_of[p] != c && f.patch_of[p] < clusters)
+      throw Error("patches file: pixel " + std::to_string(p) + " uses another cluster's heights");
+    if (r.clusters.representative[c] == std::uint32_t(-1)) r.clusters.representative[c] = std::uint32_t(p);
+    if (!svbrdf.brdf_at(int(p % std::size_t(f.width)), int(p / std::size_t(f.width))).isotropic())
+      r.clusters.isotropic[c] = false;
+    PixelMapping& m = r.pixels[p];
+    m.cluster = c;
+    m.height_rounds = f.height_rounds[p] != 0;
+    if (f.patch_of[p] != c) m.own_heights = f.patches[f.patch_of[p]].heights();
+    m.weights = Eigen::Map<const Eigen::VectorXf>(f.weights.data() + p * weights, Eigen::Index(weights)).cast<double>();
+    m.inks.assign(f.inks.begin() + std::ptrdiff_t(p * inks), f.inks.begin() + std::ptrdiff_t((p + 1) * inks));
+    m.mapped_error = f.mapped_error[p];
+    m.printed_error = f.printed_error[p];
+    r.height_refits += m.height_rounds ? 1 : 0;
+    r.own_heights += m.own_heights.empty() ? 0 : 1;
+  }
+  for (std::uint32_t c = 0; c < clusters; ++c)
+    if (r.clusters.representative[c] == std::uint32_t(-1))
+      throw Error("patches file: cluster " + std::to_string(c) + " has no pixel");
+  r.pixels_mapped = n;
+  return r;
 }
 
 void write_patches(const std::filesystem::path& path, const PatchesFile& f) {

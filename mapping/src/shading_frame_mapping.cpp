@@ -106,6 +106,12 @@ Ramp frame_ramp(const PatchGeometry& geometry, const Vec3& normal) {
   return {-normal.x() / normal.z() * size, -normal.y() / normal.z() * size};
 }
 
+ShadingFrame least_turned_frame(const Vec3& normal) {
+  const Vec3 n = normal.normalized(), axis = Vec3::UnitZ().cross(n);
+  if (axis.norm() < 1e-15) return {};
+  return ShadingFrame::from_rotation(rotation_about(axis.normalized(), std::atan2(axis.norm(), n.z())));
+}
+
 BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame) {
   const HeightField& field = patch.field;
   const int n = field.n();

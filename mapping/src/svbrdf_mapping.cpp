@@ -501,8 +501,11 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
     result.pixels[p].cluster = std::uint32_t(kept[c]);
     result.clusters.label[p] = std::uint32_t(kept[c]);
   }
+  // An isotropic lobe is the same in every frame of its normal: it takes the
+  // one that turns its patch least.
   const auto target_of = [&](std::uint32_t p) {
-    return svbrdf.rotated_brdf_at(int(p % std::uint32_t(svbrdf.width)), int(p / std::uint32_t(svbrdf.width)));
+    RotatedBrdf r = svbrdf.rotated_brdf_at(int(p % std::uint32_t(svbrdf.width)), int(p / std::uint32_t(svbrdf.width)));
+    return r.brdf().isotropic() ? RotatedBrdf(r.brdf(), least_turned_frame(r.frame().normal())) : r;
   };
   // A rotated lobe is isotropic about +Z only in an untilted frame, which
   // leaves no framed pixel.

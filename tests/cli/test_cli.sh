@@ -280,7 +280,7 @@ check "tangent along the normal: explained" stderr_has "is parallel to --normal"
 # import of the bundled bricks on the bundled gamut, 3 x 3 patches.
 G="$SAMPLES/gamut/virtual_inks.gamut"
 expect 0 "svbrdf import for map" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Bricks102" --size 12x12 --out "$WORK/sv12"
-MAP=(map --svbrdf "$WORK/sv12" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8)
+MAP=(map --svbrdf "$WORK/sv12" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8 --stages 1)
 expect 0 "map" -- "$BISCALE" --quiet --threads 2 "${MAP[@]}" --out "$WORK/run_a"
 check "map reports the stage" stdout_has "stage 1 (BRDF mapping): 12 x 12 pixels"
 check "map files" test -s "$WORK/run_a/run.json" -a -s "$WORK/run_a/stage1/patches.bin" -a -s "$WORK/run_a/stage1/errors.exr" -a -s "$WORK/run_a/stage1/error_mapped.png" -a -s "$WORK/run_a/stage1/error_printed.png"
@@ -290,22 +290,25 @@ expect 0 "map, one thread" -- "$BISCALE" --quiet --threads 1 "${MAP[@]}" --out "
 check "1 and 2 threads: byte-identical patches" cmp -s "$WORK/run_a/stage1/patches.bin" "$WORK/run_b/stage1/patches.bin"
 # Killed (SIGKILL) while it maps, twice (among the representatives, then
 # among the members), and resumed: the same file as the uninterrupted run.
-kill_when() {  # kill_when PATTERN: start the run, SIGKILL it when a checkpoint matching PATTERN appears
-  "$BISCALE" --quiet "${MAP[@]}" --out "$WORK/run_k" >/dev/null 2>&1 &
+kill_when() {  # kill_when PATTERN [ARGS]: start the run, SIGKILL it when a checkpoint matching PATTERN appears
+  local pattern=$1 args=("${MAP[@]}")
+  shift
+  (($#)) && args=("$@")
+  "$BISCALE" --quiet "${args[@]}" --out "$WORK/run_k" >/dev/null 2>&1 &
   local pid=$! waited=0
-  until compgen -G "$WORK/run_k/checkpoint/$1" >/dev/null || ! kill -0 $pid 2>/dev/null || ((waited > 6000)); do
+  until compgen -G "$WORK/run_k/checkpoint/$pattern" >/dev/null || ! kill -0 $pid 2>/dev/null || ((waited > 6000)); do
     sleep 0.01
     waited=$((waited + 1))
   done
   kill -9 $pid 2>/dev/null
   wait $pid 2>/dev/null
 }
-kill_when 'rep-*.bin'
+kill_when 'stage1/rep-*.bin'
 check "killed among the representatives, before the end" test ! -e "$WORK/run_k/stage1"
 expect 0 "resume after a kill" -- "$BISCALE" --quiet "${MAP[@]}" --out "$WORK/run_k" --resume
 check "killed and resumed: byte-identical patches" cmp -s "$WORK/run_a/stage1/patches.bin" "$WORK/run_k/stage1/patches.bin"
 rm -rf "$WORK/run_k"
-kill_when 'block-*.bin'
+kill_when 'stage1/block-*.bin'
 check "killed among the members, before the end" test ! -e "$WORK/run_k/stage1"
 expect 0 "resume after a second kill" -- "$BISCALE" --quiet "${MAP[@]}" --out "$WORK/run_k" --resume
 check "killed among members and resumed: byte-identical patches" cmp -s "$WORK/run_a/stage1/patches.bin" "$WORK/run_k/stage1/patches.bin"
@@ -328,6 +331,24 @@ check "the refused runs left the good one" cmp -s "$WORK/patches.keep" "$WORK/ru
 expect 1 "map: memory estimate above the limit" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --memory-limit 0.001
 check "memory: the estimate is given" stderr_has "needs about"
 check "memory: nothing written" test ! -e "$WORK/run_m"
+# Stage 2 (shading frames) of a 4 x 4 import, whose normals are tilted: from
+# a finished stage 1, killed during stage 2 and resumed, on 1 and 2 threads.
+expect 0 "svbrdf import, 4 x 4" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Bricks102" --size 4x4 --out "$WORK/sv4"
+MAP2=(map --svbrdf "$WORK/sv4" --gamut "$G" --nh 2 --rounds 1 --block-pixels 4)
+expect 0 "map, both stages" -- "$BISCALE" --quiet --threads 2 "${MAP2[@]}" --out "$WORK/run_f"
+check "map reports stage 2" stdout_has "stage 2 (shading frames): 4 x 4 pixels, 16 mapped"
+check "stage 2 files" test -s "$WORK/run_f/stage2/patches.bin" -a -s "$WORK/run_f/stage2/errors.exr" -a -s "$WORK/run_f/stage2/error_mapped.png"
+check "run.json: stage 2 done" grep -q '"frames"' "$WORK/run_f/run.json"
+expect 0 "map, stage 1 only, one thread" -- "$BISCALE" --quiet --threads 1 "${MAP2[@]}" --stages 1 --out "$WORK/run_g"
+check "stage 1 only: no stage 2" test ! -e "$WORK/run_g/stage2"
+expect 0 "map, stage 2 resumed from a finished stage 1" -- "$BISCALE" --quiet --threads 1 "${MAP2[@]}" --out "$WORK/run_g" --resume
+check "stage 1 then 2, 1 and 2 threads: byte-identical" cmp -s "$WORK/run_f/stage2/patches.bin" "$WORK/run_g/stage2/patches.bin"
+rm -rf "$WORK/run_k"
+kill_when 'stage2/*.bin' "${MAP2[@]}"
+check "killed during stage 2, before its end" test ! -e "$WORK/run_k/stage2"
+expect 0 "resume in stage 2" -- "$BISCALE" --quiet "${MAP2[@]}" --out "$WORK/run_k" --resume
+check "killed in stage 2 and resumed: byte-identical" cmp -s "$WORK/run_f/stage2/patches.bin" "$WORK/run_k/stage2/patches.bin"
+expect 2 "map: no stage 3 yet" -- "$BISCALE" "${MAP2[@]}" --out "$WORK/run_m" --stages 3
 expect 2 "map: --svbrdf is required" -- "$BISCALE" map --gamut "$G" --out "$WORK/run_m"
 expect 2 "map: bad shape tolerance" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --shape-tolerance 0
 

@@ -39,6 +39,13 @@ struct PatchesFile {
 PatchesFile patches_from(const SvbrdfMappingResult& result, int width, int height, const SvbrdfMappingOptions& options,
                          std::vector<std::string> channels, int terms, nlohmann::json provenance);
 
+/// The mapping `patches` holds, as the next stage takes it (weights as
+/// stored, in float): each cluster's heights are the file's first patches (one
+/// per cluster label), its representative its first pixel, and it is
+/// isotropic when all its pixels' BRDFs in `svbrdf` are. Throws biscale::Error
+/// when the file is not of `svbrdf`'s size or its indices disagree.
+SvbrdfMappingResult mapping_from(const PatchesFile& patches, const Svbrdf& svbrdf);
+
 /// Writes atomically (a temporary name, then a rename).
 void write_patches(const std::filesystem::path& path, const PatchesFile& patches);
 /// Throws biscale::Error naming the file and the field for one that is not a

@@ -18,6 +18,11 @@ namespace biscale::mapping {
 /// plane n . p = 0 rises by -n_x / n_z and -n_y / n_z per millimetre.
 Ramp frame_ramp(const PatchGeometry& geometry, const Vec3& normal);
 
+/// The frame of normal `normal` that the smallest rotation (about z x n)
+/// reaches from the identity. An isotropic BRDF's tangent is free; in this
+/// frame its patch turns least, so its resampling changes it least.
+ShadingFrame least_turned_frame(const Vec3& normal);
+
 /// Fig. 5 (a, b): `patch` rotated about its centre into `frame` (its x axis
 /// onto the tangent, its z axis onto the normal) and resampled on the
 /// axis-aligned grid. Each vertex takes the height of the topmost rotated
