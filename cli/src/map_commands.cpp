@@ -1,4 +1,4 @@
-// biscale map patch
+// biscale map (stages 1 to 3 of an SVBRDF) and biscale map patch (one BRDF)
 #include <unistd.h>
 #include <zlib.h>
 
@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -25,6 +26,7 @@
 #include "biscale/mapping/patches_file.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
+#include "biscale/mapping/whole_surface.hpp"
 #include "cli_util.hpp"
 
 namespace fs = std::filesystem;
@@ -227,7 +229,7 @@ std::size_t physical_memory() {
 }
 
 // Every option that changes the result; a resumed run must have the same.
-json options_json(const mapping::SvbrdfMappingOptions& o) {
+json options_json(const mapping::SvbrdfMappingOptions& o, int neighbours) {
   const auto& b = o.brdf;
   return {{"n_h", b.geometry.n_h},
           {"pitch_mm", b.geometry.pitch_mm},
@@ -250,7 +252,8 @@ json options_json(const mapping::SvbrdfMappingOptions& o) {
           {"refit_tolerance", o.refit_tolerance},
           {"ink_candidates", o.printable.candidates},
           {"ink_sweeps", o.printable.max_sweeps},
-          {"block_pixels", o.block_pixels}};
+          {"block_pixels", o.block_pixels},
+          {"neighbours", neighbours}};
 }
 
 json summary_json(const mapping::ErrorDistribution& s) {
@@ -269,7 +272,7 @@ double nice_scale(std::vector<double> values) {
 }
 
 // The stages of 'biscale map', as run.json names them.
-constexpr std::array<const char*, 2> kStageNames{"brdf", "frames"};
+constexpr std::array<const char*, 3> kStageNames{"brdf", "frames", "surface"};
 
 // Whether run.json records stage `s` (1-based) and all before it as done,
 // with their patches files in place.
@@ -284,30 +287,37 @@ bool stage_done(const json& run, const fs::path& out, int s) {
 }
 
 // A stage's folder: its patches file and error maps (EXR, PNG with a colour
-// bar); returns the distributions of mapped and printed errors.
+// bar), `before` (errors before the stage) too where given, and what `extra`
+// writes; returns the distributions of mapped and printed errors.
 std::pair<mapping::ErrorDistribution, mapping::ErrorDistribution> write_stage(
     const fs::path& stage_dir, const mapping::PatchesFile& patches, const mapping::SvbrdfMappingOptions& options,
-    int stage) {
+    int stage, const std::vector<double>* before = nullptr, const std::function<void(const fs::path&)>& extra = {}) {
   const int w = patches.width, h = patches.height;
-  ImageF errors(w, h, 2), mapped(w, h, 1), printed(w, h, 1);
-  for (std::size_t p = 0; p < patches.pixel_count(); ++p) {
-    const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
-    errors.at(x, y, 0) = mapped.at(x, y) = float(patches.mapped_error[p]);
-    errors.at(x, y, 1) = printed.at(x, y) = float(patches.printed_error[p]);
+  std::vector<std::pair<std::string, const std::vector<double>*>> maps{{"mapped", &patches.mapped_error},
+                                                                       {"printed", &patches.printed_error}};
+  if (before) maps.insert(maps.begin(), {"before", before});
+  ImageF errors(w, h, int(maps.size()));
+  std::vector<std::string> names;
+  std::vector<double> all;
+  for (std::size_t c = 0; c < maps.size(); ++c) {
+    names.push_back(maps[c].first);
+    all.insert(all.end(), maps[c].second->begin(), maps[c].second->end());
+    for (std::size_t p = 0; p < patches.pixel_count(); ++p)
+      errors.at(int(p % std::size_t(w)), int(p / std::size_t(w)), int(c)) = float((*maps[c].second)[p]);
   }
-  std::vector<double> both = patches.mapped_error;
-  both.insert(both.end(), patches.printed_error.begin(), patches.printed_error.end());
-  const double scale = 100.0 * nice_scale(both);
-  for (float& v : mapped.data) v *= 100.0f;
-  for (float& v : printed.data) v *= 100.0f;
+  const double scale = 100.0 * nice_scale(all);
   write_directory_atomically(stage_dir, true, [&](const fs::path& dir) {
     mapping::write_patches(dir / "patches.bin", patches);
-    write_exr(dir / "errors.exr", errors, {"mapped", "printed"},
+    write_exr(dir / "errors.exr", errors, names,
               {{"biscale.content", "per-pixel core relative error (fraction) of stage " + std::to_string(stage) +
                                        ", on the " + std::to_string(options.brdf.error_grid.n_theta) + "x" +
                                        std::to_string(options.brdf.error_grid.n_phi) + " grid squared"}});
-    write_heat_map_png(dir / "error_mapped.png", mapped, scale, "%.1f%%");
-    write_heat_map_png(dir / "error_printed.png", printed, scale, "%.1f%%");
+    for (std::size_t c = 0; c < maps.size(); ++c) {
+      ImageF percent(w, h, 1);
+      for (std::size_t p = 0; p < patches.pixel_count(); ++p) percent.data[p] = 100.0f * float((*maps[c].second)[p]);
+      write_heat_map_png(dir / ("error_" + maps[c].first + ".png"), percent, scale, "%.1f%%");
+    }
+    if (extra) extra(dir);
   });
   return {mapping::error_distribution(patches.mapped_error), mapping::error_distribution(patches.printed_error)};
 }
@@ -317,7 +327,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     std::string svbrdf, gamut, out;
     mapping::SvbrdfMappingOptions options;
     double max_slope_deg = 70.0, memory_limit_gib = 0.0;
-    int stages = 2;
+    int stages = 3;
+    int neighbours = 1;
     bool resume = false, overwrite = false;
   };
   auto a = std::make_shared<Args>();
@@ -325,9 +336,10 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   map.add_option("--gamut", a->gamut, "gamut file from 'biscale gamut build'");
   map.add_option("--out", a->out, "the run folder (run.json, stage1/, stage2/, checkpoints while it runs)");
   map.add_option("--stages", a->stages,
-                 "run the first N stages: 1 BRDF mapping (Sec. 4.1), 2 shading-frame mapping (Sec. 4.2); a "
+                 "run the first N stages: 1 BRDF mapping (Sec. 4.1), 2 shading-frame mapping (Sec. 4.2), 3 the "
+                 "whole surface (Sec. 4.3: patches tiled, boundary weights refit against real neighbours); a "
                  "resumed run continues with the later ones")
-      ->check(CLI::Range(1, 2))
+      ->check(CLI::Range(1, 3))
       ->capture_default_str();
   map.add_flag("--resume", a->resume, "continue the run in --out (same input, gamut and options)");
   map.add_flag("--overwrite", a->overwrite, "start again in an existing run folder, discarding it");
@@ -368,7 +380,11 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                  "a weights-only refit stops when an iteration lowers its objective by less than this fraction")
       ->check(CLI::Range(1e-15, 1e-3))
       ->capture_default_str();
-  map.add_option("--block-pixels", o.block_pixels, "members per checkpointed block")
+  map.add_option("--neighbours", a->neighbours,
+                 "stage 3: pixels on each side whose relief a pixel's visibility is cast against")
+      ->check(CLI::Range(0, 8))
+      ->capture_default_str();
+  map.add_option("--block-pixels", o.block_pixels, "members (stage 3: pixels) per checkpointed block")
       ->check(CLI::Range(1, 1 << 20))
       ->capture_default_str();
   map.add_option("--memory-limit", a->memory_limit_gib,
@@ -388,7 +404,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     const gamut::Gamut gamut = gamut::read_gamut(a->gamut);
     const json inputs = {{"svbrdf", {{"path", a->svbrdf}, {"fingerprint", fingerprint(a->svbrdf)}}},
                          {"gamut", {{"path", a->gamut}, {"fingerprint", fingerprint(a->gamut)}}}};
-    const json settings = options_json(options);
+    const json settings = options_json(options, a->neighbours);
 
     // The run folder: new, resumed (same inputs and options), or replaced.
     json run;
@@ -445,7 +461,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                              {"gamut", inputs["gamut"]["fingerprint"]},
                              {"software", "biscale " BISCALE_VERSION}};
     std::optional<mapping::PatchesFile> previous;
-    for (int s = 1; s <= a->stages; ++s) {
+    for (int s = 1; s <= std::min(a->stages, 2); ++s) {
       const std::string name = kStageNames[std::size_t(s - 1)];
       const fs::path stage_dir = out / ("stage" + std::to_string(s));
       if (stage_done(run, out, s)) {
@@ -503,6 +519,65 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
           100 * m.max, 100 * pr.mean, 100 * pr.p95, 100 * pr.max, seconds, double(previous->pixel_count()) / seconds);
       info(g, "wrote " + stage_dir.string() + " (patches.bin, errors.exr, error_mapped.png, error_printed.png)");
     }
+    if (a->stages == 3 && !stage_done(run, out, 3)) {
+      // Stage 3: the whole surface, from stage 2's file.
+      const fs::path stage_dir = out / "stage3";
+      mapping::WholeSurfaceOptions wo;
+      wo.neighbours = a->neighbours;
+      wo.error_subdivisions = options.brdf.error_subdivisions;
+      wo.printable = options.printable;
+      wo.block_pixels = options.block_pixels;
+      wo.checkpoint_dir = out / "checkpoint" / "stage3";
+      const auto t0 = std::chrono::steady_clock::now();
+      const mapping::SvbrdfMappingResult framed = mapping::mapping_from(*previous, svbrdf);
+      mapping::Surface surface =
+          mapping::tile_patches(framed, svbrdf.width, svbrdf.height, int(gamut.data().channels.size()));
+      const mapping::SurfaceLimitsReport limits = mapping::check_limits(surface, options.brdf.limits);
+      std::optional<ProgressBar> bar(std::in_place, g, "stage 3: pixels among their neighbours");
+      const mapping::SurfaceErrors errors =
+          mapping::refit_boundaries(surface, svbrdf, gamut, mapping::MappingDomains(options.brdf).error, wo,
+                                    [&](std::size_t done, std::size_t total) { bar->update(done, total); });
+      bar->finish();
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      json stage_provenance = provenance;
+      stage_provenance["stage"] = "surface";
+      const mapping::PatchesFile patches =
+          mapping::surface_patches(surface, errors, framed, options, gamut.data().channels, stage_provenance);
+      const mapping::ErrorDistribution b = mapping::error_distribution(errors.before);
+      const json limits_json = {{"steepest_rad", limits.steepest_rad},
+                                {"steep_facets", limits.steep_facets},
+                                {"widest_relief_mm", limits.widest_relief_mm},
+                                {"wide_patches", limits.wide_patches}};
+      const auto [m, pr] = write_stage(stage_dir, patches, options, 3, &errors.before, [&](const fs::path& dir) {
+        mapping::write_surface(dir, surface, patches,
+                               {{"error_before", summary_json(b)},
+                                {"error_mapped", summary_json(mapping::error_distribution(errors.mapped))},
+                                {"error_printed", summary_json(mapping::error_distribution(errors.printed))},
+                                {"limits", limits_json}});
+      });
+      run["stages"]["surface"] = {{"done", true},
+                                  {"pixels", patches.pixel_count()},
+                                  {"neighbours", a->neighbours},
+                                  {"error_before", summary_json(b)},
+                                  {"error_mapped", summary_json(m)},
+                                  {"error_printed", summary_json(pr)},
+                                  {"limits", limits_json},
+                                  {"seconds", {{"total", seconds}}},
+                                  {"finished", utc_timestamp()}};
+      json_util::write_file(run_file, run);
+      std::printf(
+          "stage 3 (whole surface): %d x %d pixels, %d x %d vertices; error with real neighbours: tiled mean %.2f%% "
+          "(p95 %.2f%%), boundary weights refit mean %.2f%% (p95 %.2f%%, max %.2f%%), printed mean %.2f%% (p95 "
+          "%.2f%%, max %.2f%%); steepest facet %.1f degrees (%zu beyond the limit), widest patch relief %.3f mm (%zu "
+          "beyond); %.1f s, %.1f pixels/s\n",
+          svbrdf.width, svbrdf.height, surface.columns(), surface.rows(), 100 * b.mean, 100 * b.p95, 100 * m.mean,
+          100 * m.p95, 100 * m.max, 100 * pr.mean, 100 * pr.p95, 100 * pr.max, limits.steepest_rad * 180.0 / kPi,
+          limits.steep_facets, limits.widest_relief_mm, limits.wide_patches, seconds,
+          double(patches.pixel_count()) / seconds);
+      info(g, "wrote " + stage_dir.string() +
+                  " (surface.json, heights.exr, patches.bin, errors.exr, error_before.png, error_mapped.png, "
+                  "error_printed.png)");
+    }
     fs::remove_all(out / "checkpoint");
   });
 }
@@ -513,7 +588,8 @@ void add_map_commands(CLI::App& app, const GlobalOptions& g) {
   CLI::App* map = app.add_subcommand(
       "map",
       "bi-scale mapping of an SVBRDF: every pixel's BRDF onto a printable patch (stage 1, paper Sec. 4.1), then "
-      "into its shading frame (stage 2, Sec. 4.2); 'map patch' maps one BRDF");
+      "into its shading frame (stage 2, Sec. 4.2), then the patches joined into one surface (stage 3, Sec. 4.3); "
+      "'map patch' maps one BRDF");
   map->require_subcommand(0, 1);
   add_patch(*map, g);
   add_map_svbrdf(*map, g);

@@ -10,11 +10,21 @@
 #include <mutex>
 #include <string>
 
+#include "biscale/core/atomic_file.hpp"
 #include "biscale/core/error.hpp"
+#include "biscale/core/image_io.hpp"
+#include "biscale/core/json_util.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/visibility.hpp"
+#include "byte_io.hpp"
 
 namespace biscale::mapping {
+namespace {
+
+constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr int kSurfaceVersion = 1;
+
+}  // namespace
 
 HeightField Surface::patch_field(int x, int y) const {
   const int n = geometry.n_h;
@@ -94,7 +104,7 @@ Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, 
         }
     }
   s.heights.resize(sum.size());
-  for (std::size_t v = 0; v < sum.size(); ++v) s.heights[v] = sum[v] / count[v];
+  for (std::size_t v = 0; v < sum.size(); ++v) s.heights[v] = double(float(sum[v] / count[v]));
   for (std::size_t p = 0; p < n_pixels; ++p) {
     const Eigen::MatrixXd& w = patches[p].weights;
     for (Eigen::Index f = 0; f < w.rows(); ++f)
@@ -179,9 +189,10 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
   errors.mapped.resize(n_pixels);
   errors.printed.resize(n_pixels);
   const std::vector<double> old_weights = s.weights;
+  const std::size_t per_weights = std::size_t(facets * terms), per_inks = std::size_t(facets * s.channels);
   std::atomic<std::size_t> done{0};
   std::mutex report;
-  tbb::parallel_for(std::size_t(0), n_pixels, [&](std::size_t p) {
+  const auto refit = [&](std::size_t p) {
     const int x = int(p % std::size_t(s.width)), y = int(p / std::size_t(s.width));
     // The square window of (2k + 1)^2 pixels around the pixel.
     const int side = (2 * k + 1) * n;
@@ -197,8 +208,7 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
     const FacetVisibility visibility(field, around, domain, {options.error_subdivisions});
     const BrdfSamples target = sample_brdf(svbrdf.rotated_brdf_at(x, y), domain);
     const WeightNormalEquations eq = weight_normal_equations(field, visibility, domain, basis, target);
-    const Eigen::Map<const Eigen::VectorXd> before(old_weights.data() + p * std::size_t(facets * terms),
-                                                   facets * terms);
+    const Eigen::Map<const Eigen::VectorXd> before(old_weights.data() + p * per_weights, Eigen::Index(per_weights));
     errors.before[p] = weights_error(eq, before);
     // The boundary facets' bounded least squares with the interior fixed:
     // w_b' G_bb w_b - 2 w_b' (r_b - G_bi w_i) + const.
@@ -207,25 +217,166 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
     reduced.gram = eq.gram(free_vars, free_vars);
     reduced.rhs = eq.rhs(free_vars) - eq.gram(free_vars, fixed_vars) * fixed;
     reduced.norm2 = eq.norm2 - 2.0 * fixed.dot(eq.rhs(fixed_vars)) + fixed.dot(eq.gram(fixed_vars, fixed_vars) * fixed);
-    const FacetWeights solved = solve_facet_weights(reduced, terms);
     Eigen::VectorXd after = before;
-    after(free_vars) = solved.weights;
+    after(free_vars) = solve_facet_weights(reduced, terms).weights;
     // Kept only where it helps (the bounded solve stops at a tolerance).
     if (!(weights_error(eq, after) < errors.before[p])) after = before;
     errors.mapped[p] = weights_error(eq, after);
     const PrintableWeights printed = printable_weights(eq, after, gamut, options.printable);
     errors.printed[p] = printed.error;
-    std::copy(after.begin(), after.end(), s.weights.begin() + std::ptrdiff_t(p * std::size_t(facets * terms)));
+    std::copy(after.begin(), after.end(), s.weights.begin() + std::ptrdiff_t(p * per_weights));
     for (std::size_t f = 0; f < printed.facets.size(); ++f)
       std::copy(printed.facets[f].ink.begin(), printed.facets[f].ink.end(),
-                s.inks.begin() + std::ptrdiff_t((p * std::size_t(facets) + f) * std::size_t(s.channels)));
-    const std::size_t d = ++done;
+                s.inks.begin() + std::ptrdiff_t(p * per_inks + f * std::size_t(s.channels)));
+  };
+  const auto& dir = options.checkpoint_dir;
+  if (!dir.empty()) std::filesystem::create_directories(dir);
+  const std::size_t block = std::size_t(options.block_pixels);
+  for (std::size_t b0 = 0; b0 < n_pixels; b0 += block) {
+    const std::size_t b1 = std::min(n_pixels, b0 + block);
+    const std::filesystem::path file =
+        dir.empty() ? std::filesystem::path() : dir / ("surface-" + std::to_string(b0 / block) + ".bin");
+    if (!file.empty() && std::filesystem::exists(file)) {
+      detail::ByteReader r(read_text_file(file), file.string());
+      if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+      if (r.get<std::uint64_t>() != b0 || r.get<std::uint64_t>() != b1) r.fail("block's pixels");
+      for (auto* v : {&errors.before, &errors.mapped, &errors.printed})
+        r.get_into(std::span<double>(v->data() + b0, b1 - b0));
+      r.get_into(std::span<double>(s.weights.data() + b0 * per_weights, (b1 - b0) * per_weights));
+      r.get_into(std::span<std::uint8_t>(s.inks.data() + b0 * per_inks, (b1 - b0) * per_inks));
+      r.finish();
+    } else {
+      tbb::parallel_for(b0, b1, refit);
+      if (!file.empty()) {
+        detail::ByteWriter w;
+        w.put<std::uint32_t>(kCheckpointVersion);
+        w.put<std::uint64_t>(b0);
+        w.put<std::uint64_t>(b1);
+        for (const auto* v : {&errors.before, &errors.mapped, &errors.printed})
+          w.put_span(std::span<const double>(v->data() + b0, b1 - b0));
+        w.put_span(std::span<const double>(s.weights.data() + b0 * per_weights, (b1 - b0) * per_weights));
+        w.put_span(std::span<const std::uint8_t>(s.inks.data() + b0 * per_inks, (b1 - b0) * per_inks));
+        write_text_atomically(file, w.bytes());
+      }
+    }
+    const std::size_t d = done += b1 - b0;
     if (progress) {
       const std::lock_guard lock(report);
       progress(d, n_pixels);
     }
-  });
+  }
   return errors;
+}
+
+}  // namespace biscale::mapping
+
+namespace biscale::mapping {
+
+PatchesFile surface_patches(const Surface& s, const SurfaceErrors& errors, const SvbrdfMappingResult& mapping,
+                            const SvbrdfMappingOptions& options, std::vector<std::string> channels,
+                            nlohmann::json provenance) {
+  const std::size_t n_pixels = std::size_t(s.width) * std::size_t(s.height);
+  if (mapping.pixels.size() != n_pixels || errors.mapped.size() != n_pixels || errors.printed.size() != n_pixels)
+    throw Error("whole-surface mapping: the surface, its errors and its mapping disagree in size");
+  PatchesFile f;
+  f.width = s.width;
+  f.height = s.height;
+  f.geometry = s.geometry;
+  f.limits = options.brdf.limits;
+  f.error_grid = options.brdf.error_grid;
+  f.error_subdivisions = options.brdf.error_subdivisions;
+  f.channels = std::move(channels);
+  f.terms = s.terms;
+  f.provenance = std::move(provenance);
+  for (std::size_t p = 0; p < n_pixels; ++p) {
+    f.patches.push_back(s.patch_field(int(p % std::size_t(s.width)), int(p / std::size_t(s.width))));
+    f.patch_of.push_back(std::uint32_t(p));
+    f.cluster.push_back(mapping.pixels[p].cluster);
+    f.height_rounds.push_back(mapping.pixels[p].height_rounds ? 1 : 0);
+  }
+  f.mapped_error = errors.mapped;
+  f.printed_error = errors.printed;
+  f.weights.assign(s.weights.begin(), s.weights.end());
+  f.inks = s.inks;
+  return f;
+}
+
+void write_surface(const std::filesystem::path& dir, const Surface& s, const PatchesFile& patches,
+                   const nlohmann::json& summary) {
+  if (patches.width != s.width || patches.height != s.height)
+    throw Error("surface file: the patches are not the surface's");
+  ImageF heights(s.columns(), s.rows(), 1);
+  for (int j = 0; j < s.rows(); ++j)
+    for (int i = 0; i < s.columns(); ++i) heights.at(i, j) = float(s.height_at(i, j));
+  write_exr(dir / "heights.exr", heights, {"Z"},
+            {{"biscale.content", "surface vertex heights in mm, vertex (i, j) at (i, j) times the pitch"}});
+  write_patches(dir / "patches.bin", patches);
+  const nlohmann::json doc = {
+      {"format", "biscale-surface"},
+      {"version", kSurfaceVersion},
+      {"width", s.width},
+      {"height", s.height},
+      {"n_h", s.geometry.n_h},
+      {"pitch_mm", s.geometry.pitch_mm},
+      {"columns", s.columns()},
+      {"rows", s.rows()},
+      {"size_mm", {(s.columns() - 1) * s.geometry.pitch_mm, (s.rows() - 1) * s.geometry.pitch_mm}},
+      {"heights", "heights.exr"},
+      {"patches", "patches.bin"},
+      {"channels", patches.channels},
+      {"terms", s.terms},
+      {"limits",
+       {{"max_height_range_mm", patches.limits.max_height_range_mm}, {"max_slope_rad", patches.limits.max_slope_rad}}},
+      {"summary", summary},
+      {"provenance", patches.provenance}};
+  json_util::write_file(dir / "surface.json", doc);
+}
+
+Surface read_surface(const std::filesystem::path& dir) {
+  const std::filesystem::path json_path = dir / "surface.json";
+  const std::string where = json_path.string();
+  const nlohmann::json doc = json_util::parse_file(json_path);
+  json_util::require_format(doc, "biscale-surface", kSurfaceVersion, where);
+  const PatchesFile patches = read_patches(dir / "patches.bin");
+  const auto expect = [&](const char* field, long long want) {
+    if (json_util::get_integer(doc, field, where, 0, 1LL << 40) != want)
+      throw Error(where + ": " + field + ": " + std::to_string(want) + " in " + (dir / "patches.bin").string() +
+                  ", not " + doc[field].dump());
+  };
+  expect("width", patches.width);
+  expect("height", patches.height);
+  expect("n_h", patches.geometry.n_h);
+  expect("terms", patches.terms);
+  Surface s;
+  s.width = patches.width;
+  s.height = patches.height;
+  s.geometry = patches.geometry;
+  s.terms = patches.terms;
+  s.channels = int(patches.channels.size());
+  expect("columns", s.columns());
+  expect("rows", s.rows());
+  const ImageF heights = read_exr_float(dir / "heights.exr", {"Z"});
+  if (heights.width != s.columns() || heights.height != s.rows())
+    throw Error((dir / "heights.exr").string() + ": " + std::to_string(heights.width) + " x " +
+                std::to_string(heights.height) + " vertices, not the surface's " + std::to_string(s.columns()) + " x " +
+                std::to_string(s.rows()));
+  for (float h : heights.data)
+    if (!std::isfinite(h)) throw Error((dir / "heights.exr").string() + ": a height is not finite");
+  s.heights.assign(heights.data.begin(), heights.data.end());
+  const int n = s.geometry.n_h;
+  for (std::size_t p = 0; p < patches.pixel_count(); ++p) {
+    const int x = int(p % std::size_t(s.width)), y = int(p / std::size_t(s.width));
+    const HeightField& f = patches.patches[patches.patch_of[p]];
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i)
+        if (f.height(i, j) != s.height_at(x * n + i, y * n + j))
+          throw Error((dir / "patches.bin").string() + ": pixel " + std::to_string(x) + "," + std::to_string(y) +
+                      ": its patch is not the surface's at vertex (" + std::to_string(i) + ", " + std::to_string(j) +
+                      ")");
+  }
+  s.weights.assign(patches.weights.begin(), patches.weights.end());
+  s.inks = patches.inks;
+  return s;
 }
 
 }  // namespace biscale::mapping

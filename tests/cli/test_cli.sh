@@ -331,12 +331,14 @@ check "the refused runs left the good one" cmp -s "$WORK/patches.keep" "$WORK/ru
 expect 1 "map: memory estimate above the limit" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --memory-limit 0.001
 check "memory: the estimate is given" stderr_has "needs about"
 check "memory: nothing written" test ! -e "$WORK/run_m"
-# Stage 2 (shading frames) of a 4 x 4 import, whose normals are tilted: from
-# a finished stage 1, killed during stage 2 and resumed, on 1 and 2 threads.
+# Stages 2 (shading frames) and 3 (whole surface) of a 4 x 4 import, whose
+# normals are tilted: from a finished stage 1, killed during stages 2 and 3
+# and resumed, on 1 and 2 threads.
 expect 0 "svbrdf import, 4 x 4" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Bricks102" --size 4x4 --out "$WORK/sv4"
 MAP2=(map --svbrdf "$WORK/sv4" --gamut "$G" --nh 2 --rounds 1 --block-pixels 4)
-expect 0 "map, both stages" -- "$BISCALE" --quiet --threads 2 "${MAP2[@]}" --out "$WORK/run_f"
+expect 0 "map, all three stages" -- "$BISCALE" --quiet --threads 2 "${MAP2[@]}" --out "$WORK/run_f"
 check "map reports stage 2" stdout_has "stage 2 (shading frames): 4 x 4 pixels, 16 mapped"
+check "map reports stage 3" stdout_has "stage 3 (whole surface): 4 x 4 pixels, 9 x 9 vertices"
 check "stage 2 files" test -s "$WORK/run_f/stage2/patches.bin" -a -s "$WORK/run_f/stage2/errors.exr" -a -s "$WORK/run_f/stage2/error_mapped.png"
 check "run.json: stage 2 done" grep -q '"frames"' "$WORK/run_f/run.json"
 expect 0 "map, stage 1 only, one thread" -- "$BISCALE" --quiet --threads 1 "${MAP2[@]}" --stages 1 --out "$WORK/run_g"
@@ -348,7 +350,18 @@ kill_when 'stage2/*.bin' "${MAP2[@]}"
 check "killed during stage 2, before its end" test ! -e "$WORK/run_k/stage2"
 expect 0 "resume in stage 2" -- "$BISCALE" --quiet "${MAP2[@]}" --out "$WORK/run_k" --resume
 check "killed in stage 2 and resumed: byte-identical" cmp -s "$WORK/run_f/stage2/patches.bin" "$WORK/run_k/stage2/patches.bin"
-expect 2 "map: no stage 3 yet" -- "$BISCALE" "${MAP2[@]}" --out "$WORK/run_m" --stages 3
+check "stage 3 files" test -s "$WORK/run_f/stage3/surface.json" -a -s "$WORK/run_f/stage3/heights.exr" -a -s "$WORK/run_f/stage3/patches.bin" -a -s "$WORK/run_f/stage3/error_before.png"
+check "stages 1 to 3, 1 and 2 threads: byte-identical surfaces" cmp -s "$WORK/run_f/stage3/heights.exr" "$WORK/run_g/stage3/heights.exr"
+check "... and patches" cmp -s "$WORK/run_f/stage3/patches.bin" "$WORK/run_k/stage3/patches.bin"
+expect 0 "map reports stage 3" -- grep -q '"surface"' "$WORK/run_f/run.json"
+rm -rf "$WORK/run_k"
+MAP3=(map --svbrdf "$WORK/sv4" --gamut "$G" --nh 2 --rounds 1 --block-pixels 2)
+kill_when 'stage3/*.bin' "${MAP3[@]}"
+check "killed during stage 3, before its end" test ! -e "$WORK/run_k/stage3"
+expect 0 "resume in stage 3" -- "$BISCALE" --quiet "${MAP3[@]}" --out "$WORK/run_k" --resume
+expect 0 "the same, straight through" -- "$BISCALE" --quiet "${MAP3[@]}" --out "$WORK/run_h"
+check "killed in stage 3 and resumed: byte-identical" cmp -s "$WORK/run_h/stage3/patches.bin" "$WORK/run_k/stage3/patches.bin"
+expect 2 "map: no stage 4" -- "$BISCALE" "${MAP2[@]}" --out "$WORK/run_m" --stages 4
 expect 2 "map: --svbrdf is required" -- "$BISCALE" map --gamut "$G" --out "$WORK/run_m"
 expect 2 "map: bad shape tolerance" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --shape-tolerance 0
 

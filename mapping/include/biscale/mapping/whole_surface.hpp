@@ -20,6 +20,7 @@
 // Not yet built: the paper's sweeps over 2 x 2 blocks that also move the
 // boundary heights.
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <span>
 #include <vector>
@@ -28,6 +29,7 @@
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
+#include "biscale/mapping/patches_file.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
 
 namespace biscale::mapping {
@@ -55,7 +57,8 @@ struct Surface {
 };
 
 /// Step 1 above, from a mapping of a width x height SVBRDF (map_svbrdf's or
-/// map_shading_frames' result).
+/// map_shading_frames' result). Heights are rounded to float32, the surface
+/// file's precision, so that the file holds exactly the surface mapped.
 Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, int channels);
 
 /// What the print's limits say of a surface: the steepest facet and the
@@ -71,6 +74,10 @@ struct WholeSurfaceOptions {
   int neighbours = 1;           ///< pixels on each side whose relief a pixel's rays are cast against
   int error_subdivisions = 16;  ///< visibility sample points per facet edge
   PrintableOptions printable;
+  int block_pixels = 256;  ///< pixels per checkpointed block
+  /// Where finished blocks are kept (empty: nowhere); blocks found there are
+  /// loaded instead of redone.
+  std::filesystem::path checkpoint_dir;
 
   /// Throws biscale::Error naming the option that is out of range.
   void validate() const;
@@ -92,5 +99,21 @@ using SurfaceProgress = std::function<void(std::size_t done, std::size_t total)>
 SurfaceErrors refit_boundaries(Surface& surface, const Svbrdf& svbrdf, const gamut::Gamut& gamut,
                                const AngularDomain& domain, const WholeSurfaceOptions& options,
                                const SurfaceProgress& progress = {});
+
+/// The per-pixel view of a surface (docs/formats.md, "patches"): every
+/// pixel's own patch cut out of it, its weights and inks, `errors.mapped`
+/// and `errors.printed`; clusters and height rounds from `mapping`.
+PatchesFile surface_patches(const Surface& surface, const SurfaceErrors& errors, const SvbrdfMappingResult& mapping,
+                            const SvbrdfMappingOptions& options, std::vector<std::string> channels,
+                            nlohmann::json provenance);
+
+/// The surface files in `dir` (docs/formats.md, "surface"): heights.exr (the
+/// vertex grid, float32 mm) beside `patches` (surface_patches'), and
+/// surface.json describing both, with `summary` (errors, limits) in it.
+void write_surface(const std::filesystem::path& dir, const Surface& surface, const PatchesFile& patches,
+                   const nlohmann::json& summary);
+/// Reads them back; throws biscale::Error naming the file and field when
+/// they are damaged or disagree (sizes, a pixel's patch not the grid's).
+Surface read_surface(const std::filesystem::path& dir);
 
 }  // namespace biscale::mapping
