@@ -19,5 +19,5 @@ add_library(biscale_core
 target_include_directories(biscale_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenEXR::OpenEXR opencv_core opencv_imgproc opencv_imgcodecs TBB::tbb)
+  PRIVATE OpenEXR::OpenEXR opencv_core opencv_imgproc opencv_imgcodecs TBB::tbb OpenSSL::Crypto)
 target_compile_definitions(biscale_core PUBLIC BISCALE_VERSION="${PROJECT_VERSION}")

@@ -12,8 +12,9 @@ add_library(biscale_mapping
   src/svbrdf_mapping.cpp
   src/patches_file.cpp
   src/whole_surface.cpp
+  src/print_files.cpp
 )
 target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_mapping
-  PUBLIC biscale_gamut biscale_core
+  PUBLIC biscale_gamut biscale_charts biscale_core
   PRIVATE TBB::tbb Ceres::ceres opencv_core ZLIB::ZLIB)

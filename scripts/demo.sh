@@ -3,7 +3,8 @@
 # Today: validate and describe the bundled SVBRDF, import a PBR texture set,
 # write BRDF slice pictures, make the ink chart and Vernier scales, and capture
 # the chart in the virtual lab and reconstruct every tile's BRDF, build the
-# gamut, map one BRDF and then every pixel of a small SVBRDF, all in out/demo/.
+# gamut, map one BRDF and then every pixel of a small SVBRDF, and write its
+# print files, all in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -31,7 +32,10 @@ done
 # One BRDF onto one printable bi-scale patch with the new gamut.
 "$B" map patch --brdf '{"model":"cook-torrance","kd":[0.08,0.04,0.02],"ks":0.4,"alpha":0.3,"f0":0.661}' \
   --gamut "$OUT/inks.gamut" --out "$OUT/patch"
-# Every pixel of a 16 x 16 import of the bundled bricks (stage 1 of 'biscale map').
-"$B" svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 16x16 --out "$OUT/bricks16"
-"$B" map --svbrdf "$OUT/bricks16" --gamut "$OUT/inks.gamut" --out "$OUT/map"
-echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, patch/slices.png, map/stage1/error_printed.png; chart/chart.tif is the printer file); open them with any image viewer"
+# Every pixel of an 8 x 8 import of the bundled bricks through the three
+# stages of 'biscale map' (BRDFs, shading frames, the whole surface), then the
+# printers' files of that surface.
+"$B" svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 8x8 --out "$OUT/bricks8"
+"$B" map --svbrdf "$OUT/bricks8" --gamut "$OUT/inks.gamut" --out "$OUT/map"
+"$B" print --surface "$OUT/map" --gamut "$OUT/inks.gamut" --out "$OUT/print"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, patch/slices.png, map/stage3/error_printed.png, print/preview.png; chart/chart.tif, print/print.stl and print/inks.tif are printer files); open them with any image viewer"

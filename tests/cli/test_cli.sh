@@ -361,6 +361,19 @@ check "killed during stage 3, before its end" test ! -e "$WORK/run_k/stage3"
 expect 0 "resume in stage 3" -- "$BISCALE" --quiet "${MAP3[@]}" --out "$WORK/run_k" --resume
 expect 0 "the same, straight through" -- "$BISCALE" --quiet "${MAP3[@]}" --out "$WORK/run_h"
 check "killed in stage 3 and resumed: byte-identical" cmp -s "$WORK/run_h/stage3/patches.bin" "$WORK/run_k/stage3/patches.bin"
+# The printers' files of that surface.
+expect 0 "print" -- "$BISCALE" --quiet print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print"
+check "print reports the block" stdout_has "print: block"
+check "print files" test -s "$WORK/print/print.stl" -a -s "$WORK/print/inks.tif" -a -s "$WORK/print/preview.png" -a -s "$WORK/print/print.json"
+check "print.json: the STL's SHA-256" grep -q "$(sha256sum "$WORK/print/print.stl" | cut -c1-64)" "$WORK/print/print.json"
+check "print.json: the ink image's SHA-256" grep -q "$(sha256sum "$WORK/print/inks.tif" | cut -c1-64)" "$WORK/print/print.json"
+expect 1 "print refuses an existing folder" -- "$BISCALE" print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print"
+check "existing print: one line" one_line_stderr
+expect 1 "print: not a surface" -- "$BISCALE" print --surface "$WORK/run_g/stage1" --gamut "$G" --out "$WORK/print2"
+check "not a surface: explained" stderr_has "run 'biscale map' through stage 3"
+expect 2 "print: unknown light ink" -- "$BISCALE" print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print2" --light-ink Q
+expect 2 "print: base too thin" -- "$BISCALE" print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print2" --base-mm 0
+check "refused prints wrote nothing" test ! -e "$WORK/print2"
 expect 2 "map: no stage 4" -- "$BISCALE" "${MAP2[@]}" --out "$WORK/run_m" --stages 4
 expect 2 "map: --svbrdf is required" -- "$BISCALE" map --gamut "$G" --out "$WORK/run_m"
 expect 2 "map: bad shape tolerance" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --shape-tolerance 0

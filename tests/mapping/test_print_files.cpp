@@ -1,0 +1,155 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstring>
+#include <filesystem>
+#include <map>
+
+#include "biscale/core/atomic_file.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/mapping/print_files.hpp"
+#include "mapping_fixtures.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+using namespace test;
+namespace fs = std::filesystem;
+
+// A 3 x 2 surface of random relief, its inks distinct per facet.
+Surface test_surface() {
+  Surface s;
+  s.width = 3;
+  s.height = 2;
+  s.geometry = {5, 0.14};
+  s.terms = 6;
+  s.channels = 4;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 0.2);
+  for (int v = 0; v < s.columns() * s.rows(); ++v) s.heights.push_back(double(float(u(rng))));
+  const int facets = 2 * 25 * 6;
+  s.weights.assign(std::size_t(facets * 6), 0.1);
+  for (int f = 0; f < facets; ++f)
+    for (int c = 0; c < 4; ++c) s.inks.push_back(std::uint8_t((f * 7 + c * 31) % 256));
+  return s;
+}
+
+struct Stl {
+  std::vector<std::array<std::array<float, 3>, 3>> triangles;
+  std::vector<std::array<float, 3>> normals;
+};
+
+Stl read_stl(const fs::path& path) {
+  const std::string bytes = read_text_file(path);
+  Stl stl;
+  std::uint32_t count = 0;
+  std::memcpy(&count, bytes.data() + 80, 4);
+  EXPECT_EQ(bytes.size(), 84 + 50 * std::size_t(count));
+  for (std::uint32_t t = 0; t < count; ++t) {
+    float v[12];
+    std::memcpy(v, bytes.data() + 84 + 50 * std::size_t(t), sizeof v);
+    stl.normals.push_back({v[0], v[1], v[2]});
+    stl.triangles.push_back({{{v[3], v[4], v[5]}, {v[6], v[7], v[8]}, {v[9], v[10], v[11]}}});
+  }
+  return stl;
+}
+
+TEST(PrintFiles, TheBlockIsWatertightWithOutwardNormalsAndItsVolume) {
+  const Surface s = test_surface();
+  const PrintOptions o;
+  const fs::path path = fs::temp_directory_path() / ("biscale_print_" + std::to_string(::getpid()) + ".stl");
+  const StlSummary summary = write_print_stl(path, s, o);
+  const Stl stl = read_stl(path);
+  fs::remove(path);
+  ASSERT_EQ(stl.triangles.size(), summary.triangles);
+  // Every directed edge once, and its reverse once: closed, consistently
+  // oriented shells.
+  std::map<std::pair<std::array<float, 3>, std::array<float, 3>>, int> edges;
+  for (const auto& t : stl.triangles)
+    for (int k = 0; k < 3; ++k) ++edges[{t[std::size_t(k)], t[std::size_t((k + 1) % 3)]}];
+  std::size_t bad = 0;
+  for (const auto& [edge, count] : edges) {
+    const auto reverse = edges.find({edge.second, edge.first});
+    if (count != 1 || reverse == edges.end() || reverse->second != 1) ++bad;
+  }
+  EXPECT_EQ(bad, 0u) << "of " << edges.size() << " directed edges";
+  // Stored normals agree with the winding.
+  for (std::size_t t = 0; t < stl.triangles.size(); ++t) {
+    const auto& [a, b, c] = stl.triangles[t];
+    const Vec3 pa(a[0], a[1], a[2]), pb(b[0], b[1], b[2]), pc(c[0], c[1], c[2]);
+    const Vec3 n = (pb - pa).cross(pc - pa);
+    if (n.norm() > 0)
+      EXPECT_GT(n.normalized().dot(Vec3(stl.normals[t][0], stl.normals[t][1], stl.normals[t][2])), 0.99);
+  }
+  // The volume: the block's top grid (the surface lifted onto the base,
+  // the margin flat at the base) integrated cell by cell over the floor, plus
+  // the scale's bars, from the layout and the surface.
+  const PrintLayout l = print_layout(s, o);
+  const double p = s.geometry.pitch_mm;
+  const int columns = l.cells_left + s.columns() + l.cells_right, rows = l.cells_below + s.rows() + l.cells_above;
+  const auto z = [&](int i, int j) {
+    const int si = i - l.cells_left, sj = j - l.cells_below;
+    return si >= 0 && sj >= 0 && si < s.columns() && sj < s.rows() ? s.height_at(si, sj) + l.z_lift : o.base_mm;
+  };
+  double block = 0.0;
+  for (int j = 0; j + 1 < rows; ++j)
+    for (int i = 0; i + 1 < columns; ++i)
+      block +=
+          0.5 * p * p * ((z(i, j) + z(i + 1, j) + z(i + 1, j + 1)) / 3 + (z(i, j) + z(i + 1, j + 1) + z(i, j + 1)) / 3);
+  double bars = 0.0;
+  for (const charts::VernierMark& m : charts::vernier_marks(o.vernier, o.vernier.geometry_interval_px))
+    bars += 2 * (o.vernier.bar_width_px * l.pixel_mm) * (m.length_px * l.pixel_mm) * o.vernier.ridge_height_mm;
+  const double want = block + bars;
+  EXPECT_NEAR((l.x_max - l.x_min) * (l.y_max - l.y_min), (columns - 1) * (rows - 1) * p * p, 1e-9);
+  std::printf("STL: %llu triangles, volume %.4f mm^3 (expected %.4f)\n",
+              static_cast<unsigned long long>(summary.triangles), summary.volume_mm3, want);
+  EXPECT_NEAR(summary.volume_mm3, want, 1e-5 * want);
+  EXPECT_NEAR(summary.min[2], 0.0, 1e-6);
+  EXPECT_NEAR(
+      summary.max[2],
+      std::max(o.base_mm + o.vernier.ridge_height_mm, l.z_lift + *std::max_element(s.heights.begin(), s.heights.end())),
+      1e-5);
+}
+
+TEST(PrintFiles, TheInkImageHoldsEachFacetsInkAndTheColourScale) {
+  const Surface s = test_surface();
+  const PrintOptions o;
+  const std::vector<std::string> channels{"R", "G", "B", "W"};
+  const charts::InkImage image = print_ink_image(s, channels, o);
+  const PrintLayout l = print_layout(s, o);
+  ASSERT_EQ(image.coverage.width, l.image_width);
+  EXPECT_EQ(image.dpi, 1440.0);
+  // The centroid of every facet lands on a pixel holding its ink.
+  const int n = s.geometry.n_h;
+  const HeightField flat = HeightField::flat(s.geometry);
+  std::size_t checked = 0;
+  for (int y = 0; y < s.height; ++y)
+    for (int x = 0; x < s.width; ++x)
+      for (int f = 0; f < flat.facet_count(); ++f) {
+        Vec3 centroid = Vec3::Zero();
+        for (const Vec3& v : flat.facet_vertices(f)) centroid += v / 3.0;
+        const double mx = x * n * s.geometry.pitch_mm + centroid.x(), my = y * n * s.geometry.pitch_mm + centroid.y();
+        const int c = int((mx - l.x_min) / l.pixel_mm), r = int((l.y_max - my) / l.pixel_mm);
+        const std::size_t at =
+            ((std::size_t(y) * 3 + std::size_t(x)) * std::size_t(flat.facet_count()) + std::size_t(f)) * 4;
+        for (int k = 0; k < 4; ++k) EXPECT_EQ(image.coverage.at(c, r, k), s.inks[at + std::size_t(k)]);
+        ++checked;
+      }
+  EXPECT_EQ(checked, 300u);
+  // Mark 0 of the x scale: full coverage of every ink but the light one.
+  const auto marks = charts::vernier_marks(o.vernier, o.vernier.colour_interval_px);
+  const charts::VernierMark& zero = marks[std::size_t(o.vernier.marks)];
+  const int c = l.x_strip_px[0] + zero.position_px, r = l.x_strip_px[1] + o.vernier.margin_px + 1;
+  EXPECT_EQ(image.coverage.at(c, r, 0), 255);
+  EXPECT_EQ(image.coverage.at(c, r, 3), 0);
+  EXPECT_EQ(image.coverage.at(c + o.vernier.bar_width_px + 1, r, 0), 0);  // between the bars: no ink
+  // Another gamut's channels are refused.
+  EXPECT_THROW(print_ink_image(s, {"C", "M", "Y"}, o), Error);
+  PrintOptions bad = o;
+  bad.base_mm = 0.0;
+  EXPECT_THROW(bad.validate(), Error);
+}
+
+}  // namespace
+}  // namespace biscale::mapping
