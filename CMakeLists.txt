@@ -55,6 +55,13 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(V4L2 REQUIRED IMPORTED_TARGET libv4l2)
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+# lib3mf's pkg-config file asks for libzip's static library, which Debian's
+# lib3mf-dev does not pull in; its shared library brings what it needs.
+find_path(LIB3MF_INCLUDE_DIR Model/COM/NMR_DLLInterfaces.h PATH_SUFFIXES lib3mf REQUIRED)
+find_library(LIB3MF_LIBRARY 3MF REQUIRED)
+add_library(lib3mf::lib3mf UNKNOWN IMPORTED)
+set_target_properties(lib3mf::lib3mf PROPERTIES IMPORTED_LOCATION "${LIB3MF_LIBRARY}"
+                                                INTERFACE_INCLUDE_DIRECTORIES "${LIB3MF_INCLUDE_DIR}")
 # FLANN's C++ API is header templates over liblz4; its pkg-config file drags
 # in HDF5 and MPI, which biscale does not use.
 find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)

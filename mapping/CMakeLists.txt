@@ -17,4 +17,4 @@ add_library(biscale_mapping
 target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_mapping
   PUBLIC biscale_gamut biscale_charts biscale_core
-  PRIVATE TBB::tbb Ceres::ceres opencv_core ZLIB::ZLIB)
+  PRIVATE TBB::tbb Ceres::ceres opencv_core ZLIB::ZLIB lib3mf::lib3mf)

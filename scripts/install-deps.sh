@@ -10,7 +10,7 @@ packages=(
   libopencv-dev libopenexr-dev libtiff-dev libpng-dev
   libaravis-dev libusb-1.0-0-dev aravis-tools libv4l-dev iproute2 util-linux python3
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libtbb-dev libssl-dev
+  libcli11-dev nlohmann-json3-dev libtbb-dev libssl-dev lib3mf-dev
 )
 
 missing=()

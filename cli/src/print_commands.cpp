@@ -2,7 +2,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <map>
 #include <nlohmann/json.hpp>
 
 #include "biscale/charts/ink_image.hpp"
@@ -22,28 +21,21 @@ using json = nlohmann::json;
 namespace biscale::cli {
 namespace {
 
-// What the print will look like from above, small: each pixel the predicted
-// diffuse albedo (sum_m w_m kd_m) of its ink, averaged over blocks of
-// `step` x `step` ink pixels.
+// What the print will look like from above, small: each pixel the mean
+// predicted diffuse albedo of the inks of a block of `step` x `step` ink
+// pixels.
 ImageF ink_preview(const charts::InkImage& image, const gamut::Gamut& gamut, int step) {
   const auto& c = image.coverage;
   const std::size_t nc = image.channels.size();
-  std::map<gamut::InkValues, Rgb> albedo;
-  const auto colour_of = [&](const std::uint8_t* ink) {
-    gamut::InkValues key(ink, ink + nc);
-    if (const auto it = albedo.find(key); it != albedo.end()) return it->second;
-    const Eigen::VectorXd w = gamut.weights_of(key).weights;
-    Rgb kd = Rgb::Zero();
-    for (std::size_t m = 0; m < gamut.data().basis.size(); ++m) kd += w[Eigen::Index(m)] * gamut.data().basis[m].kd;
-    return albedo[key] = kd;
-  };
+  mapping::InkColours colours(gamut);
   ImageF out((c.width + step - 1) / step, (c.height + step - 1) / step, 3);
   for (int y = 0; y < out.height; ++y)
     for (int x = 0; x < out.width; ++x) {
       Rgb sum = Rgb::Zero();
       int count = 0;
       for (int r = y * step; r < std::min(c.height, (y + 1) * step); ++r)
-        for (int q = x * step; q < std::min(c.width, (x + 1) * step); ++q, ++count) sum += colour_of(&c.at(q, r, 0));
+        for (int q = x * step; q < std::min(c.width, (x + 1) * step); ++q, ++count)
+          sum += colours.albedo(std::span(&c.at(q, r, 0), nc));
       for (int k = 0; k < 3; ++k) out.at(x, y, k) = float(sum[k] / std::max(count, 1));
     }
   return out;
@@ -59,10 +51,13 @@ void add_print_commands(CLI::App& app, const GlobalOptions& g) {
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
-      "print", "the printers' files of a mapped surface: the block's STL (3D printer) and the ink TIFF (UV printer)");
+      "print",
+      "the printers' files of a mapped surface: the block's STL (3D printer), the ink TIFF (UV printer), a "
+      "full-colour 3MF");
   cmd->add_option("--surface", a->surface, "a 'biscale map' run folder (its stage3/) or a surface folder")->required();
   cmd->add_option("--gamut", a->gamut, "the gamut the surface was mapped with (for the preview's colours)")->required();
-  cmd->add_option("--out", a->out, "output directory (print.stl, inks.tif, preview.png, print.json)")->required();
+  cmd->add_option("--out", a->out, "output directory (print.stl, print.3mf, inks.tif, preview.png, print.json)")
+      ->required();
   cmd->add_option("--base-mm", a->options.base_mm, "solid block under the lowest vertex, mm")
       ->check(CLI::Range(0.5, 100.0))
       ->capture_default_str();
@@ -95,6 +90,8 @@ void add_print_commands(CLI::App& app, const GlobalOptions& g) {
     write_directory_atomically(out, a->overwrite, [&](const fs::path& tmp) {
       info(g, "writing the block's mesh");
       const mapping::StlSummary stl = mapping::write_print_stl(tmp / "print.stl", surface, a->options);
+      info(g, "writing the full-colour model (3MF)");
+      mapping::write_print_3mf(tmp / "print.3mf", surface, gamut, a->options);
       info(g, "writing the ink image (" + std::to_string(layout.image_width) + " x " +
                   std::to_string(layout.image_height) + " pixels)");
       const charts::InkImage inks = mapping::print_ink_image(surface, channels, a->options);
@@ -102,7 +99,7 @@ void add_print_commands(CLI::App& app, const GlobalOptions& g) {
       const int step = std::max(1, (std::max(layout.image_width, layout.image_height) + 1023) / 1024);
       write_png(tmp / "preview.png", ink_preview(inks, gamut, step));
       json files = json::object();
-      for (const char* name : {"print.stl", "inks.tif", "preview.png"})
+      for (const char* name : {"print.stl", "print.3mf", "inks.tif", "preview.png"})
         files[name] = {{"sha256", sha256_of_file(tmp / name)}, {"bytes", fs::file_size(tmp / name)}};
       doc = {{"format", "biscale-print"},
              {"version", 1},
@@ -136,7 +133,7 @@ void add_print_commands(CLI::App& app, const GlobalOptions& g) {
                 static_cast<unsigned long long>(doc["stl"]["triangles"].get<std::uint64_t>()),
                 doc["stl"]["volume_mm3"].get<double>(), layout.image_width, layout.image_height,
                 a->options.vernier.dpi);
-    info(g, "wrote " + a->out + " (print.stl, inks.tif, preview.png, print.json)");
+    info(g, "wrote " + a->out + " (print.stl, print.3mf, inks.tif, preview.png, print.json)");
   });
 }
 

@@ -1,9 +1,12 @@
 #include "biscale/mapping/print_files.hpp"
 
+#include <Model/COM/NMR_DLLInterfaces.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -118,9 +121,10 @@ PrintLayout print_layout(const Surface& s, const PrintOptions& options) {
   return l;
 }
 
-StlSummary write_print_stl(const std::filesystem::path& path, const Surface& s, const PrintOptions& options) {
+void for_each_print_triangle(const Surface& s, const PrintOptions& options, const PrintTriangle& visit) {
   const PrintLayout l = print_layout(s, options);
   const double p = s.geometry.pitch_mm;
+  const int n = s.geometry.n_h, facets = 2 * n * n, nc = s.channels;
   const int columns = l.cells_left + s.columns() + l.cells_right, rows = l.cells_below + s.rows() + l.cells_above;
   // The top grid's vertex (i, j): the surface's where it lies, the margin's
   // flat base elsewhere.
@@ -131,63 +135,163 @@ StlSummary write_print_stl(const std::filesystem::path& path, const Surface& s, 
     return Vec3(l.x_min + i * p, l.y_min + j * p, z);
   };
   const auto floor_at = [&](int i, int j) { return Vec3(l.x_min + i * p, l.y_min + j * p, 0.0); };
+  const std::span<const std::uint8_t> none;
+  const auto quad = [&](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+    visit(a, b, c, none);
+    visit(a, c, d, none);
+  };
+  // Top: the height field's facets (height_field.hpp's diagonal).
+  for (int j = 0; j + 1 < rows; ++j)
+    for (int i = 0; i + 1 < columns; ++i) {
+      const int si = i - l.cells_left, sj = j - l.cells_below;
+      std::span<const std::uint8_t> below = none, above = none;
+      if (si >= 0 && sj >= 0 && si + 1 < s.columns() && sj + 1 < s.rows()) {
+        const std::size_t pixel = std::size_t(sj / n) * std::size_t(s.width) + std::size_t(si / n);
+        const std::size_t facet = pixel * std::size_t(facets) + std::size_t(2 * ((sj % n) * n + si % n));
+        below = std::span(s.inks).subspan(facet * std::size_t(nc), std::size_t(nc));
+        above = std::span(s.inks).subspan((facet + 1) * std::size_t(nc), std::size_t(nc));
+      }
+      visit(top(i, j), top(i + 1, j), top(i + 1, j + 1), below);
+      visit(top(i, j), top(i + 1, j + 1), top(i, j + 1), above);
+    }
+  // Walls.
+  for (int i = 0; i + 1 < columns; ++i) {
+    quad(floor_at(i, 0), floor_at(i + 1, 0), top(i + 1, 0), top(i, 0));                              // -y
+    quad(floor_at(i + 1, rows - 1), floor_at(i, rows - 1), top(i, rows - 1), top(i + 1, rows - 1));  // +y
+  }
+  for (int j = 0; j + 1 < rows; ++j) {
+    quad(floor_at(0, j + 1), floor_at(0, j), top(0, j), top(0, j + 1));                                          // -x
+    quad(floor_at(columns - 1, j), floor_at(columns - 1, j + 1), top(columns - 1, j + 1), top(columns - 1, j));  // +x
+  }
+  // Bottom: a fan from its centre over the walls' bottom edges, seen from -z.
+  const Vec3 centre(0.5 * (l.x_min + l.x_max), 0.5 * (l.y_min + l.y_max), 0.0);
+  for (int i = 0; i + 1 < columns; ++i) {
+    visit(centre, floor_at(i + 1, 0), floor_at(i, 0), none);
+    visit(centre, floor_at(i, rows - 1), floor_at(i + 1, rows - 1), none);
+  }
+  for (int j = 0; j + 1 < rows; ++j) {
+    visit(centre, floor_at(0, j), floor_at(0, j + 1), none);
+    visit(centre, floor_at(columns - 1, j + 1), floor_at(columns - 1, j), none);
+  }
+  // The geometry scale's bars: boxes on the margin, at the colour scale's
+  // places in the ink image (pixel edges), marks at the geometry interval.
+  const charts::VernierOptions& v = options.vernier;
+  const double z0 = options.base_mm, z1 = options.base_mm + v.ridge_height_mm;
+  const auto box = [&](double xa, double xb, double ya, double yb) {
+    const Vec3 a(xa, ya, z0), b(xb, ya, z0), c(xb, yb, z0), d(xa, yb, z0);
+    const Vec3 e(xa, ya, z1), f(xb, ya, z1), g(xb, yb, z1), h(xa, yb, z1);
+    quad(a, d, c, b);  // bottom
+    quad(e, f, g, h);  // top
+    quad(a, b, f, e);
+    quad(b, c, g, f);
+    quad(c, d, h, g);
+    quad(d, a, e, h);
+  };
+  const auto x_of = [&](double column) { return l.x_min + column * l.pixel_mm; };
+  const auto y_of = [&](double row) { return l.y_max - row * l.pixel_mm; };
+  for (const charts::VernierMark& m : charts::vernier_marks(v, v.geometry_interval_px)) {
+    const auto [cx, rx] = l.x_strip_px;  // along x: bar columns from its position, rows from the margin
+    box(x_of(cx + m.position_px), x_of(cx + m.position_px + v.bar_width_px), y_of(rx + v.margin_px + m.length_px),
+        y_of(rx + v.margin_px));
+    const auto [cy, ry] = l.y_strip_px;  // along y: rows from its position, columns from the margin
+    box(x_of(cy + v.margin_px), x_of(cy + v.margin_px + m.length_px), y_of(ry + m.position_px + v.bar_width_px),
+        y_of(ry + m.position_px));
+  }
+}
+
+StlSummary write_print_stl(const std::filesystem::path& path, const Surface& s, const PrintOptions& options) {
   StlSummary summary;
   write_file_atomically(path, [&](const std::filesystem::path& tmp) {
     StlStream stl(tmp);
-    // Top: the height field's facets (height_field.hpp's diagonal).
-    for (int j = 0; j + 1 < rows; ++j)
-      for (int i = 0; i + 1 < columns; ++i) {
-        stl.triangle(top(i, j), top(i + 1, j), top(i + 1, j + 1));
-        stl.triangle(top(i, j), top(i + 1, j + 1), top(i, j + 1));
-      }
-    // Walls, counter-clockwise seen from outside.
-    for (int i = 0; i + 1 < columns; ++i) {
-      stl.quad(floor_at(i, 0), floor_at(i + 1, 0), top(i + 1, 0), top(i, 0));                              // -y
-      stl.quad(floor_at(i + 1, rows - 1), floor_at(i, rows - 1), top(i, rows - 1), top(i + 1, rows - 1));  // +y
-    }
-    for (int j = 0; j + 1 < rows; ++j) {
-      stl.quad(floor_at(0, j + 1), floor_at(0, j), top(0, j), top(0, j + 1));  // -x
-      stl.quad(floor_at(columns - 1, j), floor_at(columns - 1, j + 1), top(columns - 1, j + 1),
-               top(columns - 1, j));  // +x
-    }
-    // Bottom: a fan from its centre over the walls' bottom edges, seen from -z.
-    const Vec3 centre(0.5 * (l.x_min + l.x_max), 0.5 * (l.y_min + l.y_max), 0.0);
-    for (int i = 0; i + 1 < columns; ++i) {
-      stl.triangle(centre, floor_at(i + 1, 0), floor_at(i, 0));
-      stl.triangle(centre, floor_at(i, rows - 1), floor_at(i + 1, rows - 1));
-    }
-    for (int j = 0; j + 1 < rows; ++j) {
-      stl.triangle(centre, floor_at(0, j), floor_at(0, j + 1));
-      stl.triangle(centre, floor_at(columns - 1, j + 1), floor_at(columns - 1, j));
-    }
-    // The geometry scale's bars: boxes on the margin, at the colour scale's
-    // places in the ink image (pixel edges), marks at the geometry interval.
-    const charts::VernierOptions& v = options.vernier;
-    const double z0 = options.base_mm, z1 = options.base_mm + v.ridge_height_mm;
-    const auto box = [&](double xa, double xb, double ya, double yb) {
-      const Vec3 a(xa, ya, z0), b(xb, ya, z0), c(xb, yb, z0), d(xa, yb, z0);
-      const Vec3 e(xa, ya, z1), f(xb, ya, z1), g(xb, yb, z1), h(xa, yb, z1);
-      stl.quad(a, d, c, b);  // bottom
-      stl.quad(e, f, g, h);  // top
-      stl.quad(a, b, f, e);
-      stl.quad(b, c, g, f);
-      stl.quad(c, d, h, g);
-      stl.quad(d, a, e, h);
-    };
-    const double px = l.pixel_mm;
-    const auto x_of = [&](double column) { return l.x_min + column * px; };
-    const auto y_of = [&](double row) { return l.y_max - row * px; };
-    for (const charts::VernierMark& m : charts::vernier_marks(v, v.geometry_interval_px)) {
-      const auto [cx, rx] = l.x_strip_px;  // along x: bar columns from its position, rows from the margin
-      box(x_of(cx + m.position_px), x_of(cx + m.position_px + v.bar_width_px), y_of(rx + v.margin_px + m.length_px),
-          y_of(rx + v.margin_px));
-      const auto [cy, ry] = l.y_strip_px;  // along y: rows from its position, columns from the margin
-      box(x_of(cy + v.margin_px), x_of(cy + v.margin_px + m.length_px), y_of(ry + m.position_px + v.bar_width_px),
-          y_of(ry + m.position_px));
-    }
+    for_each_print_triangle(
+        s, options,
+        [&](const Vec3& a, const Vec3& b, const Vec3& c, std::span<const std::uint8_t>) { stl.triangle(a, b, c); });
     summary = stl.finish(tmp);
   });
   return summary;
+}
+
+Rgb InkColours::albedo(std::span<const std::uint8_t> ink) {
+  std::vector<std::uint8_t> key(ink.begin(), ink.end());
+  if (key.empty()) key.assign(gamut_.data().channels.size(), 0);
+  if (const auto it = known_.find(key); it != known_.end()) return it->second;
+  const Eigen::VectorXd w = gamut_.weights_of(key).weights;
+  Rgb kd = Rgb::Zero();
+  for (std::size_t m = 0; m < gamut_.data().basis.size(); ++m) kd += w[Eigen::Index(m)] * gamut_.data().basis[m].kd;
+  return known_[key] = kd;
+}
+
+void write_print_3mf(const std::filesystem::path& path, const Surface& s, const gamut::Gamut& gamut,
+                     const PrintOptions& options) {
+  using namespace NMR;
+  // Indexed vertices: the mesh's coincide exactly (the same float32 values).
+  std::map<std::array<float, 3>, DWORD> index;
+  std::vector<MODELMESHVERTEX> vertices;
+  std::vector<MODELMESHTRIANGLE> triangles;
+  std::vector<std::array<BYTE, 3>> colours;
+  InkColours inks(gamut);
+  const auto vertex = [&](const Vec3& p) {
+    const std::array<float, 3> key{float(p.x()), float(p.y()), float(p.z())};
+    const auto [it, added] = index.emplace(key, DWORD(vertices.size()));
+    if (added) vertices.push_back({{key[0], key[1], key[2]}});
+    return it->second;
+  };
+  const auto srgb = [](double linear) {
+    const double c = std::clamp(linear, 0.0, 1.0);
+    return BYTE(std::lround(255.0 * (c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055)));
+  };
+  for_each_print_triangle(s, options,
+                          [&](const Vec3& a, const Vec3& b, const Vec3& c, std::span<const std::uint8_t> ink) {
+                            triangles.push_back({{vertex(a), vertex(b), vertex(c)}});
+                            const Rgb albedo = inks.albedo(ink);
+                            colours.push_back({srgb(albedo[0]), srgb(albedo[1]), srgb(albedo[2])});
+                          });
+  if (vertices.size() > 0xffffffffu || triangles.size() > 0xffffffffu)
+    throw Error(path.string() + ": the mesh is too large for 3MF's 32-bit indices");
+  // lib3mf's C interface: every call returns 0 on success; the object's
+  // last error says why not.
+  const auto check = [&](LIB3MFRESULT result, PLib3MFBase* object, const char* what) {
+    if (result == LIB3MF_OK) return;
+    DWORD code = 0;
+    LPCSTR message = nullptr;
+    std::string why;
+    if (object && lib3mf_getlasterror(object, &code, &message) == LIB3MF_OK && message)
+      why = std::string(": ") + message;
+    throw Error(path.string() + ": lib3mf failed to " + what + why);
+  };
+  PLib3MFModel* model = nullptr;
+  check(lib3mf_createmodel(&model), nullptr, "create a model");
+  const std::unique_ptr<PLib3MFBase, decltype(&lib3mf_release)> model_guard(model, &lib3mf_release);
+  check(lib3mf_model_setunit(model, MODELUNIT_MILLIMETER), model, "set millimetres");
+  PLib3MFModelMeshObject* mesh = nullptr;
+  check(lib3mf_model_addmeshobject(model, &mesh), model, "add the mesh");
+  const std::unique_ptr<PLib3MFBase, decltype(&lib3mf_release)> mesh_guard(mesh, &lib3mf_release);
+  check(lib3mf_object_setnameutf8(mesh, "biscale print"), mesh, "name the mesh");
+  check(lib3mf_meshobject_setgeometry(mesh, vertices.data(), DWORD(vertices.size()), triangles.data(),
+                                      DWORD(triangles.size())),
+        mesh, "set the mesh's geometry");
+  // The object's default colour (3MF wants one beside triangle colours): no ink's.
+  PLib3MFDefaultPropertyHandler* defaults = nullptr;
+  check(lib3mf_object_createdefaultpropertyhandler(mesh, &defaults), mesh, "create the default colour");
+  const std::unique_ptr<PLib3MFBase, decltype(&lib3mf_release)> defaults_guard(defaults, &lib3mf_release);
+  const Rgb bare = inks.albedo({});
+  check(lib3mf_defaultpropertyhandler_setcolorrgb(defaults, srgb(bare[0]), srgb(bare[1]), srgb(bare[2])), defaults,
+        "set the default colour");
+  PLib3MFPropertyHandler* properties = nullptr;
+  check(lib3mf_meshobject_createpropertyhandler(mesh, &properties), mesh, "create the colours");
+  const std::unique_ptr<PLib3MFBase, decltype(&lib3mf_release)> properties_guard(properties, &lib3mf_release);
+  for (std::size_t t = 0; t < colours.size(); ++t)
+    check(lib3mf_propertyhandler_setsinglecolorrgb(properties, DWORD(t), colours[t][0], colours[t][1], colours[t][2]),
+          properties, "colour a triangle");
+  PLib3MFModelBuildItem* item = nullptr;
+  check(lib3mf_model_addbuilditem(model, mesh, nullptr, &item), model, "add the build item");
+  const std::unique_ptr<PLib3MFBase, decltype(&lib3mf_release)> item_guard(item, &lib3mf_release);
+  PLib3MFModelWriter* writer = nullptr;
+  check(lib3mf_model_querywriter(model, "3mf", &writer), model, "make a writer");
+  const std::unique_ptr<PLib3MFBase, decltype(&lib3mf_release)> writer_guard(writer, &lib3mf_release);
+  write_file_atomically(path, [&](const std::filesystem::path& tmp) {
+    check(lib3mf_writer_writetofileutf8(writer, tmp.string().c_str()), writer, "write the file");
+  });
 }
 
 charts::InkImage print_ink_image(const Surface& s, const std::vector<std::string>& channels,

@@ -364,8 +364,9 @@ check "killed in stage 3 and resumed: byte-identical" cmp -s "$WORK/run_h/stage3
 # The printers' files of that surface.
 expect 0 "print" -- "$BISCALE" --quiet print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print"
 check "print reports the block" stdout_has "print: block"
-check "print files" test -s "$WORK/print/print.stl" -a -s "$WORK/print/inks.tif" -a -s "$WORK/print/preview.png" -a -s "$WORK/print/print.json"
+check "print files" test -s "$WORK/print/print.stl" -a -s "$WORK/print/print.3mf" -a -s "$WORK/print/inks.tif" -a -s "$WORK/print/preview.png" -a -s "$WORK/print/print.json"
 check "print.json: the STL's SHA-256" grep -q "$(sha256sum "$WORK/print/print.stl" | cut -c1-64)" "$WORK/print/print.json"
+check "print.json: the 3MF's SHA-256" grep -q "$(sha256sum "$WORK/print/print.3mf" | cut -c1-64)" "$WORK/print/print.json"
 check "print.json: the ink image's SHA-256" grep -q "$(sha256sum "$WORK/print/inks.tif" | cut -c1-64)" "$WORK/print/print.json"
 expect 1 "print refuses an existing folder" -- "$BISCALE" print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print"
 check "existing print: one line" one_line_stderr

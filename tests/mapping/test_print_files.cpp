@@ -1,7 +1,10 @@
+#include <Model/COM/NMR_DLLInterfaces.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -149,6 +152,61 @@ TEST(PrintFiles, TheInkImageHoldsEachFacetsInkAndTheColourScale) {
   PrintOptions bad = o;
   bad.base_mm = 0.0;
   EXPECT_THROW(bad.validate(), Error);
+}
+
+TEST(PrintFiles, The3mfModelHoldsTheSameMeshColouredByItsInks) {
+  using namespace NMR;
+  const Surface s = test_surface();
+  const PrintOptions o;
+  const fs::path dir = fs::temp_directory_path() / ("biscale_print3mf_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const StlSummary stl = write_print_stl(dir / "print.stl", s, o);
+  write_print_3mf(dir / "print.3mf", s, sample_gamut(), o);
+  // Read back with lib3mf's own reader.
+  PLib3MFModel* model = nullptr;
+  ASSERT_EQ(lib3mf_createmodel(&model), LIB3MF_OK);
+  PLib3MFModelReader* reader = nullptr;
+  ASSERT_EQ(lib3mf_model_queryreader(model, "3mf", &reader), LIB3MF_OK);
+  ASSERT_EQ(lib3mf_reader_readfromfileutf8(reader, (dir / "print.3mf").string().c_str()), LIB3MF_OK);
+  PLib3MFModelResourceIterator* meshes = nullptr;
+  ASSERT_EQ(lib3mf_model_getmeshobjects(model, &meshes), LIB3MF_OK);
+  BOOL more = false;
+  ASSERT_EQ(lib3mf_resourceiterator_movenext(meshes, &more), LIB3MF_OK);
+  ASSERT_TRUE(more);
+  PLib3MFModelResource* mesh = nullptr;
+  ASSERT_EQ(lib3mf_resourceiterator_getcurrent(meshes, &mesh), LIB3MF_OK);
+  DWORD triangles = 0, vertices = 0;
+  lib3mf_meshobject_gettrianglecount(mesh, &triangles);
+  lib3mf_meshobject_getvertexcount(mesh, &vertices);
+  EXPECT_EQ(triangles, stl.triangles);
+  // Indexed: the block's grid and floor centre, 8 corners per bar.
+  const PrintLayout l = print_layout(s, o);
+  const int columns = l.cells_left + s.columns() + l.cells_right, rows = l.cells_below + s.rows() + l.cells_above;
+  const std::size_t bars = 2 * (2 * std::size_t(o.vernier.marks) + 1);
+  EXPECT_EQ(vertices, std::size_t(columns * rows) + 2 * std::size_t(columns + rows - 2) + 1 + 8 * bars);
+  // The first surface facet (pixel 0's facet 0, at the top grid's cell of the
+  // surface's corner) has its ink's colour; a margin facet no ink's.
+  PLib3MFPropertyHandler* properties = nullptr;
+  ASSERT_EQ(lib3mf_meshobject_createpropertyhandler(mesh, &properties), LIB3MF_OK);
+  InkColours colours(sample_gamut());
+  const auto srgb = [](double v) {
+    const double c = std::clamp(v, 0.0, 1.0);
+    return int(std::lround(255.0 * (c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055)));
+  };
+  const auto expect_colour = [&](DWORD triangle, const Rgb& albedo) {
+    MODELMESH_TRIANGLECOLOR_SRGB got{};
+    ASSERT_EQ(lib3mf_propertyhandler_getcolor(properties, triangle, &got), LIB3MF_OK);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(got.m_Colors[k].m_Red, srgb(albedo[0]));
+      EXPECT_EQ(got.m_Colors[k].m_Green, srgb(albedo[1]));
+      EXPECT_EQ(got.m_Colors[k].m_Blue, srgb(albedo[2]));
+    }
+  };
+  expect_colour(DWORD(2 * (l.cells_below * (columns - 1) + l.cells_left)),
+                colours.albedo(std::span(s.inks).subspan(0, 4)));
+  expect_colour(0, colours.albedo({}));
+  for (void* handle : {properties, mesh, meshes, reader, model}) lib3mf_release(static_cast<PLib3MFBase*>(handle));
+  fs::remove_all(dir);
 }
 
 }  // namespace

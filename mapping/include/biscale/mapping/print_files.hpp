@@ -18,9 +18,14 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <map>
+#include <span>
+#include <vector>
 
 #include "biscale/charts/ink_image.hpp"
 #include "biscale/charts/vernier.hpp"
+#include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/whole_surface.hpp"
 
 namespace biscale::mapping {
@@ -47,6 +52,25 @@ struct PrintLayout {
 };
 PrintLayout print_layout(const Surface& surface, const PrintOptions& options);
 
+/// Every triangle of the print's mesh, counter-clockwise seen from outside,
+/// in the order the files hold them, with the ink on it: a surface facet's
+/// combination, empty elsewhere (margin, walls, bottom, scale bars).
+using PrintTriangle =
+    std::function<void(const Vec3& a, const Vec3& b, const Vec3& c, std::span<const std::uint8_t> ink)>;
+void for_each_print_triangle(const Surface& surface, const PrintOptions& options, const PrintTriangle& visit);
+
+/// The predicted diffuse albedo (linear RGB, sum_m w_m kd_m of the gamut's
+/// interpolated weights) of ink combinations, each computed once.
+class InkColours {
+ public:
+  explicit InkColours(const gamut::Gamut& gamut) : gamut_(gamut) {}
+  Rgb albedo(std::span<const std::uint8_t> ink);
+
+ private:
+  const gamut::Gamut& gamut_;
+  std::map<std::vector<std::uint8_t>, Rgb> known_;
+};
+
 struct StlSummary {
   std::uint64_t triangles = 0;
   double volume_mm3 = 0.0;  ///< by the divergence theorem over the written triangles
@@ -58,6 +82,12 @@ struct StlSummary {
 /// shell (every edge shared by two triangles of opposite orientation,
 /// outward normals), each bar one more.
 StlSummary write_print_stl(const std::filesystem::path& path, const Surface& surface, const PrintOptions& options);
+
+/// The same mesh as a 3MF model (lib3mf, millimetres) for full-colour
+/// printers: one object, indexed vertices, each triangle coloured by its
+/// ink's predicted albedo (sRGB), the rest by no ink's. Written atomically.
+void write_print_3mf(const std::filesystem::path& path, const Surface& surface, const gamut::Gamut& gamut,
+                     const PrintOptions& options);
 
 /// The ink image (see above) in the gamut's channels.
 charts::InkImage print_ink_image(const Surface& surface, const std::vector<std::string>& channels,
