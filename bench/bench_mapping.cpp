@@ -2,9 +2,11 @@
 // core, then the first stage of `biscale map` (every pixel's unrotated BRDF,
 // paper Sec. 4.1 with subsampling) on a whole SVBRDF: per-stage times,
 // clusters per tier, pixels per second, peak memory and the error
-// distribution; and, on `check` pixels drawn at random, the fast path's
-// errors against mapping each of them from scratch with the defaults.
-// Usage: bench_mapping GAMUT SVBRDF_DIR [check (default 64)] [seed]
+// distribution; with `stages` 2 or more, stages 2 (shading frames) and 3
+// (the whole surface) after it; and, on `check` pixels drawn at random, the
+// fast path's errors against mapping each of them from scratch with the
+// defaults.
+// Usage: bench_mapping GAMUT SVBRDF_DIR [check (default 64)] [seed] [stages (default 1)]
 // e.g. samples/gamut/virtual_inks.gamut DIR from
 // `biscale svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 400x400`.
 #include <sys/resource.h>
@@ -23,6 +25,7 @@
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
+#include "biscale/mapping/whole_surface.hpp"
 
 using namespace biscale;
 
@@ -40,7 +43,7 @@ double peak_rss_gib() {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s GAMUT SVBRDF_DIR [check (default 64)] [seed]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s GAMUT SVBRDF_DIR [check (default 64)] [seed] [stages (default 1)]\n", argv[0]);
     return 2;
   }
   try {
@@ -48,6 +51,7 @@ int main(int argc, char** argv) {
     const Svbrdf svbrdf = read_svbrdf(argv[2]);
     const std::size_t check = argc > 3 ? std::size_t(std::atol(argv[3])) : 64;
     const std::uint64_t seed = argc > 4 ? std::uint64_t(std::atoll(argv[4])) : 1;
+    const int stages = argc > 5 ? std::atoi(argv[5]) : 1;
     const auto& basis = g.data().basis;
     const mapping::SvbrdfMappingOptions options;
     const mapping::MappingDomains domains(options.brdf);
@@ -108,6 +112,53 @@ int main(int argc, char** argv) {
                 100 * dm.max);
     std::printf("| printed | %.2f%% | %.2f%% | %.2f%% | %.2f%% |\n\n", 100 * dp.mean, 100 * dp.median, 100 * dp.p95,
                 100 * dp.max);
+
+    if (stages >= 2) {
+      // Stage 2 (shading frames) from stage 1's result, then stage 3 (the
+      // whole surface: tiling and the boundary weights against real neighbours).
+      mapping::SvbrdfMappingTimes t2;
+      t0 = std::chrono::steady_clock::now();
+      const mapping::SvbrdfMappingResult framed = mapping::map_shading_frames(svbrdf, g, r, options, progress, &t2);
+      const double stage2 = seconds_since(t0);
+      std::vector<double> m2, p2;
+      for (const auto& p : framed.pixels) {
+        m2.push_back(p.mapped_error);
+        p2.push_back(p.printed_error);
+      }
+      const auto row = [](const char* what, const mapping::ErrorDistribution& d) {
+        std::printf("| %s | %.2f%% | %.2f%% | %.2f%% | %.2f%% |\n", what, 100 * d.mean, 100 * d.median, 100 * d.p95,
+                    100 * d.max);
+      };
+      std::printf("Shading-frame mapping (stage 2): %zu pixels not in the identity frame\n\n", framed.pixels_mapped);
+      std::printf("| step | seconds |\n|---|---|\n");
+      std::printf("| clustering rotated lobes | %.2f |\n", t2.clustering);
+      std::printf("| representatives rotated and refined | %.2f |\n", t2.representatives);
+      std::printf("| designs | %.2f |\n", t2.designs);
+      std::printf("| members: weights, inks, %zu height refits (%zu kept) | %.2f |\n", framed.height_refits,
+                  framed.own_heights, t2.members);
+      std::printf("| **stage 2 total** (%zu clusters, %.1f pixels/s) | **%.2f** |\n\n", framed.cluster_heights.size(),
+                  double(pixels) / stage2, stage2);
+      t0 = std::chrono::steady_clock::now();
+      mapping::Surface surface =
+          mapping::tile_patches(framed, svbrdf.width, svbrdf.height, int(g.data().channels.size()));
+      mapping::WholeSurfaceOptions whole;
+      whole.error_subdivisions = options.brdf.error_subdivisions;
+      const mapping::SurfaceErrors e = mapping::refit_boundaries(surface, svbrdf, g, domains.error, whole);
+      const double stage3 = seconds_since(t0);
+      const mapping::SurfaceLimitsReport limits = mapping::check_limits(surface, options.brdf.limits);
+      std::printf(
+          "Whole surface (stage 3): %d x %d vertices, %.1f pixels/s, **%.2f s**; steepest facet %.1f deg (%zu "
+          "beyond the limit), widest patch relief %.3f mm (%zu beyond); peak memory %.2f GiB\n\n",
+          surface.columns(), surface.rows(), double(pixels) / stage3, stage3, limits.steepest_rad * 180 / kPi,
+          limits.steep_facets, limits.widest_relief_mm, limits.wide_patches, peak_rss_gib());
+      std::printf("| error (10x40x10x40) | mean | median | p95 | max |\n|---|---|---|---|---|\n");
+      row("stage 2 mapped (periodic patches)", mapping::error_distribution(m2));
+      row("stage 2 printed (periodic patches)", mapping::error_distribution(p2));
+      row("stage 3 tiled, real neighbours", mapping::error_distribution(e.before));
+      row("stage 3 boundary weights refit", mapping::error_distribution(e.mapped));
+      row("stage 3 printed", mapping::error_distribution(e.printed));
+      std::printf("\n");
+    }
 
     if (check == 0) return 0;
     // The same pixels from scratch with the defaults.

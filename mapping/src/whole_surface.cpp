@@ -188,10 +188,16 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
   errors.before.resize(n_pixels);
   errors.mapped.resize(n_pixels);
   errors.printed.resize(n_pixels);
-  const std::vector<double> old_weights = s.weights;
   const std::size_t per_weights = std::size_t(facets * terms), per_inks = std::size_t(facets * s.channels);
   std::atomic<std::size_t> done{0};
   std::mutex report;
+  const auto tick = [&](std::size_t count) {
+    const std::size_t d = done += count;
+    if (progress) {
+      const std::lock_guard lock(report);
+      progress(d, n_pixels);
+    }
+  };
   const auto refit = [&](std::size_t p) {
     const int x = int(p % std::size_t(s.width)), y = int(p / std::size_t(s.width));
     // The square window of (2k + 1)^2 pixels around the pixel.
@@ -208,7 +214,9 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
     const FacetVisibility visibility(field, around, domain, {options.error_subdivisions});
     const BrdfSamples target = sample_brdf(svbrdf.rotated_brdf_at(x, y), domain);
     const WeightNormalEquations eq = weight_normal_equations(field, visibility, domain, basis, target);
-    const Eigen::Map<const Eigen::VectorXd> before(old_weights.data() + p * per_weights, Eigen::Index(per_weights));
+    // (A pixel reads and writes its own weights only.)
+    const Eigen::VectorXd before =
+        Eigen::Map<const Eigen::VectorXd>(s.weights.data() + p * per_weights, Eigen::Index(per_weights));
     errors.before[p] = weights_error(eq, before);
     // The boundary facets' bounded least squares with the interior fixed:
     // w_b' G_bb w_b - 2 w_b' (r_b - G_bi w_i) + const.
@@ -228,6 +236,7 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
     for (std::size_t f = 0; f < printed.facets.size(); ++f)
       std::copy(printed.facets[f].ink.begin(), printed.facets[f].ink.end(),
                 s.inks.begin() + std::ptrdiff_t(p * per_inks + f * std::size_t(s.channels)));
+    tick(1);
   };
   const auto& dir = options.checkpoint_dir;
   if (!dir.empty()) std::filesystem::create_directories(dir);
@@ -245,6 +254,7 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
       r.get_into(std::span<double>(s.weights.data() + b0 * per_weights, (b1 - b0) * per_weights));
       r.get_into(std::span<std::uint8_t>(s.inks.data() + b0 * per_inks, (b1 - b0) * per_inks));
       r.finish();
+      tick(b1 - b0);
     } else {
       tbb::parallel_for(b0, b1, refit);
       if (!file.empty()) {
@@ -258,11 +268,6 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
         w.put_span(std::span<const std::uint8_t>(s.inks.data() + b0 * per_inks, (b1 - b0) * per_inks));
         write_text_atomically(file, w.bytes());
       }
-    }
-    const std::size_t d = done += b1 - b0;
-    if (progress) {
-      const std::lock_guard lock(report);
-      progress(d, n_pixels);
     }
   }
   return errors;
