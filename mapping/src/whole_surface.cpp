@@ -35,12 +35,6 @@ HeightField Surface::patch_field(int x, int y) const {
   return {geometry, std::move(h)};
 }
 
-Eigen::MatrixXd Surface::patch_weights(int x, int y) const {
-  const Eigen::Index facets = 2 * geometry.n_h * geometry.n_h;
-  const std::size_t first = (std::size_t(y) * std::size_t(width) + std::size_t(x)) * std::size_t(facets * terms);
-  return Eigen::Map<const Eigen::MatrixXd>(weights.data() + first, terms, facets).transpose();
-}
-
 Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, int channels) {
   const std::size_t n_pixels = std::size_t(width) * std::size_t(height);
   if (width < 1 || height < 1 || mapping.pixels.size() != n_pixels)

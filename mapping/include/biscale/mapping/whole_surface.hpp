@@ -52,8 +52,6 @@ struct Surface {
   double height_at(int i, int j) const { return heights[std::size_t(j) * std::size_t(columns()) + std::size_t(i)]; }
   /// Pixel (x, y)'s patch cut out of the surface (its own vertices).
   HeightField patch_field(int x, int y) const;
-  /// Pixel (x, y)'s facet weights as BiscalePatch holds them (facets x terms).
-  Eigen::MatrixXd patch_weights(int x, int y) const;
 };
 
 /// Step 1 above, from a mapping of a width x height SVBRDF (map_svbrdf's or
@@ -62,8 +60,8 @@ struct Surface {
 Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, int channels);
 
 /// What the print's limits say of a surface: the steepest facet and the
-/// largest relief range of a patch (heights above the plane through its
-/// corners' mean that its own ramp tilts).
+/// largest relief range of a patch (its heights above the plane that its
+/// edges' mean slopes tilt).
 struct SurfaceLimitsReport {
   double steepest_rad = 0.0, widest_relief_mm = 0.0;
   std::size_t steep_facets = 0, wide_patches = 0;  ///< beyond the limits
