@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Quick start (1): set up, build, and run the main job on the bundled samples.
-# It validates and describe the bundled SVBRDF, import a PBR texture set,
+# Steps: validate and describe the bundled SVBRDF, import a PBR texture set,
 # write BRDF slice pictures, make the ink chart and Vernier scales, and capture
 # the chart in the virtual lab and reconstruct every tile's BRDF, build the
 # gamut, map one BRDF and then every pixel of a small SVBRDF, and write its
