@@ -334,7 +334,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   auto a = std::make_shared<Args>();
   map.add_option("--svbrdf", a->svbrdf, "input SVBRDF folder (svbrdf.json and its maps)");
   map.add_option("--gamut", a->gamut, "gamut file from 'biscale gamut build'");
-  map.add_option("--out", a->out, "the run folder (run.json, stage1/, stage2/, checkpoints while it runs)");
+  map.add_option("--out", a->out, "the run folder (run.json, stage1/ to stage3/, checkpoints while it runs)");
   map.add_option("--stages", a->stages,
                  "run the first N stages: 1 BRDF mapping (Sec. 4.1), 2 shading-frame mapping (Sec. 4.2), 3 the "
                  "whole surface (Sec. 4.3: patches tiled, boundary weights refit against real neighbours); a "
