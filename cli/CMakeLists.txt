@@ -9,5 +9,6 @@ add_executable(biscale
   src/gamut_commands.cpp
   src/map_commands.cpp
   src/print_commands.cpp
+  src/render_commands.cpp
 )
 target_link_libraries(biscale PRIVATE biscale_core biscale_charts biscale_capture biscale_reconstruct biscale_gamut biscale_mapping CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb ZLIB::ZLIB)

@@ -78,5 +78,6 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g);
 void add_gamut_commands(CLI::App& app, const GlobalOptions& g);
 void add_map_commands(CLI::App& app, const GlobalOptions& g);
 void add_print_commands(CLI::App& app, const GlobalOptions& g);
+void add_render_commands(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace biscale::cli

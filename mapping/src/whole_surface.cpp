@@ -35,6 +35,20 @@ HeightField Surface::patch_field(int x, int y) const {
   return {geometry, std::move(h)};
 }
 
+double Surface::beyond_print_mm() const { return *std::min_element(heights.begin(), heights.end()) - 1.0; }
+
+Surroundings Surface::surroundings(int x, int y, int neighbours, double beyond_mm) const {
+  const int n = geometry.n_h, k = neighbours, side = (2 * k + 1) * n;
+  std::vector<double> window;
+  window.reserve(std::size_t((side + 1) * (side + 1)));
+  for (int j = 0; j <= side; ++j)
+    for (int i = 0; i <= side; ++i) {
+      const int gi = (x - k) * n + i, gj = (y - k) * n + j;
+      window.push_back(gi >= 0 && gj >= 0 && gi < columns() && gj < rows() ? height_at(gi, gj) : beyond_mm);
+    }
+  return {HeightField({side, geometry.pitch_mm}, std::move(window)), k * n, k * n};
+}
+
 Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, int channels) {
   const std::size_t n_pixels = std::size_t(width) * std::size_t(height);
   if (width < 1 || height < 1 || mapping.pixels.size() != n_pixels)
@@ -162,10 +176,7 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
                 std::to_string(s.channels) + " ink channels are not the gamut's");
   const int n = s.geometry.n_h, facets = 2 * n * n, terms = s.terms, k = options.neighbours;
   const std::size_t n_pixels = std::size_t(s.width) * std::size_t(s.height);
-  // Beyond the print there is nothing: vertices there sit below everything,
-  // so that they block no ray (a ray that passes under the print's edge has
-  // already met the print).
-  const double below = *std::min_element(s.heights.begin(), s.heights.end()) - 1.0;
+  const double beyond = s.beyond_print_mm();
   // A facet is on the boundary when one of its vertices is on the patch's edge.
   std::vector<bool> boundary(std::size_t(facets), false);
   {
@@ -194,16 +205,7 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
   };
   const auto refit = [&](std::size_t p) {
     const int x = int(p % std::size_t(s.width)), y = int(p / std::size_t(s.width));
-    // The square window of (2k + 1)^2 pixels around the pixel.
-    const int side = (2 * k + 1) * n;
-    std::vector<double> window;
-    window.reserve(std::size_t((side + 1) * (side + 1)));
-    for (int j = 0; j <= side; ++j)
-      for (int i = 0; i <= side; ++i) {
-        const int gi = (x - k) * n + i, gj = (y - k) * n + j;
-        window.push_back(gi >= 0 && gj >= 0 && gi < s.columns() && gj < s.rows() ? s.height_at(gi, gj) : below);
-      }
-    const Surroundings around{HeightField({side, s.geometry.pitch_mm}, std::move(window)), k * n, k * n};
+    const Surroundings around = s.surroundings(x, y, k, beyond);
     const HeightField field = s.patch_field(x, y);
     const FacetVisibility visibility(field, around, domain, {options.error_subdivisions});
     const BrdfSamples target = sample_brdf(svbrdf.rotated_brdf_at(x, y), domain);

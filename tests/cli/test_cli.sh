@@ -41,7 +41,7 @@ expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
-  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch"; do
+  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch" "print" "render"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -375,6 +375,28 @@ check "not a surface: explained" stderr_has "run 'biscale map' through stage 3"
 expect 2 "print: unknown light ink" -- "$BISCALE" print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print2" --light-ink Q
 expect 2 "print: base too thin" -- "$BISCALE" print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print2" --base-mm 0
 check "refused prints wrote nothing" test ! -e "$WORK/print2"
+# The predicted appearance of that surface beside its input (the run's, found
+# through run.json), under a point light and the bundled environment map.
+RENDER=(render --surface "$WORK/run_f" --gamut "$G" --light point:40,210 --light "env:$SAMPLES/env/courtyard.exr" --degrees --env-grid 4x16)
+expect 0 "render" -- "$BISCALE" --quiet --threads 2 "${RENDER[@]}" --side-by-side --out "$WORK/render"
+check "render reports both lights" stdout_has "light2 env:"
+for f in light1-input.exr light1-predicted.exr light1-difference.exr light1-predicted.png light2-side_by_side.png render.json; do
+  check "render wrote $f" test -s "$WORK/render/$f"
+done
+expect 0 "render, one thread" -- "$BISCALE" --quiet --threads 1 "${RENDER[@]}" --out "$WORK/render1"
+check "render: 1 and 2 threads byte-identical" cmp -s "$WORK/render/light2-predicted.exr" "$WORK/render1/light2-predicted.exr"
+expect 0 "render the input alone" -- "$BISCALE" --quiet render --svbrdf "$WORK/sv4" --out "$WORK/render_in"
+check "input alone: no prediction" test -s "$WORK/render_in/light1-input.png" -a ! -e "$WORK/render_in/light1-predicted.exr"
+expect 2 "render: an environment that is not an EXR" -- "$BISCALE" "${RENDER[@]}" --light "env:$WORK/print/preview.png" --out "$WORK/render2"
+check "not an EXR: explained" stderr_has "OpenEXR"
+expect 2 "render: unknown light" -- "$BISCALE" "${RENDER[@]}" --light spot:1,2 --out "$WORK/render2"
+expect 2 "render: light below the horizon" -- "$BISCALE" "${RENDER[@]}" --light point:95,0 --out "$WORK/render2"
+expect 2 "render: side by side without a surface" -- "$BISCALE" render --svbrdf "$WORK/sv4" --side-by-side --out "$WORK/render2"
+cp -r "$WORK/run_f/stage3" "$WORK/damaged_surface"
+truncate -s 100 "$WORK/damaged_surface/heights.exr"
+expect 1 "render: a damaged surface" -- "$BISCALE" render --surface "$WORK/damaged_surface" --gamut "$G" --out "$WORK/render2"
+check "damaged surface: one line naming the file" stderr_has "heights.exr"
+check "refused renders wrote nothing" test ! -e "$WORK/render2"
 expect 2 "map: no stage 4" -- "$BISCALE" "${MAP2[@]}" --out "$WORK/run_m" --stages 4
 expect 2 "map: --svbrdf is required" -- "$BISCALE" map --gamut "$G" --out "$WORK/run_m"
 expect 2 "map: bad shape tolerance" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --shape-tolerance 0

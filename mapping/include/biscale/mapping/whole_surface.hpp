@@ -52,6 +52,14 @@ struct Surface {
   double height_at(int i, int j) const { return heights[std::size_t(j) * std::size_t(columns()) + std::size_t(i)]; }
   /// Pixel (x, y)'s patch cut out of the surface (its own vertices).
   HeightField patch_field(int x, int y) const;
+  /// The height given to vertices beyond the print: below all of its own, so
+  /// that they block no ray (a ray that passes under the print's edge has
+  /// already met the print).
+  double beyond_print_mm() const;
+  /// Pixel (x, y)'s real neighbours: the square window of (2 neighbours + 1)^2
+  /// pixels around it, vertices beyond the print at `beyond_mm`
+  /// (beyond_print_mm(), computed once by the caller).
+  Surroundings surroundings(int x, int y, int neighbours, double beyond_mm) const;
 };
 
 /// Step 1 above, from a mapping of a width x height SVBRDF (map_svbrdf's or
