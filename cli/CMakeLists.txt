@@ -10,5 +10,7 @@ add_executable(biscale
   src/map_commands.cpp
   src/print_commands.cpp
   src/render_commands.cpp
+  src/render_light.cpp
+  src/report_commands.cpp
 )
 target_link_libraries(biscale PRIVATE biscale_core biscale_charts biscale_capture biscale_reconstruct biscale_gamut biscale_mapping CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb ZLIB::ZLIB)

@@ -3,8 +3,8 @@
 # Steps: validate and describe the bundled SVBRDF, import a PBR texture set,
 # write BRDF slice pictures, make the ink chart and Vernier scales, and capture
 # the chart in the virtual lab and reconstruct every tile's BRDF, build the
-# gamut, map one BRDF and then every pixel of a small SVBRDF, and write its
-# print files, all in out/demo/.
+# gamut, map one BRDF and then every pixel of a small SVBRDF, write its
+# print files and a report of the run, all in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -38,4 +38,10 @@ done
 "$B" svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 8x8 --out "$OUT/bricks8"
 "$B" map --svbrdf "$OUT/bricks8" --gamut "$OUT/inks.gamut" --out "$OUT/map"
 "$B" print --surface "$OUT/map" --gamut "$OUT/inks.gamut" --out "$OUT/print"
+# One page about it all: the print's predicted appearance beside its input
+# under two point lights and the bundled environment map, every stage's
+# errors, the gamut, the print files.
+"$B" report "$OUT/map" --print "$OUT/print" --light point:30,0 --light point:60,210 \
+  --light env:samples/env/courtyard.exr --degrees --out "$OUT/report"
+echo "demo: open $OUT/report/report.html in a browser (the whole run on one page)"
 echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, patch/slices.png, map/stage3/error_printed.png, print/preview.png; chart/chart.tif, print/print.stl and print/inks.tif are printer files); open them with any image viewer"

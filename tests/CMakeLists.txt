@@ -58,7 +58,8 @@ biscale_gtests(reconstruct_tests ACCURACY WholeChart.PerPixelFitsMakeParameterMa
   WholeChart.RecoversEveryInkCombinationsBrdf)
 
 add_test(NAME cli.commands
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples
+                 ${CMAKE_BINARY_DIR}/artifacts)
 set_tests_properties(cli.commands PROPERTIES LABELS cli COST 500)
 
 add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp)

@@ -8,6 +8,9 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "biscale/core/error.hpp"
+#include "biscale/core/json_util.hpp"
+
 namespace biscale::cli {
 
 std::vector<double> parse_numbers(const std::string& text, std::size_t count, const std::string& option) {
@@ -57,6 +60,29 @@ void require_finite_numbers(CLI::App& app) {
   for (CLI::Option* option : app.get_options())
     if (option->get_type_name().find("FLOAT") != std::string::npos) option->check(finite);
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) require_finite_numbers(*sub);
+}
+
+std::filesystem::path surface_folder(const std::string& arg) {
+  std::filesystem::path dir(arg);
+  if (!std::filesystem::exists(dir / "surface.json") && std::filesystem::exists(dir / "stage3" / "surface.json"))
+    dir /= "stage3";
+  if (!std::filesystem::exists(dir / "surface.json"))
+    throw Error(arg + ": no surface.json here or in stage3/; run 'biscale map' through stage 3 first");
+  return dir;
+}
+
+std::string run_input(const std::filesystem::path& run_dir, const std::string& input, const std::string& option) {
+  const std::filesystem::path run_file = run_dir / "run.json";
+  const nlohmann::json run = json_util::parse_file(run_file);
+  json_util::require_format(run, "biscale-run", 1, run_file.string());
+  const std::string where = run_file.string() + ": inputs";
+  const std::string path =
+      json_util::get_string(json_util::require(json_util::require(run, "inputs", run_file.string()), input, where),
+                            "path", where + "." + input);
+  if (!std::filesystem::exists(path))
+    throw Error(where + "." + input + ".path: " + path + " (the run's input) is not there any more; give it with " +
+                option);
+  return path;
 }
 
 std::pair<int, int> parse_size(const std::string& text, const std::string& option, int max_side) {

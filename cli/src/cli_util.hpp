@@ -2,6 +2,7 @@
 // Shared pieces of the biscale command line.
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -65,6 +66,14 @@ void require_finite_numbers(CLI::App& app);
 /// Parses "WxH", each side 1 to max_side (a usage error otherwise).
 std::pair<int, int> parse_size(const std::string& text, const std::string& option, int max_side = 65536);
 
+/// The surface folder that `arg` names: itself, or the stage3/ of a
+/// 'biscale map' run folder; throws biscale::Error when it is neither.
+std::filesystem::path surface_folder(const std::string& arg);
+/// Where a run folder's input `input` ("svbrdf" or "gamut") was, as its
+/// run.json records it; throws biscale::Error when run.json is damaged or the
+/// input is not there any more (suggesting `option` to give it).
+std::string run_input(const std::filesystem::path& run_dir, const std::string& input, const std::string& option);
+
 /// Informational output (suppressed by --quiet); results go to std::cout.
 void info(const GlobalOptions& g, const std::string& line);
 /// Warnings always go to stderr.
@@ -79,5 +88,6 @@ void add_gamut_commands(CLI::App& app, const GlobalOptions& g);
 void add_map_commands(CLI::App& app, const GlobalOptions& g);
 void add_print_commands(CLI::App& app, const GlobalOptions& g);
 void add_render_commands(CLI::App& app, const GlobalOptions& g);
+void add_report_commands(CLI::App& app, const GlobalOptions& g);
 
 }  // namespace biscale::cli

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   add_map_commands(app, global);
   add_print_commands(app, global);
   add_render_commands(app, global);
+  add_report_commands(app, global);
   require_finite_numbers(app);
 
   // The command that failed, for pointing at its --help.

@@ -402,8 +402,11 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     const fs::path out(a->out), run_file = out / "run.json";
     const Svbrdf svbrdf = read_svbrdf(a->svbrdf);
     const gamut::Gamut gamut = gamut::read_gamut(a->gamut);
-    const json inputs = {{"svbrdf", {{"path", a->svbrdf}, {"fingerprint", fingerprint(a->svbrdf)}}},
-                         {"gamut", {{"path", a->gamut}, {"fingerprint", fingerprint(a->gamut)}}}};
+    // Absolute paths, so that 'render' and 'report' find the inputs from anywhere.
+    const json inputs = {
+        {"svbrdf",
+         {{"path", fs::absolute(a->svbrdf).lexically_normal().string()}, {"fingerprint", fingerprint(a->svbrdf)}}},
+        {"gamut", {{"path", fs::absolute(a->gamut).lexically_normal().string()}, {"fingerprint", fingerprint(a->gamut)}}}};
     const json settings = options_json(options, a->neighbours);
 
     // The run folder: new, resumed (same inputs and options), or replaced.

@@ -69,10 +69,7 @@ void add_print_commands(CLI::App& app, const GlobalOptions& g) {
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
     a->options.validate();
-    fs::path dir(a->surface);
-    if (!fs::exists(dir / "surface.json") && fs::exists(dir / "stage3" / "surface.json")) dir /= "stage3";
-    if (!fs::exists(dir / "surface.json"))
-      throw Error(a->surface + ": no surface.json here or in stage3/; run 'biscale map' through stage 3 first");
+    const fs::path dir = surface_folder(a->surface);
     const fs::path out(a->out);
     if (fs::exists(out) && !a->overwrite) throw Error(a->out + ": already exists; pass --overwrite to replace it");
     const mapping::Surface surface = mapping::read_surface(dir);

@@ -175,4 +175,27 @@ ImageF render_svbrdf(const Svbrdf& svbrdf, const Lighting& lighting, const Rende
   return render_pixels(svbrdf.width, svbrdf.height, shade, {});
 }
 
+RenderDifference compare_renders(const ImageF& input, const ImageF& predicted) {
+  if (input.channels != 3 || predicted.channels != 3 || input.width != predicted.width ||
+      input.height != predicted.height)
+    throw Error("render: the input's render is " + std::to_string(input.width) + " x " + std::to_string(input.height) +
+                ", the print's " + std::to_string(predicted.width) + " x " + std::to_string(predicted.height));
+  RenderDifference r{predicted};
+  double num = 0.0, den = 0.0;
+  for (int y = 0; y < input.height; ++y)
+    for (int x = 0; x < input.width; ++x) {
+      double d2 = 0.0, i2 = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        const double d = double(r.difference.at(x, y, c) -= input.at(x, y, c));
+        d2 += d * d;
+        i2 += double(input.at(x, y, c)) * input.at(x, y, c);
+      }
+      num += d2;
+      den += i2;
+      if (i2 > 0.0) r.worst_pixel = std::max(r.worst_pixel, std::sqrt(d2 / i2));
+    }
+  r.relative_rms = den > 0.0 ? std::sqrt(num / den) : 0.0;
+  return r;
+}
+
 }  // namespace biscale::mapping

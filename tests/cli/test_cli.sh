@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # End-to-end checks of the biscale program: exit codes (0 ok, 1 failure,
 # 2 usage), one-line errors, and the files each command writes.
-# Usage: test_cli.sh BISCALE SAMPLES_DIR
+# Usage: test_cli.sh BISCALE SAMPLES_DIR [ARTIFACTS_DIR]
+# (ARTIFACTS_DIR keeps a screenshot of a report, as a real browser shows it.)
 set -uo pipefail
 BISCALE=$1
 SAMPLES=$(cd "$2" && pwd)
+ARTIFACTS=${3:-}
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 passed=0
@@ -41,7 +43,7 @@ expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
-  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch" "print" "render"; do
+  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch" "print" "render" "report"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -397,6 +399,49 @@ truncate -s 100 "$WORK/damaged_surface/heights.exr"
 expect 1 "render: a damaged surface" -- "$BISCALE" render --surface "$WORK/damaged_surface" --gamut "$G" --out "$WORK/render2"
 check "damaged surface: one line naming the file" stderr_has "heights.exr"
 check "refused renders wrote nothing" test ! -e "$WORK/render2"
+# A report of that run, with its print; then a real headless browser loads
+# it: no console message, every picture decodes. The browser runs in a
+# network namespace that holds nothing but lo where one can be made, and is
+# told to resolve no name and use a dead loopback proxy in any case.
+expect 0 "report" -- "$BISCALE" --quiet report "$WORK/run_f" --print "$WORK/print" --light point:30,0 --light "env:$SAMPLES/env/courtyard.exr" --degrees --env-grid 4x16 --subdivisions 8 --out "$WORK/report"
+check "report.html" test -s "$WORK/report/report.html"
+check "report: nothing from the network" bash -c "! grep -qiE '(src|href)=\"?(https?:)?//' '$WORK/report/report.html'"
+check "report: the STL's SHA-256" grep -q "$(sha256sum "$WORK/print/print.stl" | cut -c1-64)" "$WORK/report/report.html"
+check "report: stage 3's error maps" test -s "$WORK/report/images/stage3-error_before.png" -a -s "$WORK/report/images/gamut.png"
+expect 1 "report refuses an existing folder" -- "$BISCALE" report "$WORK/run_f" --out "$WORK/report"
+expect 1 "report: not a run folder" -- "$BISCALE" report "$WORK/print" --out "$WORK/report2"
+check "not a run folder: explained" stderr_has "no run.json"
+browser() {  # browser OUTPUT ARGS...: chromium's stdout in OUTPUT, its log in OUTPUT.log
+  local output=$1
+  shift
+  local cmd=(chromium --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking
+    --disable-component-update --disable-sync --disable-default-apps --proxy-server=127.0.0.1:9
+    "--host-resolver-rules=MAP * ~NOTFOUND" "--user-data-dir=$WORK/chromium-profile" --enable-logging=stderr --v=0 "$@")
+  if unshare -n true 2>/dev/null; then
+    timeout 120 unshare -n "${cmd[@]}" >"$output" 2>"$output.log"
+  else
+    timeout 120 "${cmd[@]}" >"$output" 2>"$output.log"
+  fi
+}
+if ! command -v chromium >/dev/null; then
+  failed=$((failed + 1))
+  echo "FAIL: report in a browser: chromium is not installed (scripts/install-deps.sh installs it)"
+else
+  images=$(grep -o "<img " "$WORK/report/report.html" | wc -l)
+  browser "$WORK/dom" --virtual-time-budget=5000 --dump-dom "file://$WORK/report/report.html"
+  check "report in a browser: all $images pictures decode" grep -q "data-images=\"$images/$images\"" "$WORK/dom"
+  check "report in a browser: no console message" bash -c "! grep -q ':CONSOLE' '$WORK/dom.log'"
+  check "report in a browser: more than a handful of pictures" test "$images" -ge 10
+  if [[ -n $ARTIFACTS ]]; then
+    mkdir -p "$ARTIFACTS"
+    browser "$WORK/shot" --hide-scrollbars --window-size=1280,2400 "--screenshot=$ARTIFACTS/report_screenshot.png" "file://$WORK/report/report.html"
+    check "report screenshot kept" test -s "$ARTIFACTS/report_screenshot.png"
+  fi
+  # The check itself: a picture moved away is counted as not decoded.
+  mv "$WORK/report/images/gamut.png" "$WORK/gamut_moved.png"
+  browser "$WORK/dom2" --virtual-time-budget=5000 --dump-dom "file://$WORK/report/report.html"
+  check "report in a browser: a missing picture is noticed" grep -q "data-images=\"$((images - 1))/$images\"" "$WORK/dom2"
+fi
 expect 2 "map: no stage 4" -- "$BISCALE" "${MAP2[@]}" --out "$WORK/run_m" --stages 4
 expect 2 "map: --svbrdf is required" -- "$BISCALE" map --gamut "$G" --out "$WORK/run_m"
 expect 2 "map: bad shape tolerance" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --shape-tolerance 0

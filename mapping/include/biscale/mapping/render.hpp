@@ -69,4 +69,13 @@ ImageF render_surface(const Surface& surface, const gamut::Gamut& gamut, const L
 /// The input it reproduces, rendered the same way.
 ImageF render_svbrdf(const Svbrdf& svbrdf, const Lighting& lighting, const RenderOptions& options);
 
+/// How far the print's render is from its input's.
+struct RenderDifference {
+  ImageF difference;          ///< predicted - input
+  double relative_rms = 0.0;  ///< sqrt(sum (predicted - input)^2 / sum input^2) over pixels and channels
+  double worst_pixel = 0.0;   ///< the largest such ratio of one pixel (pixels with some input)
+};
+/// Throws biscale::Error unless the two are RGB images of one size.
+RenderDifference compare_renders(const ImageF& input, const ImageF& predicted);
+
 }  // namespace biscale::mapping
