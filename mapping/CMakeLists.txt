@@ -14,6 +14,7 @@ add_library(biscale_mapping
   src/whole_surface.cpp
   src/print_files.cpp
   src/render.cpp
+  src/printing_gamut.cpp
 )
 target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_mapping

@@ -295,6 +295,12 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   const auto error_of = [](const WeightNormalEquations& ne, const Eigen::MatrixXd& w) {
     return weights_error(ne, w.transpose().reshaped());
   };
+  // The weights step: each facet its own weights, or one BRDF on all of them.
+  const auto weights_step = [&](const WeightNormalEquations& ne) {
+    if (!options.one_brdf) return solve_facet_weights(ne, int(terms));
+    const FacetWeights shared = solve_facet_weights(shared_facet_equations(ne, int(terms)), int(terms));
+    return FacetWeights{shared.weights.replicate(field.facet_count(), 1), shared.error};
+  };
   WeightNormalEquations equations = equations_for(field);
   BrdfMappingResult result;
   result.patch = {field, weights};
@@ -312,7 +318,7 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   for (int round = 1; round <= options.max_rounds; ++round) {
     result.rounds = round;
     const double before = best;
-    const FacetWeights fw = solve_facet_weights(equations, int(terms));
+    const FacetWeights fw = weights_step(equations);
     weights = weights_matrix(fw.weights, terms);
     keep_if_best(fw.error);
 
@@ -347,7 +353,7 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
     }
   }
   // The last heights' own weights.
-  const FacetWeights fw = solve_facet_weights(equations, int(terms));
+  const FacetWeights fw = weights_step(equations);
   weights = weights_matrix(fw.weights, terms);
   keep_if_best(fw.error);
   result.fit_error = best;

@@ -167,6 +167,19 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
   return out;
 }
 
+WeightNormalEquations shared_facet_equations(const WeightNormalEquations& equations, int terms) {
+  const Eigen::Index m = terms, n = equations.rhs.size();
+  if (m < 1 || n % m != 0 || equations.gram.rows() != n)
+    throw Error("shared facet weights: normal equations of " + std::to_string(n) + " variables do not hold whole " +
+                "facets of " + std::to_string(terms) + " terms");
+  WeightNormalEquations shared{Eigen::MatrixXd::Zero(m, m), Eigen::VectorXd::Zero(m), equations.norm2};
+  for (Eigen::Index f = 0; f < n; f += m) {
+    shared.rhs += equations.rhs.segment(f, m);
+    for (Eigen::Index g = 0; g < n; g += m) shared.gram += equations.gram.block(f, g, m, m);
+  }
+  return shared;
+}
+
 FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms) {
   const Eigen::Index n = equations.gram.rows();
   if (terms < 1 || n % terms != 0 || equations.gram.cols() != n || equations.rhs.size() != n)

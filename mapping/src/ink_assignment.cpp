@@ -19,6 +19,23 @@ void PrintableOptions::validate() const {
     throw Error("printable weights: max_sweeps must be 0 to 1000, not " + std::to_string(max_sweeps));
 }
 
+PrintableWeights one_ink_weights(const WeightNormalEquations& equations, const gamut::Gamut& gamut) {
+  const int terms = int(gamut.data().basis.size());
+  const WeightNormalEquations shared = shared_facet_equations(equations, terms);
+  const Eigen::MatrixXd& table = gamut.lookup_weights();  // entries x terms
+  // Each entry's w' G w - 2 w' r, all at once.
+  const Eigen::VectorXd cost = ((table * shared.gram).cwiseProduct(table)).rowwise().sum() - 2.0 * (table * shared.rhs);
+  Eigen::Index best = 0;
+  cost.minCoeff(&best);  // the first of equal minima: deterministic
+  const Eigen::VectorXd w = table.row(best).transpose();
+  gamut::InkMatch match{int(best), gamut.lookup_inks()[std::size_t(best)], w, 0.0};
+  PrintableWeights out;
+  out.weights = w.replicate(equations.rhs.size() / terms, 1);
+  out.facets.assign(std::size_t(equations.rhs.size() / terms), match);
+  out.error = weights_error(equations, out.weights);
+  return out;
+}
+
 PrintableWeights printable_weights(const WeightNormalEquations& equations, const Eigen::VectorXd& mapped,
                                    const gamut::Gamut& gamut, const PrintableOptions& options) {
   options.validate();

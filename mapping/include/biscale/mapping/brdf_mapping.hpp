@@ -66,6 +66,9 @@ struct BrdfMappingOptions {
   double min_reduction = 0.01;  ///< stop when 3 rounds in a row lower the best error by less than this fraction of it
   int max_rounds = 16;
   int height_iterations = 15;  ///< L-BFGS iterations per height step
+  /// Every facet carries the same weights: a height field of one homogeneous
+  /// BRDF (paper Fig. 10's "D"), the heights alone shaping the lobe.
+  bool one_brdf = false;
   /// Called after each round of the alternation with (round, max_rounds).
   std::function<void(int, int)> on_round;
 

@@ -46,6 +46,11 @@ struct FacetWeights {
 /// The bounded solution for `terms` basis BRDFs per facet.
 FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms);
 
+/// The same equations with every facet's weights equal (one BRDF on the
+/// whole patch): for w_f = v on all facets, w' G w = v' (sum_fg G_fg) v and
+/// w' r = v' sum_f r_f, so the equations of `terms` variables.
+WeightNormalEquations shared_facet_equations(const WeightNormalEquations& equations, int terms);
+
 /// The core relative error of stacked `weights` (as FacetWeights holds them).
 double weights_error(const WeightNormalEquations& equations, const Eigen::VectorXd& weights);
 

@@ -34,6 +34,12 @@ struct PrintableWeights {
 PrintableWeights printable_weights(const WeightNormalEquations& equations, const Eigen::VectorXd& mapped,
                                    const gamut::Gamut& gamut, const PrintableOptions& options = {});
 
+/// One ink combination on every facet: the lookup table's entry whose
+/// weights, on all facets, give the patch the least error under the
+/// equations, tried exhaustively (each costs a quadratic form in the basis'
+/// terms: shared_facet_equations).
+PrintableWeights one_ink_weights(const WeightNormalEquations& equations, const gamut::Gamut& gamut);
+
 struct InkAssignment {
   BiscalePatch printed;                 ///< the patch with each facet's weights those of its ink
   std::vector<gamut::InkMatch> facets;  ///< per facet: the ink combination and its lookup error

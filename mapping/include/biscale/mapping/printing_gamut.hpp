@@ -1,0 +1,62 @@
+#pragma once
+// The printing gamut (paper Fig. 10): which BRDFs a print reproduces within
+// an error bound, in three ways:
+//
+//   inks     a flat patch of one ink combination (the inks alone),
+//   heights  a height field of one ink combination (Fig. 10's "D": the
+//            facets' orientations alone shape the lobe),
+//   biscale  a bi-scale patch: heights and an ink combination per facet
+//            (the best of BRDF mapping's patch and the other two modes',
+//            which are bi-scale patches too).
+//
+// Here over a grid of isotropic Cook-Torrance targets in the (specular
+// roughness, specular albedo) plane, the plane of the gamut's own picture
+// (gamut_plot.hpp); every error is the printed patch's, on the mapping's
+// error grid with exact visibility.
+#include <array>
+#include <functional>
+#include <vector>
+
+#include "biscale/gamut/gamut.hpp"
+#include "biscale/mapping/brdf_mapping.hpp"
+#include "biscale/mapping/ink_assignment.hpp"
+
+namespace biscale::mapping {
+
+enum class PrintMode { inks, heights, biscale };
+inline constexpr std::array<PrintMode, 3> kPrintModes{PrintMode::inks, PrintMode::heights, PrintMode::biscale};
+const char* to_string(PrintMode mode);
+
+struct PrintingGamutOptions {
+  /// The targets' grid, each axis increasing and evenly spaced: Cook-Torrance
+  /// alpha, and specular albedo ks f0 (grey ks).
+  std::vector<double> roughness, albedo;
+  Rgb diffuse = Rgb::Constant(0.05);  ///< every target's kd
+  double f0 = 0.661;                  ///< every target's f0
+  double bound = 0.05;                ///< reproduced: printed error below it
+  BrdfMappingOptions mapping;
+  PrintableOptions printable;
+  /// Throws biscale::Error naming the option that is out of range.
+  void validate() const;
+};
+
+struct PrintingGamutTarget {
+  double roughness = 0.0, albedo = 0.0;
+  std::array<double, 3> error{};  ///< printed error in each mode, kPrintModes' order
+};
+
+struct PrintingGamut {
+  std::vector<PrintingGamutTarget> targets;  ///< albedo-major: albedo index * roughness count + roughness index
+  /// Per mode: the targets reproduced, and the area of the plane they cover
+  /// (each target its grid cell, roughness x albedo units; an axis of one
+  /// value counts as 1 wide).
+  std::array<int, 3> reproduced{};
+  std::array<double, 3> area{};
+};
+
+/// Maps every target in the three modes, in parallel (TBB); the same on any
+/// thread count. `progress` is called with (done, total) targets.
+PrintingGamut printing_gamut(const gamut::Gamut& gamut, const PrintingGamutOptions& options,
+                             const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+}  // namespace biscale::mapping
