@@ -60,7 +60,7 @@ void add_ink(CLI::App& chart, const GlobalOptions& g) {
   cmd->add_option("--out", a->out, "output directory")->required();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
-    a->options.inks = InkSet::parse(a->inks, a->levels);
+    as_usage([&] { a->options.inks = InkSet::parse(a->inks, a->levels); });
     a->options.seed = g.seed;
     a->options.fiducials = !a->no_fiducials;
     for (const auto& c : a->controls) a->options.controls.push_back(parse_control(c, a->options.inks));
@@ -93,8 +93,9 @@ void add_vernier(CLI::App& chart, const GlobalOptions& g) {
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
     a->options.geometry_interval_px = a->options.colour_interval_px + 1;
-    a->options.validate();
-    const InkSet inks = InkSet::parse(a->inks, 2);
+    as_usage([&] { a->options.validate(); });
+    InkSet inks;
+    as_usage([&] { inks = InkSet::parse(a->inks, 2); });
     write_directory_atomically(a->out, a->overwrite, [&](const fs::path& tmp) {
       json_util::write_file(tmp / "vernier_geometry.json", vernier_geometry(a->options));
       for (bool along_x : {true, false}) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "biscale/core/error.hpp"
 #include "biscale/core/geometry.hpp"
 
 namespace biscale::cli {
@@ -51,6 +52,17 @@ class ProgressBar {
   std::size_t first_done_ = std::size_t(-1);
   int last_decile_ = -1;
 };
+
+/// Runs `check` (an options struct's validate(), a parser of an option's
+/// text): what it refuses is a usage error (exit 2), with its message.
+template <typename Check>
+void as_usage(const Check& check) {
+  try {
+    check();
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+}
 
 /// Parses "a,b,..." into exactly `count` numbers; `option` names the option.
 std::vector<double> parse_numbers(const std::string& text, std::size_t count, const std::string& option);

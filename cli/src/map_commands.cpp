@@ -131,7 +131,7 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
     if (fs::exists(out) && !a->overwrite) throw Error(a->out + ": already exists; pass --overwrite to replace it");
     a->options.limits.max_slope_rad = a->max_slope_deg * kPi / 180.0;
     a->options.seed = g.seed;
-    a->options.validate();
+    as_usage([&] { a->options.validate(); });
     const Vec3 wo = parse_direction(a->view, true, "--view");
     const Vec3 normal = parse_direction(a->normal, true, "--normal");
     const Vec3 tangent = parse_direction(a->tangent, true, "--tangent");
@@ -398,7 +398,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     auto& options = a->options;
     options.brdf.limits.max_slope_rad = a->max_slope_deg * kPi / 180.0;
     options.brdf.seed = g.seed;
-    options.validate();
+    as_usage([&] { options.validate(); });
     const fs::path out(a->out), run_file = out / "run.json";
     const Svbrdf svbrdf = read_svbrdf(a->svbrdf);
     const gamut::Gamut gamut = gamut::read_gamut(a->gamut);

@@ -68,7 +68,7 @@ void add_print_commands(CLI::App& app, const GlobalOptions& g) {
       ->capture_default_str();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
-    a->options.validate();
+    as_usage([&] { a->options.validate(); });
     const fs::path dir = surface_folder(a->surface);
     const fs::path out(a->out);
     if (fs::exists(out) && !a->overwrite) throw Error(a->out + ": already exists; pass --overwrite to replace it");

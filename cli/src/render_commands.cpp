@@ -67,7 +67,7 @@ void add_render_commands(CLI::App& app, const GlobalOptions& g) {
     if (a->surface.empty() && a->svbrdf.empty()) throw UsageError("give --surface, --svbrdf or both");
     if (!a->surface.empty() && a->gamut.empty()) throw UsageError("--surface needs --gamut (its inks' BRDFs)");
     a->options.view = parse_direction(a->view, a->degrees, "--view");
-    a->options.validate();
+    as_usage([&] { a->options.validate(); });
     const auto [grid_theta, grid_phi] = parse_size(a->env_grid, "--env-grid", 1024);
     const ThetaPhiGrid env_grid{grid_theta, grid_phi};
     std::vector<LightSpec> lights;

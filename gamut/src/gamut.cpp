@@ -4,8 +4,10 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -259,7 +261,7 @@ void write_gamut(const fs::path& path, const Gamut& gamut, bool overwrite) {
         {"summary",
          {{"combinations", s.combinations},
           {"best_restart", s.best_restart},
-          {"acls_error", s.acls_error},
+          {"acls_error", std::isfinite(s.acls_error) ? json(s.acls_error) : json(nullptr)},  // null: no ACLS start
           {"refine_rounds", s.refine_rounds},
           {"termination", s.termination},
           {"mean_error", s.mean_error},
@@ -313,7 +315,10 @@ Gamut read_gamut(const fs::path& path) {
   const std::string sw = at + ".basis_fit.summary";
   d.fit.combinations = int(json_util::get_integer(sj, "combinations", sw, 0, 1 << 30));
   d.fit.best_restart = int(json_util::get_integer(sj, "best_restart", sw, 0, 1000));
-  d.fit.acls_error = json_util::get_number(sj, "acls_error", sw, 0, 1e9);
+  // Without ACLS starts there is no bound to record.
+  d.fit.acls_error = d.options.basis.restarts == 0 && sj.contains("acls_error") && sj["acls_error"].is_null()
+                         ? std::numeric_limits<double>::infinity()
+                         : json_util::get_number(sj, "acls_error", sw, 0, 1e9);
   d.fit.refine_rounds = int(json_util::get_integer(sj, "refine_rounds", sw, 0, 1 << 20));
   d.fit.termination = json_util::get_string(sj, "termination", sw);
   d.fit.mean_error = json_util::get_number(sj, "mean_error", sw, 0, 1e9);

@@ -59,6 +59,11 @@ expect 2 "malformed --at" -- "$BISCALE" brdf eval --brdf "$CT" --at 0,0,0
 check "malformed --at: says what is expected" stderr_has "expected 4 comma-separated numbers"
 expect 2 "theta below the horizon" -- "$BISCALE" brdf eval --brdf "$CT" --at 100,0,0,0 --degrees
 check "theta below the horizon: explained" stderr_has "outside the upper hemisphere"
+expect 2 "an options struct's own limit is a usage error too" -- "$BISCALE" map patch --brdf "$CT" --gamut "$SAMPLES/gamut/virtual_inks.gamut" --out "$WORK/mp_bad" --step-phi 1000
+check "step-phi beyond the error grid: explained" stderr_has "step directions per theta row"
+expect 2 "chart ink: no levels" -- "$BISCALE" chart ink --out "$WORK/ci_bad" --levels 0
+expect 2 "chart vernier: no resolution" -- "$BISCALE" chart vernier --out "$WORK/cv_bad" --dpi 0
+check "refused charts wrote nothing" test ! -e "$WORK/ci_bad" -a ! -e "$WORK/cv_bad" -a ! -e "$WORK/mp_bad"
 
 # Failures: exit 1, one line naming the file or field.
 expect 1 "missing BRDF file" -- "$BISCALE" brdf eval --brdf "$WORK/none.bsdf" --at 0,0,0,0

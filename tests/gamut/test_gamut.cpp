@@ -2,6 +2,7 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <numeric>
 #include <random>
@@ -135,6 +136,22 @@ TEST(Gamut, VirtualInkSetBasisInterpolationAndLookup) {
   for (float v : plot.data) lit += v;
   EXPECT_GT(lit, 0.0);
   EXPECT_EQ(plot_basis(back).width, 160 * int(d.basis.size()));
+}
+
+TEST(Gamut, AFitWithoutAclsStartsIsWrittenAndReadBack) {
+  // No ACLS start leaves no bound to record (null in the file), not a file
+  // that no reader takes.
+  GamutOptions o;
+  o.basis.restarts = 0;
+  o.lut_levels = 4;
+  const Gamut g = build_gamut(virtual_ink_input(o, 3), o);
+  EXPECT_TRUE(std::isinf(g.data().fit.acls_error));
+  test::TempDir dir;
+  write_gamut(dir / "inks.gamut", g, false);
+  const Gamut back = read_gamut(dir / "inks.gamut");
+  EXPECT_TRUE(std::isinf(back.data().fit.acls_error));
+  EXPECT_EQ(back.data().basis[0].alpha, g.data().basis[0].alpha);
+  EXPECT_EQ(back.data().options.basis.restarts, 0);
 }
 
 TEST(Gamut, RefusesDamagedFilesAndBadInput) {

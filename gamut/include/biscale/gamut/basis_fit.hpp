@@ -40,7 +40,7 @@ struct BasisFitOptions {
 struct BasisFitSummary {
   int combinations = 0;
   int best_restart = 0;     ///< the ACLS start that was refined
-  double acls_error = 0.0;  ///< its rms relative error on the tabulated bases
+  double acls_error = 0.0;  ///< its rms relative error on the tabulated bases (infinite without ACLS starts)
   int refine_rounds = 0;    ///< rounds run
   std::string termination;  ///< why refinement stopped
   double mean_error = 0.0;  ///< over combinations, core relative error
