@@ -5,6 +5,7 @@ add_library(biscale_core
   src/brdf_error.cpp
   src/brdf_models.cpp
   src/brdf_slice.cpp
+  src/designed_svbrdf.cpp
   src/geometry.cpp
   src/image_io.cpp
   src/json_util.cpp

@@ -30,6 +30,7 @@ add_executable(core_tests
   core/test_pbr_import.cpp
   core/test_image_io.cpp
   core/test_check.cpp
+  core/test_designed_svbrdf.cpp
 )
 target_link_libraries(core_tests PRIVATE biscale_core GTest::gtest_main opencv_core opencv_imgcodecs)
 target_compile_definitions(core_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "biscale/core/brdf_slice.hpp"
+#include "biscale/core/designed_svbrdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/core/pbr_import.hpp"
@@ -108,8 +109,7 @@ void add_import_pbr(CLI::App& svbrdf, const GlobalOptions& g) {
   cmd->add_option("--normal-convention", a->convention, "opengl (+Y up) or directx (-Y); --set infers it")
       ->check(CLI::IsMember({"opengl", "directx"}));
   cmd->add_option("--size", a->size, "resample to WIDTHxHEIGHT pixels");
-  cmd->add_option("--pitch-mm", a->pitch, "pixel pitch in mm (the paper's patch)")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--pitch-mm", a->pitch, "pixel pitch in mm (the paper's patch)")->check(CLI::PositiveNumber);
   cmd->add_option("--out", a->out, "output SVBRDF folder")->required();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");
   set->excludes(color);
@@ -207,6 +207,45 @@ void add_slices(CLI::App& svbrdf, const GlobalOptions& g) {
   });
 }
 
+void add_design(CLI::App& svbrdf, const GlobalOptions& g) {
+  struct Args {
+    std::string out, size = "64x64";
+    BrushedMedallionOptions options;
+    double swirl_deg = 45.0;
+    bool overwrite = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = svbrdf.add_subcommand(
+      "design",
+      "write the designed SVBRDF with an anisotropic part: a brushed-metal medallion (anisotropic GGX, swirling "
+      "tangents) on a glossy ground, under bumps (samples/svbrdf/medallion is its 64 x 64)");
+  cmd->add_option("--out", a->out, "output SVBRDF folder")->required();
+  cmd->add_option("--size", a->size, "WIDTHxHEIGHT pixels")->capture_default_str();
+  cmd->add_option("--pitch-mm", a->options.pixel_pitch_mm, "pixel pitch in mm")
+      ->check(CLI::Range(0.001, 100.0))
+      ->capture_default_str();
+  cmd->add_option("--alpha-along", a->options.alpha_along, "the metal's GGX roughness along the brushing")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--alpha-across", a->options.alpha_across, "and across it")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--swirl", a->swirl_deg, "degrees the tangents turn from circles at the medallion's rim")
+      ->check(CLI::Range(-360.0, 360.0))
+      ->capture_default_str();
+  cmd->add_option("--bump", a->options.bump_deg, "the bumps' steepest tilt, degrees")
+      ->check(CLI::Range(0.0, 45.0))
+      ->capture_default_str();
+  cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");
+  cmd->callback([a, &g] {
+    std::tie(a->options.width, a->options.height) = parse_size(a->size, "--size", kMaxSvbrdfSide);
+    a->options.swirl_rad = a->swirl_deg * kPi / 180.0;
+    as_usage([&] { a->options.validate(); });
+    write_svbrdf(a->out, brushed_medallion(a->options), a->overwrite);
+    info(g, "wrote " + a->out + ": " + describe(read_svbrdf(a->out)));
+  });
+}
+
 }  // namespace
 
 void add_svbrdf_commands(CLI::App& app, const GlobalOptions& g) {
@@ -216,6 +255,7 @@ void add_svbrdf_commands(CLI::App& app, const GlobalOptions& g) {
   add_validate(*svbrdf, g);
   add_import_pbr(*svbrdf, g);
   add_slices(*svbrdf, g);
+  add_design(*svbrdf, g);
 }
 
 }  // namespace biscale::cli

@@ -42,7 +42,7 @@ CT='{"model":"cook-torrance","kd":[0.1,0.2,0.3],"ks":0.5,"alpha":0.2,"f0":0.9}'
 expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
 for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
-  "svbrdf import-pbr" "svbrdf slices" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
+  "svbrdf import-pbr" "svbrdf slices" "svbrdf design" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
   "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch" "print" "render" "report"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
@@ -115,6 +115,14 @@ expect 0 "slices" -- "$BISCALE" svbrdf slices "$SAMPLES/svbrdf/bricks102" --grid
 check "slices files" test -s "$WORK/sheet/sheet.png" -a -s "$WORK/sheet/sheet.json" -a -s "$WORK/sheet/sheet.exr"
 expect 2 "slices pixel outside" -- "$BISCALE" svbrdf slices "$SAMPLES/svbrdf/bricks102" --pixel 64,0 --out "$WORK/x"
 
+# The designed SVBRDF: the bundled one is its 64 x 64; a small one validates.
+expect 0 "svbrdf design" -- "$BISCALE" --quiet svbrdf design --size 8x6 --out "$WORK/medallion"
+expect 0 "designed SVBRDF validates" -- "$BISCALE" svbrdf validate "$WORK/medallion"
+expect 0 "svbrdf design, the bundled size" -- "$BISCALE" --quiet svbrdf design --out "$WORK/medallion64"
+check "the bundled medallion is the design" cmp -s "$WORK/medallion64/normal.exr" "$SAMPLES/svbrdf/medallion/normal.exr"
+expect 2 "svbrdf design: bumps too steep" -- "$BISCALE" svbrdf design --bump 50 --out "$WORK/medallion2"
+expect 2 "svbrdf design: no pixels" -- "$BISCALE" svbrdf design --size 0x4 --out "$WORK/medallion2"
+check "refused designs wrote nothing" test ! -e "$WORK/medallion2"
 # A broken SVBRDF is reported with the file and pixel.
 cp -r "$WORK/metal" "$WORK/broken"
 sed -i 's/"width": 32/"width": 31/' "$WORK/broken/svbrdf.json"
