@@ -32,10 +32,11 @@ done
 # One BRDF onto one printable bi-scale patch with the new gamut.
 "$B" map patch --brdf '{"model":"cook-torrance","kd":[0.08,0.04,0.02],"ks":0.4,"alpha":0.3,"f0":0.661}' \
   --gamut "$OUT/inks.gamut" --out "$OUT/patch"
-# Every pixel of an 8 x 8 medallion (the bundled design, sampled coarser: a
-# brushed, anisotropic metal with swirling tangents on a glossy ground, under
-# bumps) through the three stages of 'biscale map' (BRDFs, shading frames,
-# the whole surface), then the printers' files of that surface.
+# Every pixel of an 8 x 8 medallion (the bundled design sampled coarser: a
+# brushed, anisotropic metal with swirling tangents on a glossy ground; at
+# this size the bumps' samples fall on their flat points) through the three
+# stages of 'biscale map' (BRDFs, shading frames, the whole surface), then
+# the printers' files of that surface.
 "$B" svbrdf design --size 8x8 --out "$OUT/medallion8"
 "$B" map --svbrdf "$OUT/medallion8" --gamut "$OUT/inks.gamut" --out "$OUT/map"
 "$B" print --surface "$OUT/map" --gamut "$OUT/inks.gamut" --out "$OUT/print"

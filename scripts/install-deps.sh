@@ -11,7 +11,7 @@ packages=(
   libaravis-dev libusb-1.0-0-dev aravis-tools libv4l-dev iproute2 util-linux python3
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libtbb-dev libssl-dev lib3mf-dev
-  chromium fonts-dejavu-core
+  chromium fonts-dejavu-core admesh
 )
 
 missing=()

@@ -97,7 +97,14 @@ CameraResponse load_response(const nlohmann::json& spec, const std::filesystem::
   throw Error(where + ": the camera response must be \"linear\", {\"gamma\": g} or {\"file\": \"response.json\"}");
 }
 
+void HdrOptions::validate() const {
+  if (!(dark >= 0.0 && dark < saturated && saturated <= 1.0))
+    throw Error("HDR options: dark = " + std::to_string(dark) + " and saturated = " + std::to_string(saturated) +
+                " must satisfy 0 <= dark < saturated <= 1 (fractions of full scale)");
+}
+
 HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& response, const HdrOptions& o) {
+  o.validate();
   check_frames(bracket, "HDR merge");
   const int w = bracket[0].pixels.width, h = bracket[0].pixels.height;
   HdrImage out;

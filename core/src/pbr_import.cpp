@@ -72,13 +72,19 @@ PbrTextureSet PbrTextureSet::find_in(const fs::path& dir) {
   return set;
 }
 
-Svbrdf import_pbr(const PbrTextureSet& set, const PbrImportOptions& options, SvbrdfReport* report) {
-  if (options.width < 0 || options.height < 0 || (options.width == 0) != (options.height == 0))
-    throw Error("PBR import: give both width and height, or neither");
-  if (options.width > kMaxSvbrdfSide || options.height > kMaxSvbrdfSide)
-    throw Error("PBR import: a size of " + std::to_string(options.width) + " x " + std::to_string(options.height) +
+void PbrImportOptions::validate() const {
+  if (width < 0 || height < 0 || (width == 0) != (height == 0))
+    throw Error("PBR import options: give both width and height, or neither (not " + std::to_string(width) + " x " +
+                std::to_string(height) + ")");
+  if (width > kMaxSvbrdfSide || height > kMaxSvbrdfSide)
+    throw Error("PBR import options: a size of " + std::to_string(width) + " x " + std::to_string(height) +
                 " pixels; an SVBRDF has at most " + std::to_string(kMaxSvbrdfSide) + " pixels per side");
-  if (!(options.pixel_pitch_mm > 0.0)) throw Error("PBR import: the pixel pitch must be positive");
+  if (!(pixel_pitch_mm > 0.0 && pixel_pitch_mm <= 100.0))
+    throw Error("PBR import options: pixel_pitch_mm must be in (0, 100], not " + std::to_string(pixel_pitch_mm));
+}
+
+Svbrdf import_pbr(const PbrTextureSet& set, const PbrImportOptions& options, SvbrdfReport* report) {
+  options.validate();
 
   ImageF color = load(set.base_color, 3);
   const int w0 = color.width, h0 = color.height;

@@ -212,7 +212,15 @@ GamutInput read_measurements(const fs::path& path, const GamutOptions& options) 
   return in;
 }
 
+void GamutOptions::validate() const {
+  basis.validate();
+  interpolation.validate();
+  if (lut_levels < 2 || lut_levels > 256)
+    throw Error("gamut options: lut_levels must be 2 to 256, not " + std::to_string(lut_levels));
+}
+
 Gamut build_gamut(const GamutInput& in, const GamutOptions& options) {
+  options.validate();
   if (in.inks.size() != in.samples.size() || (!in.brdfs.empty() && in.brdfs.size() != in.inks.size()))
     throw Error("gamut: " + std::to_string(in.inks.size()) + " combinations, " + std::to_string(in.samples.size()) +
                 " sampled BRDFs and " + std::to_string(in.brdfs.size()) + " models");

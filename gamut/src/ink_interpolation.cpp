@@ -1,6 +1,7 @@
 #include "biscale/gamut/ink_interpolation.hpp"
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <flann/flann.hpp>
 
 #include "biscale/core/check.hpp"
@@ -15,16 +16,24 @@ struct InkInterpolation::Index {
   std::unique_ptr<flann::Index<flann::L2<double>>> tree;
 };
 
+void InterpolationOptions::validate() const {
+  if (neighbours < 1 || neighbours > 64)
+    throw Error("ink interpolation options: neighbours must be 1 to 64, not " + std::to_string(neighbours));
+  if (!(regularization > 0.0 && std::isfinite(regularization)))
+    throw Error("ink interpolation options: regularization must be positive and finite, not " +
+                std::to_string(regularization));
+}
+
 InkInterpolation::InkInterpolation(Eigen::MatrixXd inks, Eigen::MatrixXd weights, Eigen::MatrixXd gram,
                                    const InterpolationOptions& options)
     : options_(options) {
+  options.validate();
   if (inks.rows() != weights.rows() || inks.rows() == 0)
     throw Error("ink interpolation: " + std::to_string(inks.rows()) + " combinations with " +
                 std::to_string(weights.rows()) + " weight vectors");
   if (options.neighbours < 1 || options.neighbours > inks.rows())
     throw Error("ink interpolation: " + std::to_string(options.neighbours) + " neighbours from " +
                 std::to_string(inks.rows()) + " measured combinations");
-  if (!(options.regularization > 0.0)) throw Error("ink interpolation: the regularization must be positive");
   auto index = std::make_shared<Index>();
   index->inks = std::move(inks);
   index->weights = std::move(weights);

@@ -29,10 +29,17 @@ cv::Mat features(std::span<const BrdfSamples> brdfs, const AngularDomain& domain
 
 }  // namespace
 
+void ClusterOptions::validate() const {
+  if (!(max_difference > 0.0 && max_difference < 1.0))
+    throw Error("cluster options: max_difference must be in (0, 1), not " + std::to_string(max_difference));
+  if (member_rounds < 1 || member_rounds > 1000)
+    throw Error("cluster options: member_rounds must be 1 to 1000, not " + std::to_string(member_rounds));
+}
+
 BrdfClusters cluster_brdfs(std::span<const BrdfSamples> brdfs, const AngularDomain& domain,
                            const ClusterOptions& options) {
+  options.validate();
   if (brdfs.empty()) throw Error("clustering: no BRDFs");
-  if (!(options.max_difference > 0.0)) throw Error("clustering: the maximum difference must be positive");
   const cv::Mat data = features(brdfs, domain);
   const int n = data.rows;
   // k-means with k clusters; `tight` says whether it meets the bound.
@@ -106,7 +113,7 @@ std::vector<BrdfMappingResult> map_brdfs(std::span<const MappingTarget> targets,
                                          const ClusterOptions& cluster_options, const MappingDomains& domains,
                                          const MappingProgress& progress) {
   if (clusters.label.size() != targets.size()) throw Error("BRDF mapping: the clusters do not match the targets");
-  if (cluster_options.member_rounds < 1) throw Error("BRDF mapping: members need at least one refinement round");
+  cluster_options.validate();
   std::vector<BrdfMappingResult> results(targets.size());
   std::atomic<std::size_t> done{0};
   std::mutex report;

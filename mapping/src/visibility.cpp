@@ -120,10 +120,15 @@ FacetVisibility::FacetVisibility(const HeightField& field, const Surroundings& s
   compute(field, RayCaster(s, Boundary::open), Vec3(i0 * field.pitch(), j0 * field.pitch(), 0.0), domain, options);
 }
 
+void VisibilityOptions::validate() const {
+  if (subdivisions < 1 || subdivisions > 64)
+    throw Error("visibility options: subdivisions must be 1 to 64, not " + std::to_string(subdivisions));
+}
+
 void FacetVisibility::compute(const HeightField& field, const RayCaster& caster, const Vec3& offset,
                               const AngularDomain& domain, const VisibilityOptions& options) {
+  options.validate();
   const int k = options.subdivisions;
-  if (k < 1 || k > 64) throw Error("visibility: subdivisions must be 1 to 64, not " + std::to_string(k));
   if (domain.pair_count() > std::numeric_limits<std::uint32_t>::max())
     throw Error("visibility: the domain has too many pairs");
   facets_ = field.facet_count();

@@ -26,6 +26,7 @@ constexpr const char* kFormat = "biscale-measurements";
 
 Measurements reconstruct_session(const fs::path& session_dir, const charts::InkChart& chart, const fs::path& chart_path,
                                  const ReconstructOptions& options) {
+  options.validate();
   const capture::Session session = capture::read_session(session_dir);
   const std::string where = (session_dir / "session.json").string();
   const capture::Rig& rig = session.rig;

@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "biscale/capture/virtual_lab.hpp"
+#include "biscale/core/error.hpp"
 
 namespace biscale::reconstruct {
 namespace {
@@ -71,7 +73,21 @@ Rgb model(const Observation& ob, const double* v) {
 
 }  // namespace
 
+void FitOptions::validate() const {
+  const auto fail = [](const std::string& field, double value, const std::string& range) {
+    throw Error("tile fit options: " + field + " must be " + range + ", not " + std::to_string(value));
+  };
+  if (!(radiometric_scale > 0.0 && std::isfinite(radiometric_scale)))
+    fail("radiometric_scale", radiometric_scale, "positive and finite");
+  if (max_pixels < 1 || max_pixels > 4096) fail("max_pixels", max_pixels, "1 to 4096");
+  if (nodes_per_side < 1 || nodes_per_side > 256) fail("nodes_per_side", nodes_per_side, "1 to 256");
+  if (!(noise > 0.0 && noise < 1.0)) fail("noise", noise, "in (0, 1)");
+  if (max_iterations < 1 || max_iterations > 100000) fail("max_iterations", max_iterations, "1 to 100000");
+  if (fixed_f0 && !(*fixed_f0 >= 0.0 && *fixed_f0 <= 1.0)) fail("fixed_f0", *fixed_f0, "in [0, 1]");
+}
+
 TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOptions& o) {
+  o.validate();
   TileFit fit;
   const int n_pixels = int(traces.pixels.size());
   std::vector<int> used;

@@ -114,5 +114,11 @@ TEST(Hdr, ResponseFilesRoundTripAndRejectBadTables) {
             std::string::npos);
 }
 
+TEST(HdrMerge, OptionsAreValidatedByField) {
+  EXPECT_NO_THROW(HdrOptions{}.validate());
+  EXPECT_NE(test::error_of([] { HdrOptions{0.5, 0.4}.validate(); }).find("dark = 0.5"), std::string::npos);
+  EXPECT_NE(test::error_of([] { HdrOptions{0.0, 1.5}.validate(); }).find("saturated = 1.5"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace biscale::capture

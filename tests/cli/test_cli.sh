@@ -142,7 +142,7 @@ check "chart files" test -s "$WORK/chart/chart.tif" -a -s "$WORK/chart/preview.p
 check "chart has 4100 tiles" bash -c "grep -c '\"kind\": \"combination\"' '$WORK/chart/chart.json' | grep -qx 4096"
 check "chart records the seed" bash -c "grep -q '\"seed\": 7' '$WORK/chart/chart.json'"
 expect 0 "chart ink CMYK+W" -- "$BISCALE" chart ink --inks C,M,Y,K,W --levels 3 --no-fiducials --out "$WORK/cmykw"
-expect 1 "chart ink levels 1" -- "$BISCALE" chart ink --levels 1 --out "$WORK/bad1"
+expect 2 "chart ink levels 1" -- "$BISCALE" chart ink --levels 1 --out "$WORK/bad1"
 check "levels 1: explained" stderr_has "expected 2 to 256"
 check "levels 1: nothing written" test ! -e "$WORK/bad1"
 expect 1 "chart ink tiles too small" -- "$BISCALE" chart ink --tile-px 6 --out "$WORK/bad2"
@@ -273,7 +273,7 @@ check "patch file: what reproduces the run" bash -c "grep -q '\"seed\": 1' '$WOR
 expect 0 "map patch again, same seed" -- "$BISCALE" --quiet --threads 1 map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_again" --nh 2 --rounds 1 --slice-size 32
 same_heights() { python3 -c 'import json,sys; a,b=(json.load(open(f))["geometry"]["heights_mm"] for f in sys.argv[1:]); sys.exit(a!=b)' "$1" "$2"; }
 check "same seed, another thread count: the same heights" same_heights "$WORK/patch/patch.json" "$WORK/patch_again/patch.json"
-expect 1 "map patch: too many step directions" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --nh 2 --step-phi 41
+expect 2 "map patch: too many step directions" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --nh 2 --step-phi 41
 check "step directions: explained" stderr_has "step directions per theta row must be 1 to the error grid's 40"
 expect 1 "map patch refuses an existing folder" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch" --nh 2
 check "existing patch folder: explained" stderr_has "pass --overwrite"
@@ -383,6 +383,24 @@ check "print files" test -s "$WORK/print/print.stl" -a -s "$WORK/print/print.3mf
 check "print.json: the STL's SHA-256" grep -q "$(sha256sum "$WORK/print/print.stl" | cut -c1-64)" "$WORK/print/print.json"
 check "print.json: the 3MF's SHA-256" grep -q "$(sha256sum "$WORK/print/print.3mf" | cut -c1-64)" "$WORK/print/print.json"
 check "print.json: the ink image's SHA-256" grep -q "$(sha256sum "$WORK/print/inks.tif" | cut -c1-64)" "$WORK/print/print.json"
+# The STL read by an independent reader (Debian's admesh): one closed shell
+# per part, no edge used backwards, no normal or facet to fix, and the volume
+# print.json states.
+if ! command -v admesh >/dev/null; then
+  failed=$((failed + 1))
+  echo "FAIL: print.stl in admesh: admesh is not installed (scripts/install-deps.sh installs it)"
+else
+  admesh "$WORK/print/print.stl" >"$WORK/admesh.txt" 2>&1
+  check "admesh: every facet connected" grep -qE "Total disconnected facets +: +0 +0" "$WORK/admesh.txt"
+  for field in "Backwards edges" "Normals fixed" "Facets reversed" "Edges fixed" "Degenerate facets" "Facets added"; do
+    check "admesh: $field 0" grep -qE "$field +: +0$" "$WORK/admesh.txt"
+  done
+  check "admesh: the volume of print.json" python3 -c "
+import json, re, sys
+v = float(re.search(r'Volume +: +([0-9.]+)', open('$WORK/admesh.txt').read()).group(1))
+want = json.load(open('$WORK/print/print.json'))['stl']['volume_mm3']
+sys.exit(0 if abs(v - want) <= 1e-4 * want else 1)"
+fi
 expect 1 "print refuses an existing folder" -- "$BISCALE" print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print"
 check "existing print: one line" one_line_stderr
 expect 1 "print: not a surface" -- "$BISCALE" print --surface "$WORK/run_g/stage1" --gamut "$G" --out "$WORK/print2"

@@ -122,5 +122,16 @@ TEST_F(SyntheticSet, ErrorsNameTheFile) {
   EXPECT_NE(e.find("no base colour map"), std::string::npos) << e;
 }
 
+TEST(PbrImport, OptionsAreValidatedByField) {
+  EXPECT_NO_THROW(PbrImportOptions{}.validate());
+  EXPECT_NE(test::error_of([] { PbrImportOptions{5, 0}.validate(); }).find("both width and height"), std::string::npos);
+  EXPECT_NE(test::error_of([] { PbrImportOptions{0, 0, -1.0}.validate(); }).find("pixel_pitch_mm"), std::string::npos);
+  // The entry point checks them before opening any file.
+  EXPECT_NE(test::error_of([] {
+              import_pbr({}, PbrImportOptions{99999, 99999});
+            }).find("at most 16384"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace biscale

@@ -154,6 +154,19 @@ TEST(Gamut, AFitWithoutAclsStartsIsWrittenAndReadBack) {
   EXPECT_EQ(back.data().options.basis.restarts, 0);
 }
 
+TEST(Gamut, OptionsAreValidatedByField) {
+  EXPECT_NO_THROW(GamutOptions{}.validate());
+  GamutOptions o;
+  o.lut_levels = 1;
+  EXPECT_EQ(test::error_of([&] { o.validate(); }), "gamut options: lut_levels must be 2 to 256, not 1");
+  o = {};
+  o.interpolation.regularization = 0.0;
+  EXPECT_NE(test::error_of([&] { o.validate(); }).find("regularization"), std::string::npos);
+  o = {};
+  o.basis.terms = 0;
+  EXPECT_NE(test::error_of([&] { build_gamut({}, o); }).find("terms"), std::string::npos);
+}
+
 TEST(Gamut, RefusesDamagedFilesAndBadInput) {
   GamutOptions o;
   o.basis.restarts = 1;

@@ -82,8 +82,9 @@ TEST(PrintFiles, TheBlockIsWatertightWithOutwardNormalsAndItsVolume) {
     const auto& [a, b, c] = stl.triangles[t];
     const Vec3 pa(a[0], a[1], a[2]), pb(b[0], b[1], b[2]), pc(c[0], c[1], c[2]);
     const Vec3 n = (pb - pa).cross(pc - pa);
-    if (n.norm() > 0)
+    if (n.norm() > 0) {
       EXPECT_GT(n.normalized().dot(Vec3(stl.normals[t][0], stl.normals[t][1], stl.normals[t][2])), 0.99);
+    }
   }
   // The volume: the block's top grid (the surface lifted onto the base,
   // the margin flat at the base) integrated cell by cell over the floor, plus

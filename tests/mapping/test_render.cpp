@@ -125,7 +125,9 @@ TEST(Render, AKnownBiscaleSurfaceRendersAsItsInput) {
                 light, view, predicted.at(2, 2, 1), want.at(2, 2, 1), 100 * corner / 3);
     // The corner pixel has nothing beyond the print's edge to shadow it from
     // a low light behind it (towards -x, -y).
-    if (light == grid.index(7, 9)) EXPECT_GT(corner, 1e-4);
+    if (light == grid.index(7, 9)) {
+      EXPECT_GT(corner, 1e-4);
+    }
   }
 }
 

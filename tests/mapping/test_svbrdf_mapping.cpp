@@ -9,6 +9,7 @@
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
+#include "biscale/mapping/brdf_clusters.hpp"
 #include "biscale/mapping/patches_file.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
@@ -246,6 +247,17 @@ TEST(SvbrdfMapping, RefusesBadOptions) {
   o = small_options();
   o.height_margin = -1.0;
   EXPECT_THROW(o.validate(), Error);
+  // The options it is made of, each naming its field.
+  ClusterOptions c;
+  c.member_rounds = 0;
+  try {
+    c.validate();
+    ADD_FAILURE() << "member_rounds 0 passed";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("member_rounds"), std::string::npos) << e.what();
+  }
+  VisibilityOptions v{0};
+  EXPECT_THROW(v.validate(), Error);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/json_util.hpp"
+#include "biscale/reconstruct/reconstruct.hpp"
 #include "biscale/reconstruct/tile_fit.hpp"
 
 namespace biscale::reconstruct {
@@ -77,6 +78,21 @@ TEST(TileFit, FlagsTilesWithoutUsableData) {
   const TileFit saturated = fit_tile(rig, t, {});
   EXPECT_NE(std::find(saturated.flags.begin(), saturated.flags.end(), "saturated"), saturated.flags.end());
   EXPECT_NE(std::find(saturated.flags.begin(), saturated.flags.end(), "low-signal"), saturated.flags.end());
+}
+
+TEST(TileFit, OptionsAreValidatedByField) {
+  EXPECT_NO_THROW(FitOptions{}.validate());
+  FitOptions o;
+  o.noise = 0.0;
+  EXPECT_EQ(test::error_of([&] { o.validate(); }), "tile fit options: noise must be in (0, 1), not 0.000000");
+  o = {};
+  o.fixed_f0 = 2.0;
+  EXPECT_NE(test::error_of([&] { o.validate(); }).find("fixed_f0 must be in [0, 1]"), std::string::npos);
+  o = {};
+  o.max_pixels = 0;
+  ReconstructOptions r;
+  r.fit = o;
+  EXPECT_NE(test::error_of([&] { r.validate(); }).find("max_pixels"), std::string::npos);
 }
 
 }  // namespace

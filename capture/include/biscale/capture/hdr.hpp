@@ -43,6 +43,8 @@ struct HdrOptions {
   /// carry no weight: black level noise and clipping must not leak into the merge.
   double dark = 0.01;
   double saturated = 0.95;
+  /// Throws biscale::Error unless 0 <= dark < saturated <= 1.
+  void validate() const;
 };
 
 struct HdrImage {

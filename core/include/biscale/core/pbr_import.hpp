@@ -37,6 +37,8 @@ struct PbrImportOptions {
   int width = 0;  ///< 0 keeps the textures' size
   int height = 0;
   double pixel_pitch_mm = 0.7;  ///< the paper's patch size
+  /// Throws biscale::Error naming the field that is out of range.
+  void validate() const;
 };
 
 /// Throws biscale::Error naming the file when a map is missing, unreadable or

@@ -21,6 +21,9 @@ struct GamutOptions {
   BasisFitOptions basis;
   InterpolationOptions interpolation;
   int lut_levels = 16;  ///< printable samples per ink channel in the lookup table
+  /// Throws biscale::Error naming the field that is out of range (its
+  /// parts' own validate() included).
+  void validate() const;
 };
 
 /// What a gamut is built from: measured combinations, their BRDFs sampled on

@@ -15,6 +15,8 @@ namespace biscale::gamut {
 struct InterpolationOptions {
   int neighbours = 5;            ///< K
   double regularization = 1e-3;  ///< of the local Gram matrix, relative to its trace
+  /// Throws biscale::Error naming the field that is out of range.
+  void validate() const;
 };
 
 struct InterpolatedWeights {

@@ -19,6 +19,8 @@ struct ClusterOptions {
   double max_difference = 0.01;
   std::uint64_t seed = 1;  ///< k-means++ seeding
   int member_rounds = 2;   ///< refinement rounds of a member from its representative's patch
+  /// Throws biscale::Error naming the field that is out of range.
+  void validate() const;
 };
 
 struct BrdfClusters {

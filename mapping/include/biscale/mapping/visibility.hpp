@@ -44,6 +44,8 @@ struct VisibilityOptions {
   /// Stratification of each facet: k^2 sample points, the centroids of the
   /// k^2 congruent triangles of its k-fold edge subdivision.
   int subdivisions = 24;
+  /// Throws biscale::Error unless subdivisions is 1 to 64.
+  void validate() const;
 };
 
 /// A pair (wi, wo) of a domain that some of a facet's sample points see in

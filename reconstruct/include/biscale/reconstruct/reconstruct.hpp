@@ -44,6 +44,8 @@ struct ReconstructOptions {
   /// per tile; write_measurements then writes the parameter maps.
   bool per_pixel = false;
   ProgressCallback progress;
+  /// Throws biscale::Error naming the field that is out of range (fit's).
+  void validate() const { fit.validate(); }
 };
 
 /// Throws biscale::Error for a session that is incomplete, has other frames

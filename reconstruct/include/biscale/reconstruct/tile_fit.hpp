@@ -35,6 +35,8 @@ struct FitOptions {
   /// identifiable neither per tile nor shared over the chart from one view;
   /// hold it at the base coat's known value.
   std::optional<double> fixed_f0;
+  /// Throws biscale::Error naming the field that is out of range.
+  void validate() const;
 };
 
 struct TileFit {
