@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -66,11 +67,16 @@ std::string expand_stage_command(const std::string& command, std::size_t step, c
   return out;
 }
 
+void CommandStageOptions::validate() const {
+  if (command.empty()) throw Error("stage command: the command is empty");
+  if (!(timeout_s > 0.0 && std::isfinite(timeout_s)))
+    throw Error("stage command: the timeout must be positive and finite, not " + std::to_string(timeout_s) + " s");
+  expand_stage_command(command, 0, Vec3::Zero());  // checks the placeholders now
+}
+
 CommandLightStage::CommandLightStage(CommandStageOptions options, std::unique_ptr<LightStage> then)
     : options_(std::move(options)), then_(std::move(then)) {
-  if (options_.command.empty()) throw Error("stage command: the command is empty");
-  if (!(options_.timeout_s > 0.0)) throw Error("stage command: the timeout must be positive");
-  expand_stage_command(options_.command, 0, Vec3::Zero());  // checks the placeholders now
+  options_.validate();
 }
 
 void CommandLightStage::move_to(std::size_t step, const Vec3& position_mm) {

@@ -36,31 +36,6 @@ struct Item {
   std::vector<int> levels;
 };
 
-void validate_options(const InkChartOptions& o) {
-  o.inks.validate();
-  if (o.tile_px < 2 || o.tile_px > 4096)
-    throw Error("ink chart: tile size " + std::to_string(o.tile_px) + " px must be 2..4096");
-  if (o.inset_px < 0 || o.tile_px - 2 * o.inset_px < 2)
-    throw Error("ink chart: tiles of " + std::to_string(o.tile_px) + " px with an inset of " +
-                std::to_string(o.inset_px) + " px leave no measurement interior (at least 2 x 2 px must remain)");
-  if (!(o.dpi > 0.0) || o.dpi > 100000.0) throw Error("ink chart: resolution must be in (0, 100000] dpi");
-  for (const ControlTile& c : o.controls) {
-    if (c.name.empty()) throw Error("ink chart: a control tile needs a name");
-    if (c.levels.size() != o.inks.channels.size())
-      throw Error("ink chart: control '" + c.name + "' has " + std::to_string(c.levels.size()) +
-                  " levels, the ink set has " + std::to_string(o.inks.channels.size()) + " channels");
-    for (int l : c.levels)
-      if (l < 0 || l >= o.inks.levels)
-        throw Error("ink chart: control '" + c.name + "' level " + std::to_string(l) + " is outside 0.." +
-                    std::to_string(o.inks.levels - 1));
-    if (c.count < 1 || c.count > 100000)
-      throw Error("ink chart: control '" + c.name + "' count " + std::to_string(c.count) + " must be 1..100000");
-  }
-  if (o.fiducials && (o.marker_px < 24 || o.marker_px > 4096))
-    throw Error("ink chart: marker size " + std::to_string(o.marker_px) +
-                " px must be 24..4096 (6 modules of 4 px at least)");
-}
-
 void place_fiducials(InkChart& chart) {
   const int s = chart.options.marker_px, gap = s / 4;
   const int x0 = gap, x2 = chart.width_px - gap - s, x1 = (chart.width_px - s) / 2;
@@ -106,8 +81,34 @@ Eigen::Array3d ink_filter(const std::string& name) {
 
 }  // namespace
 
+void InkChartOptions::validate() const {
+  const InkChartOptions& o = *this;
+  o.inks.validate();
+  if (o.tile_px < 2 || o.tile_px > 4096)
+    throw Error("ink chart: tile size " + std::to_string(o.tile_px) + " px must be 2..4096");
+  if (o.inset_px < 0 || o.tile_px - 2 * o.inset_px < 2)
+    throw Error("ink chart: tiles of " + std::to_string(o.tile_px) + " px with an inset of " +
+                std::to_string(o.inset_px) + " px leave no measurement interior (at least 2 x 2 px must remain)");
+  if (!(o.dpi > 0.0) || o.dpi > 100000.0) throw Error("ink chart: resolution must be in (0, 100000] dpi");
+  for (const ControlTile& c : o.controls) {
+    if (c.name.empty()) throw Error("ink chart: a control tile needs a name");
+    if (c.levels.size() != o.inks.channels.size())
+      throw Error("ink chart: control '" + c.name + "' has " + std::to_string(c.levels.size()) +
+                  " levels, the ink set has " + std::to_string(o.inks.channels.size()) + " channels");
+    for (int l : c.levels)
+      if (l < 0 || l >= o.inks.levels)
+        throw Error("ink chart: control '" + c.name + "' level " + std::to_string(l) + " is outside 0.." +
+                    std::to_string(o.inks.levels - 1));
+    if (c.count < 1 || c.count > 100000)
+      throw Error("ink chart: control '" + c.name + "' count " + std::to_string(c.count) + " must be 1..100000");
+  }
+  if (o.fiducials && (o.marker_px < 24 || o.marker_px > 4096))
+    throw Error("ink chart: marker size " + std::to_string(o.marker_px) +
+                " px must be 24..4096 (6 modules of 4 px at least)");
+}
+
 InkChart layout_ink_chart(const InkChartOptions& options) {
-  validate_options(options);
+  options.validate();
   InkChart chart;
   chart.options = options;
   const InkSet& inks = options.inks;

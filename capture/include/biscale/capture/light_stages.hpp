@@ -17,6 +17,9 @@ struct CommandStageOptions {
   /// "stagectl move --y {y} --wait".
   std::string command;
   double timeout_s = 120.0;
+  /// Throws biscale::Error for an empty command, an unknown placeholder or a
+  /// timeout that is not positive.
+  void validate() const;
 };
 
 /// Throws biscale::Error from move_to when the command exits non-zero (with

@@ -45,6 +45,8 @@ struct InkChartOptions {
   /// Marker inks: dark modules get all non-white channels at full coverage,
   /// light modules the channel named here at full coverage (if present).
   std::string light_ink = "W";
+  /// Throws biscale::Error naming the field that is out of range.
+  void validate() const;
 };
 
 struct PixelRect {
