@@ -68,5 +68,12 @@ TEST(ManualLightStage, PromptsAndWaitsForTheOperator) {
   EXPECT_NE(test::error_of([&] { stage.move_to(2, Vec3::Zero()); }).find("input ended at step 2"), std::string::npos);
 }
 
+TEST(CommandLightStage, OptionsAreValidated) {
+  EXPECT_NO_THROW((CommandStageOptions{"true {y}", 1.0}.validate()));
+  EXPECT_THROW((CommandStageOptions{"", 1.0}.validate()), Error);
+  EXPECT_THROW((CommandStageOptions{"move {w}", 1.0}.validate()), Error);
+  EXPECT_THROW((CommandStageOptions{"true", 0.0}.validate()), Error);
+}
+
 }  // namespace
 }  // namespace biscale::capture

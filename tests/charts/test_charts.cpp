@@ -293,5 +293,15 @@ TEST(Vernier, GeometryDataForTheMeshWriter) {
   EXPECT_THROW(bad.validate(), Error);
 }
 
+TEST(InkChart, OptionsAreValidatedByField) {
+  EXPECT_NO_THROW(InkChartOptions{}.validate());
+  InkChartOptions o;
+  o.tile_px = 1;
+  EXPECT_NE(test::error_of([&] { o.validate(); }).find("tile size 1 px"), std::string::npos);
+  o = {};
+  o.inset_px = 10;
+  EXPECT_NE(test::error_of([&] { layout_ink_chart(o); }).find("inset of 10 px"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace biscale::charts
