@@ -1,15 +1,11 @@
 // biscale render: the predicted appearance of a mapped surface beside the
 // input it reproduces, under point lights and environment maps.
-#include <algorithm>
-#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
 
 #include "biscale/core/atomic_file.hpp"
-#include "biscale/core/brdf_slice.hpp"
 #include "biscale/core/error.hpp"
-#include "biscale/core/image_io.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/core/provenance.hpp"
 #include "biscale/core/svbrdf.hpp"

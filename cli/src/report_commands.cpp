@@ -2,6 +2,7 @@
 // person: the print's predicted appearance beside its input, every stage's
 // errors, the gamut, the print files, and where it all came from.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -208,7 +209,7 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
                 "inks, visibility cast against their real neighbours.</p>\n";
       }
       mapping::RenderOptions options;
-      options.neighbours = int(run["options"].value("neighbours", 1));
+      options.neighbours = int(run.value("options", json::object()).value("neighbours", 1));
       options.subdivisions = a->subdivisions;
       const RenderJob job{&input, surface ? &*surface : nullptr, &gamut, options, 0.0, bool(surface)};
       for (std::size_t k = 0; k < lights.size(); ++k) {
@@ -273,9 +274,10 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
         html << "<p class=\"note\">No print folder given (<code>--print</code>).</p>\n";
       } else {
         const json& p = *print;
-        html << "<p>Block " << escape(p["block_mm"].dump()) << " mm; " << escape(p["stl"].dump()) << "; ink image "
-             << escape(p["ink_image"].value("pixels", json()).dump()) << " pixels at "
-             << escape(p["ink_image"].value("dpi", json()).dump())
+        html << "<p>Block " << escape(p.value("block_mm", json()).dump()) << " mm; "
+             << escape(p.value("stl", json()).dump()) << "; ink image "
+             << escape(p.value("ink_image", json::object()).value("pixels", json()).dump()) << " pixels at "
+             << escape(p.value("ink_image", json::object()).value("dpi", json()).dump())
              << " dpi.</p>\n<table><tr><th>file</th><th>bytes</th>"
              << "<th>SHA-256</th></tr>\n";
         const json files = p.value("files", json::object());
