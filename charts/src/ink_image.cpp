@@ -100,6 +100,11 @@ InkImage read_ink_tiff(const fs::path& path) {
   if (planar != PLANARCONFIG_CONTIG) throw Error(where + ": planar TIFF layouts are not supported");
   char* names = nullptr;
   if (!TIFFGetField(t, TIFFTAG_INKNAMES, &names) || !names) throw Error(where + ": the TIFF has no ink names");
+  // libtiff keeps the names as given, however many; it counts them here.
+  std::uint16_t named = 0;
+  if (!TIFFGetField(t, TIFFTAG_NUMBEROFINKS, &named) || named != spp)
+    throw Error(where + ": the TIFF names " + std::to_string(named) + " inks for its " + std::to_string(spp) +
+                " channels");
   InkImage image;
   for (int k = 0; k < spp; ++k) {
     image.channels.emplace_back(names);

@@ -55,7 +55,10 @@ bool Brdf::isotropic() const {
           return false;
         else if constexpr (std::is_same_v<M, RglBrdf> || std::is_same_v<M, MerlBrdf>)
           return true;
-        else if constexpr (requires { m.alpha_x; m.alpha_y; })
+        else if constexpr (requires {
+                             m.alpha_x;
+                             m.alpha_y;
+                           })
           return M::info().isotropic || m.alpha_x == m.alpha_y;
         else
           return M::info().isotropic;
@@ -151,7 +154,8 @@ Brdf brdf_from_json(const nlohmann::json& spec, const fs::path& base_dir, const 
                   (p.channels == 3 ? "a number or an array of 3 numbers (RGB)" : "a number"));
     }
   }
-  for (const auto& [key, value] : spec.items()) {
+  for (const auto& item : spec.items()) {
+    const std::string& key = item.key();
     if (key == "model") continue;
     if (std::none_of(info.params.begin(), info.params.end(), [&](const ParamInfo& p) { return p.name == key; }))
       throw Error(where + ": unknown field '" + key + "' for model '" + model + "'");

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -66,12 +67,31 @@ void write_exr_impl(const fs::path& path, const Image<T>& image, const std::vect
 // whatever its compression.
 std::uint64_t pixel_bytes_bound(std::uint64_t file_size) { return 4096 * file_size + (std::uint64_t(1) << 20); }
 
+// The value sizes of OpenEXR's fixed-size attribute types. OpenEXR reads
+// these many bytes whatever size the attribute declares, so a declared size
+// that differs would make it read the rest of the header from elsewhere.
+std::uint64_t fixed_attribute_size(const std::string& type) {
+  static const std::map<std::string, std::uint64_t> sizes = {
+      {"box2i", 16},      {"box2f", 16},   {"chromaticities", 32},
+      {"compression", 1}, {"double", 8},   {"envmap", 1},
+      {"float", 4},       {"int", 4},      {"keycode", 28},
+      {"lineOrder", 1},   {"m33f", 36},    {"m33d", 72},
+      {"m44f", 64},       {"m44d", 128},   {"rational", 8},
+      {"tiledesc", 9},    {"timecode", 8}, {"v2i", 8},
+      {"v2f", 8},         {"v2d", 16},     {"v3i", 12},
+      {"v3f", 12},        {"v3d", 24},     {"deepImageState", 1}};
+  const auto it = sizes.find(type);
+  return it == sizes.end() ? 0 : it->second;
+}
+
 // Walks an OpenEXR header before OpenEXR reads it, which allocates what each
 // attribute and the data window claim: magic, version flags, then attributes
-// (name, type, int32 size, value) up to an empty name. Refuses sizes past
-// the file's end, multi-part or deep files, and a data window with sides
-// beyond kMaxImageSide or more `values` of `value_bytes` per pixel than the
-// file can hold.
+// (name, type, int32 size, value) up to an empty name. Every value must be
+// what OpenEXR will read there: fixed-size types of their size, channel
+// lists, string vectors and previews that fill their declared size exactly,
+// all within the file. Refuses multi-part or deep files, types OpenEXR would
+// decompress (idmanifest), and a data window with sides beyond kMaxImageSide
+// or more `values` of `value_bytes` per pixel than the file can hold.
 void check_exr_header(const fs::path& path, std::size_t values, std::size_t value_bytes) {
   const std::uint64_t size = fs::file_size(path);
   std::ifstream in(path, std::ios::binary);
@@ -90,19 +110,50 @@ void check_exr_header(const fs::path& path, std::size_t values, std::size_t valu
     if (!in) fail(std::string("truncated in ") + what);
     return name;
   };
+  const auto read_i32 = [&](const std::string& where) {
+    std::int32_t v = 0;
+    if (!in.read(reinterpret_cast<char*>(&v), 4)) fail("truncated in " + where);
+    return v;
+  };
   bool window = false;
   for (int attributes = 0;; ++attributes) {
     if (attributes > 1024) fail("more than 1024 attributes");
     const std::string name = read_name("an attribute name");
     if (name.empty()) break;
     const std::string type = read_name("an attribute type");
-    std::int32_t length = 0;
-    if (!in.read(reinterpret_cast<char*>(&length), 4)) fail("truncated in attribute '" + name + "'");
+    const std::int32_t length = read_i32("attribute '" + name + "'");
     const std::uint64_t at = std::uint64_t(in.tellg());
+    const std::string what = "attribute '" + name + "' (" + type + ")";
     if (length < 0 || std::uint64_t(length) > size - at)
-      fail("attribute '" + name + "' claims " + std::to_string(length) + " bytes, " + std::to_string(size - at) +
-           " remain in the file");
-    if (name == "dataWindow" && type == "box2i" && length == 16) {
+      fail(what + " claims " + std::to_string(length) + " bytes, " + std::to_string(size - at) + " remain in the file");
+    const std::uint64_t end = at + std::uint64_t(length);
+    const auto consumed = [&] { return std::uint64_t(in.tellg()) - at; };
+    if (const std::uint64_t fixed = fixed_attribute_size(type); fixed != 0 && std::uint64_t(length) != fixed)
+      fail(what + " declares " + std::to_string(length) + " bytes, its type has " + std::to_string(fixed));
+    if (type == "idmanifest") fail(what + ": compressed manifests are not read");
+    if (type == "chlist") {
+      for (int channels = 0;; ++channels) {
+        if (channels > 1024) fail(what + ": more than 1024 channels");
+        const std::string channel = read_name("a channel name");
+        if (channel.empty()) break;
+        in.seekg(16, std::ios::cur);  // pixel type, pLinear, reserved, x and y sampling
+        if (!in || consumed() > std::uint64_t(length)) fail(what + ": a channel reaches past its size");
+      }
+      if (consumed() != std::uint64_t(length)) fail(what + ": the list does not fill its size");
+    } else if (type == "stringvector") {
+      while (consumed() < std::uint64_t(length)) {
+        const std::int32_t n = read_i32(what);
+        if (n < 0 || consumed() + std::uint64_t(n) > std::uint64_t(length))
+          fail(what + ": a string reaches past its size");
+        in.seekg(n, std::ios::cur);
+      }
+      if (consumed() != std::uint64_t(length)) fail(what + ": the strings do not fill its size");
+    } else if (type == "preview") {
+      if (length < 8) fail(what + ": shorter than its width and height");
+      const std::uint64_t w = std::uint32_t(read_i32(what)), h = std::uint32_t(read_i32(what));
+      if (w > kMaxImageSide || h > kMaxImageSide || 8 + 4 * w * h != std::uint64_t(length))
+        fail(what + ": a " + std::to_string(w) + " x " + std::to_string(h) + " preview does not fill its size");
+    } else if (name == "dataWindow" && type == "box2i") {
       std::int32_t box[4];
       if (!in.read(reinterpret_cast<char*>(box), 16)) fail("truncated in attribute 'dataWindow'");
       const std::int64_t w = std::int64_t(box[2]) - box[0] + 1, h = std::int64_t(box[3]) - box[1] + 1;
@@ -113,9 +164,9 @@ void check_exr_header(const fs::path& path, std::size_t values, std::size_t valu
         throw Error(path.string() + ": data window of " + std::to_string(w) + " x " + std::to_string(h) +
                     " pixels is more than a file of " + std::to_string(size) + " bytes can hold (damaged header?)");
       window = true;
-      continue;
     }
-    in.seekg(length, std::ios::cur);
+    in.clear();
+    in.seekg(std::streamoff(end));
   }
   if (!window) fail("no data window");
 }

@@ -20,7 +20,7 @@ std::string number_text(double v) {
 json parse_text(const std::string& text, const std::string& where) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors, and numbers beyond a double's range
     throw Error(where + ": invalid JSON (" + e.what() + ")");
   }
 }

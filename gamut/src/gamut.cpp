@@ -297,7 +297,7 @@ Gamut read_gamut(const fs::path& path) {
   json file;
   try {
     file = json::parse(buffer.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(where + ": truncated or damaged gamut file (not valid JSON: " + std::string(e.what()) + ")");
   }
   json_util::require_format(file, kFormat, kVersion, where);

@@ -4,9 +4,9 @@
 #include <cstring>
 #include <fstream>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/image_io.hpp"
-#include "test_util.hpp"
 
 namespace biscale {
 namespace {
@@ -70,8 +70,23 @@ TEST(ImageIo, DamagedExrHeadersAreRefusedBeforeReading) {
   std::string long_attribute = good;
   const std::int32_t claim = 0x7fffffff;
   std::memcpy(long_attribute.data() + note + 12, &claim, 4);
-  refused("long_attribute.exr", long_attribute, "attribute 'note' claims 2147483647 bytes");
+  refused("long_attribute.exr", long_attribute, "attribute 'note' (string) claims 2147483647 bytes");
   refused("truncated.exr", good.substr(0, note + 8), "truncated");
+  // Sizes that disagree with what OpenEXR reads (found by fuzzing: OpenEXR
+  // reads a channel list up to its end marker and a box2i as 16 bytes, then
+  // takes the bytes after as the next attribute's size).
+  const std::size_t channels = good.find(std::string("channels\0chlist\0", 16));
+  ASSERT_NE(channels, std::string::npos);
+  std::int32_t list_size = 0;
+  std::memcpy(&list_size, good.data() + channels + 16, 4);
+  std::string short_list = good;
+  const std::int32_t shorter = list_size - 4;
+  std::memcpy(short_list.data() + channels + 16, &shorter, 4);
+  refused("short_channel_list.exr", short_list, "attribute 'channels' (chlist): a channel reaches past its size");
+  std::string small_box = good;
+  const std::int32_t twelve = 12;
+  std::memcpy(small_box.data() + window + 17, &twelve, 4);
+  refused("small_box.exr", small_box, "attribute 'dataWindow' (box2i) declares 12 bytes, its type has 16");
   std::string multipart = good;
   multipart[5] = char(multipart[5] | 0x10);
   refused("multipart.exr", multipart, "multi-part");
