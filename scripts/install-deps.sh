@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libceres-dev libflann-dev liblz4-dev zlib1g-dev
   libopencv-dev libopenexr-dev libtiff-dev libpng-dev
   libaravis-dev libusb-1.0-0-dev aravis-tools libv4l-dev iproute2 util-linux python3
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev clang libclang-rt-14-dev
   libcli11-dev nlohmann-json3-dev libtbb-dev libssl-dev lib3mf-dev
   chromium fonts-dejavu-core admesh
 )
