@@ -2,10 +2,12 @@ add_library(biscale_capture
   src/rig.cpp
   src/hdr.cpp
   src/virtual_inks.cpp
+  src/linear_light.cpp
   src/virtual_lab.cpp
   src/session.cpp
   src/camera_calibration.cpp
   src/light_stages.cpp
+  src/open_devices.cpp
   src/v4l2_camera.cpp
   src/aravis_camera.cpp
 )

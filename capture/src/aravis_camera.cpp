@@ -90,7 +90,26 @@ struct AravisCamera::Handles {
   }
 };
 
-AravisCamera::AravisCamera(AravisOptions options) : options_(std::move(options)) { open(); }
+void AravisOptions::validate() const {
+  const auto fail = [](const std::string& what) { throw Error("AravisOptions: " + what); };
+  if (id.empty()) fail("id is empty (see 'biscale cameras')");
+  if (roi_x < 0 || roi_y < 0 || roi_width < 0 || roi_height < 0)
+    fail("the region of interest must not be negative, not " + std::to_string(roi_x) + ", " + std::to_string(roi_y) +
+         ", " + std::to_string(roi_width) + " x " + std::to_string(roi_height));
+  if (!std::isfinite(gain)) fail("gain must be finite (negative: as the camera is set)");
+  if (!(frame_rate_hz >= 0.0 && std::isfinite(frame_rate_hz)))
+    fail("frame_rate_hz must be 0 (as the camera is set) or positive, not " + std::to_string(frame_rate_hz));
+  if (!(timeout_s > 0.0 && std::isfinite(timeout_s)))
+    fail("timeout_s must be positive and finite, not " + std::to_string(timeout_s));
+  if (retries < 0) fail("retries must not be negative, not " + std::to_string(retries));
+  if (buffers < 2) fail("buffers must be at least 2, not " + std::to_string(buffers));
+  if (hardware_trigger && trigger_source.empty()) fail("a hardware trigger needs a trigger_source, e.g. Line1");
+}
+
+AravisCamera::AravisCamera(AravisOptions options) : options_(std::move(options)) {
+  options_.validate();
+  open();
+}
 
 void AravisCamera::open() {
   h_ = std::make_unique<Handles>();

@@ -103,8 +103,8 @@ void HdrOptions::validate() const {
                 " must satisfy 0 <= dark < saturated <= 1 (fractions of full scale)");
 }
 
-HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& response, const HdrOptions& o) {
-  o.validate();
+HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& response, const HdrOptions& options) {
+  options.validate();
   check_frames(bracket, "HDR merge");
   const int w = bracket[0].pixels.width, h = bracket[0].pixels.height;
   HdrImage out;
@@ -125,7 +125,7 @@ HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& resp
         double num = 0.0, den = 0.0;
         for (const RawFrame& f : bracket) {
           const double z = f.pixels.at(x, y, c) / max;
-          const double wgt = hat(z, o.dark, o.saturated) * f.exposure_s;
+          const double wgt = hat(z, options.dark, options.saturated) * f.exposure_s;
           if (wgt <= 0.0) continue;
           num += wgt * response.exposure(c, z) / f.exposure_s;
           den += wgt;
@@ -135,8 +135,8 @@ HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& resp
           continue;
         }
         const double zs = bracket[shortest].pixels.at(x, y, c) / max;
-        const RawFrame& f = zs >= o.saturated ? bracket[shortest] : bracket[longest];
-        (zs >= o.saturated ? saturated : dark) = true;
+        const RawFrame& f = zs >= options.saturated ? bracket[shortest] : bracket[longest];
+        (zs >= options.saturated ? saturated : dark) = true;
         out.radiance.at(x, y, c) = float(response.exposure(c, f.pixels.at(x, y, c) / max) / f.exposure_s);
       }
       if (saturated || dark) out.valid.at(x, y) = 0;
@@ -144,7 +144,10 @@ HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& resp
       dark_rows[std::size_t(y)] += dark && !saturated;
     }
   });
-  for (int y = 0; y < h; ++y) out.saturated += saturated_rows[std::size_t(y)], out.dark += dark_rows[std::size_t(y)];
+  for (int y = 0; y < h; ++y) {
+    out.saturated += saturated_rows[std::size_t(y)];
+    out.dark += dark_rows[std::size_t(y)];
+  }
   return out;
 }
 

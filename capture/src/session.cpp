@@ -79,15 +79,22 @@ Session read_session(const fs::path& dir) {
   return s;
 }
 
+void SessionOptions::validate() const {
+  if (out.empty()) throw Error("SessionOptions: out (the session folder) is empty");
+  hdr.validate();
+  if (!context.is_object()) throw Error("SessionOptions: context must be a JSON object, not " + context.dump());
+}
+
 SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera& camera, LightStage& stage,
-                          const SessionOptions& o) {
+                          const SessionOptions& options) {
+  options.validate();
   rig.validate("rig");
-  const fs::path& out = o.out;
+  const fs::path& out = options.out;
   const fs::path manifest_path = out / "session.json";
   json manifest;
   std::size_t done = 0;
   if (fs::exists(out) && !fs::is_empty(out)) {
-    if (!o.resume)
+    if (!options.resume)
       throw Error(out.string() + ": already holds a session; pass --resume to continue it, or choose another folder");
     if (!fs::exists(out / "session.json"))
       throw Error(out.string() + ": not a capture session (no session.json); nothing to resume");
@@ -95,7 +102,7 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
     manifest = json_util::parse_file(manifest_path);
     if (manifest["rig"] != rig_to_json(rig))
       throw Error(manifest_path.string() + ": the session was captured with another rig; start a new session");
-    if (manifest["context"] != o.context)
+    if (manifest["context"] != options.context)
       throw Error(manifest_path.string() + ": the session was captured with other settings (" +
                   manifest["context"].dump() + "); start a new session");
     if (previous.camera_id != camera.id())
@@ -106,16 +113,16 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
       if (!fs::exists(f.file))
         throw Error(f.file.string() + ": listed in session.json but missing; the session is damaged");
   } else {
-    if (o.resume) throw Error(out.string() + ": no session to resume there");
+    if (options.resume) throw Error(out.string() + ": no session to resume there");
     std::error_code ec;
     fs::create_directories(out / "frames", ec);
     if (ec) throw Error(out.string() + ": cannot create the session folder: " + ec.message());
     manifest = {{"format", kFormat},
                 {"version", kVersion},
                 {"rig", rig_to_json(rig)},
-                {"context", o.context},
+                {"context", options.context},
                 {"response", response.to_json()},
-                {"hdr", {{"dark", o.hdr.dark}, {"saturated", o.hdr.saturated}}},
+                {"hdr", {{"dark", options.hdr.dark}, {"saturated", options.hdr.saturated}}},
                 {"frames", json::array()}};
     manifest["camera"] = {{"id", camera.id()}, {"settings", camera.settings()}};
     manifest["stage"] = {{"id", stage.id()}};
@@ -130,11 +137,11 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
   const std::size_t total = rig.positions.size();
   const std::uintmax_t frame_bytes = std::uintmax_t(rig.camera.width) * rig.camera.height * 4 * sizeof(float);
   const std::uintmax_t needed = (total - done) * frame_bytes + (std::uintmax_t(1) << 20);
-  const std::uintmax_t free = o.free_space ? o.free_space(out) : fs::space(out).available;
+  const std::uintmax_t free = options.free_space ? options.free_space(out) : fs::space(out).available;
   if (free < needed)
     throw Error(out.string() + ": needs about " + mib(needed) + " for the remaining " + std::to_string(total - done) +
                 " frames, but only " + mib(free) + " are free on its file system");
-  if (!o.virtual_truth.is_null()) json_util::write_file(out / "virtual_truth.json", o.virtual_truth);
+  if (!options.virtual_truth.is_null()) json_util::write_file(out / "virtual_truth.json", options.virtual_truth);
 
   SessionResult result;
   auto save = [&](const char* status) {
@@ -144,7 +151,7 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
   save(done == total ? "complete" : "in-progress");
   try {
     for (std::size_t step = done; step < total; ++step) {
-      if (o.cancel && o.cancel->load()) {
+      if (options.cancel && options.cancel->load()) {
         save("interrupted");
         result.status = SessionStatus::interrupted;
         result.frames_done = step;
@@ -156,9 +163,12 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
         camera.set_exposure(e);
         bracket.push_back(camera.capture());
       }
-      const HdrImage hdr = merge_hdr(bracket, response, o.hdr);
+      const HdrImage hdr = merge_hdr(bracket, response, options.hdr);
       json exposures = json::array(), stamps = json::array();
-      for (const RawFrame& f : bracket) exposures.push_back(f.exposure_s), stamps.push_back(f.timestamp_s);
+      for (const RawFrame& f : bracket) {
+        exposures.push_back(f.exposure_s);
+        stamps.push_back(f.timestamp_s);
+      }
       const Vec3& p = rig.positions[step];
       ImageF image(hdr.radiance.width, hdr.radiance.height, 4);
       for (std::size_t k = 0; k < std::size_t(image.width) * image.height; ++k) {
@@ -184,7 +194,7 @@ SessionResult run_session(const Rig& rig, const CameraResponse& response, Camera
                                     {"dark_pixels", hdr.dark}});
       save(step + 1 == total ? "complete" : "in-progress");
       ++result.frames_taken;
-      if (o.progress) o.progress(step + 1, total);
+      if (options.progress) options.progress(step + 1, total);
     }
   } catch (const Error& e) {
     manifest["status"] = "interrupted";

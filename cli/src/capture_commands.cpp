@@ -7,6 +7,7 @@
 #include "biscale/capture/camera_calibration.hpp"
 #include "biscale/capture/hdr.hpp"
 #include "biscale/capture/light_stages.hpp"
+#include "biscale/capture/open_devices.hpp"
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/v4l2_camera.hpp"
 #include "biscale/capture/virtual_lab.hpp"
@@ -54,8 +55,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--rig", a->rig, "rig.json: camera, pose, light, trajectory, exposures")->required();
   cmd->add_option("--camera", a->camera,
                   "camera: virtual (the virtual lab), v4l2:/dev/videoN or aravis:ID (see 'biscale cameras')");
-  cmd->add_option("--interfaces", a->interfaces, "Aravis interfaces to search: gige,usb3,fake")
-      ->check(kInterfaces);
+  cmd->add_option("--interfaces", a->interfaces, "Aravis interfaces to search: gige,usb3,fake")->check(kInterfaces);
   cmd->add_option("--pixel-format", a->pixel_format, "Aravis pixel format (Mono8, Mono16, RGB8, Bayer..8)");
   cmd->add_option("--gain", a->gain, "Aravis gain (default: as the camera is set)");
   cmd->add_option("--trigger", a->trigger, "Aravis trigger: software (default) or a line, e.g. Line1");
@@ -65,8 +65,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
       ->check(CLI::IsMember({"virtual", "command", "manual"}));
   cmd->add_option("--stage-command", a->stage_command,
                   "command template for --stage command, with {step}, {x}, {y}, {z} (mm), e.g. 'stagectl --y {y}'");
-  cmd->add_option("--stage-timeout", a->stage_timeout, "seconds a stage command may take")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--stage-timeout", a->stage_timeout, "seconds a stage command may take")->check(CLI::PositiveNumber);
   cmd->add_option("--chart", a->chart, "chart.json of the printed chart (the virtual lab renders it)");
   cmd->add_option("--out", a->out, "session folder")->required();
   cmd->add_flag("--resume", a->resume, "continue an interrupted session from its last complete frame");
@@ -74,12 +73,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
     const Rig rig = read_rig(a->rig);
     if (a->stage == "command" && a->stage_command.empty())
       throw UsageError("--stage command: give the command with --stage-command");
-    const auto real_stage = [&](std::unique_ptr<LightStage> then) -> std::unique_ptr<LightStage> {
-      if (a->stage == "command")
-        return std::make_unique<CommandLightStage>(CommandStageOptions{a->stage_command, a->stage_timeout},
-                                                   std::move(then));
-      return std::make_unique<ManualLightStage>(std::cin, std::cerr, std::move(then));
-    };
+    const CommandStageOptions command{a->stage_command, a->stage_timeout};
     SessionOptions options;
     options.out = a->out;
     options.resume = a->resume;
@@ -88,34 +82,14 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
     std::unique_ptr<LightStage> stage;
     std::optional<CameraResponse> response;
     std::optional<VirtualRig> v;
-    const bool v4l2 = a->camera.rfind("v4l2:", 0) == 0, aravis = a->camera.rfind("aravis:", 0) == 0;
-    if (v4l2 || aravis) {
+    if (is_real_camera(a->camera)) {
       if (a->stage == "virtual")
         throw UsageError("--stage: a real camera needs a real stage, --stage command or --stage manual");
-      int width = 0, height = 0;
-      if (v4l2) {
-        auto cam = std::make_unique<V4l2Camera>(libv4l2_io(),
-                                                V4l2Options{a->camera.substr(5), rig.camera.width, rig.camera.height});
-        width = cam->width(), height = cam->height();
-        camera = std::move(cam);
-      } else {
-        configure_aravis_interfaces(AravisInterfaces::parse(a->interfaces));
-        AravisOptions o;
-        o.id = a->camera.substr(7);
-        o.pixel_format = a->pixel_format;
-        o.gain = a->gain;
-        o.hardware_trigger = a->trigger != "software";
-        if (o.hardware_trigger) o.trigger_source = a->trigger;
-        auto cam = std::make_unique<AravisCamera>(o);
-        width = cam->width(), height = cam->height();
-        camera = std::move(cam);
-      }
-      if (width != rig.camera.width || height != rig.camera.height)
-        throw Error(a->camera + ": the camera delivers " + std::to_string(width) + " x " + std::to_string(height) +
-                    ", the rig's camera is " + std::to_string(rig.camera.width) + " x " +
-                    std::to_string(rig.camera.height) + "; set the rig (or the camera's region of interest) to match");
+      camera =
+          open_camera(a->camera, rig.camera,
+                      OpenCameraOptions{AravisInterfaces::parse(a->interfaces), a->pixel_format, a->gain, a->trigger});
       response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
-      stage = real_stage(nullptr);
+      stage = open_stage(a->stage, command, nullptr);
       if (!a->chart.empty()) options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
     } else if (a->camera == "virtual") {
       if (a->chart.empty())
@@ -125,7 +99,7 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
                   std::to_string(rig.camera.height) + " px, " + std::to_string(rig.positions.size()) + " positions)");
       v = make_virtual_rig(rig, chart, g.seed, a->rig);
       stage = std::move(v->stage);
-      if (a->stage != "virtual") stage = real_stage(std::move(stage));  // a dry run of the stage
+      if (a->stage != "virtual") stage = open_stage(a->stage, command, std::move(stage));  // a dry run of the stage
       options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();
       options.context["inks"] = fs::absolute(v->settings.inks).lexically_normal().string();
       options.virtual_truth = v->lab->truth();
@@ -174,8 +148,7 @@ void add_calibrate_geometry(CLI::App& calibrate, const GlobalOptions& g) {
       ->take_all();
   cam->add_option("--target", a->target, "checkerboard (default) or charuco (ArUco DICT_4X4_50 markers)")
       ->check(CLI::IsMember({"checkerboard", "charuco"}));
-  cam->add_option("--board", a->board,
-                  "checkerboard: inner corners per row x per column; charuco: squares x by y");
+  cam->add_option("--board", a->board, "checkerboard: inner corners per row x per column; charuco: squares x by y");
   cam->add_option("--marker-mm", a->marker_mm, "charuco: side of the markers in millimetres");
   cam->add_option("--square-mm", a->square_mm, "side of one square in millimetres")
       ->required()

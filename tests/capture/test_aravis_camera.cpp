@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "../core/test_util.hpp"
+#include <cmath>
+
+#include "../common/test_util.hpp"
 #include "biscale/capture/aravis_camera.hpp"
 
 namespace biscale::capture {
@@ -51,7 +53,10 @@ TEST(AravisCamera, PixelFormatsAndRegionOfInterest) {
     AravisOptions o;
     o.id = "Fake_1";
     o.pixel_format = "Mono16";
-    o.roi_x = 8, o.roi_y = 4, o.roi_width = 128, o.roi_height = 96;
+    o.roi_x = 8;
+    o.roi_y = 4;
+    o.roi_width = 128;
+    o.roi_height = 96;
     AravisCamera cam(o);
     const RawFrame f = cam.capture();
     EXPECT_EQ(f.bit_depth, 16);
@@ -95,6 +100,33 @@ TEST(AravisCamera, ReportsABadIdAndATimeout) {
   std::string t = "no error";
   for (int k = 0; k < 3 && t == "no error"; ++k) t = test::error_of([&] { cam.capture(); });
   EXPECT_NE(t.find("no frame within 0.3"), std::string::npos) << t;
+}
+
+TEST(AravisCamera, OptionsAreValidatedByField) {
+  const auto error = [](auto edit) {
+    AravisOptions o;
+    o.id = "Fake_1";
+    edit(o);
+    return test::error_of([&] { o.validate(); });
+  };
+  EXPECT_EQ(error([](auto&) {}), "no error");
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "id is empty", error([](auto& o) { o.id.clear(); }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "region of interest", error([](auto& o) { o.roi_width = -4; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "gain must be finite", error([](auto& o) { o.gain = NAN; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "frame_rate_hz", error([](auto& o) { o.frame_rate_hz = -1.0; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "timeout_s must be positive", error([](auto& o) { o.timeout_s = 0; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "retries", error([](auto& o) { o.retries = -1; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "buffers must be at least 2, not 1",
+                      error([](auto& o) { o.buffers = 1; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "trigger_source", error([](auto& o) {
+                        o.hardware_trigger = true;
+                        o.trigger_source.clear();
+                      }));
+  // The camera's constructor checks them before it opens anything.
+  AravisOptions bad;
+  bad.id = "Fake_1";
+  bad.buffers = 0;
+  EXPECT_THROW(AravisCamera{bad}, Error);
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/camera_calibration.hpp"
 
 namespace biscale::capture {

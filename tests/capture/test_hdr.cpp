@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/hdr.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/json_util.hpp"

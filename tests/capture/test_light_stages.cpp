@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/light_stages.hpp"
 
 namespace biscale::capture {

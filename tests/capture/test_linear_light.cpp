@@ -1,7 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "../core/test_util.hpp"
-#include "biscale/capture/virtual_lab.hpp"
+#include "../common/test_util.hpp"
+#include "biscale/capture/linear_light.hpp"
+#include "biscale/capture/virtual_inks.hpp"
 #include "biscale/core/brdf_models.hpp"
 
 namespace biscale::capture {

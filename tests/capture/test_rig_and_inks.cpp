@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/rig.hpp"
 #include "biscale/capture/virtual_inks.hpp"
 #include "biscale/core/json_util.hpp"

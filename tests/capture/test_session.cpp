@@ -7,7 +7,7 @@
 #include <fstream>
 #include <thread>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/json_util.hpp"
@@ -278,6 +278,19 @@ TEST_F(SignalTest, KilledOrInterruptedSessionsResumeToTheSameFrames) {
 
   expect_same_frames(dir_ / "full", dir_ / "killed", 40);
   expect_same_frames(dir_ / "full", dir_ / "interrupted", 40);
+}
+
+TEST(Session, OptionsAreValidatedByField) {
+  SessionOptions o;
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "out (the session folder) is empty",
+                      test::error_of([&] { o.validate(); }));
+  o.out = "somewhere";
+  EXPECT_EQ(test::error_of([&] { o.validate(); }), "no error");
+  o.hdr.dark = 0.99;
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "dark = 0.99", test::error_of([&] { o.validate(); }));
+  o.hdr = {};
+  o.context = nlohmann::json::array();
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "context must be a JSON object", test::error_of([&] { o.validate(); }));
 }
 
 }  // namespace

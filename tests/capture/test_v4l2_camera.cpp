@@ -7,11 +7,17 @@
 #include <deque>
 #include <fstream>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/v4l2_camera.hpp"
 
 namespace biscale::capture {
 namespace {
+
+// A failed system call of the fake driver: errno set, -1 returned.
+int fail(int error) {
+  errno = error;
+  return -1;
+}
 
 // A fake V4L2 driver behind the backend's system-call seam: the capture
 // ioctls with the kernel's semantics (and configurable failures), streaming
@@ -41,12 +47,15 @@ struct FakeDriver : V4l2Io {
     clock_gettime(CLOCK_MONOTONIC, &now);
     frames[index] = {std::uint32_t(filled), {now.tv_sec, now.tv_nsec / 1000}};
     const std::uint8_t y = std::uint8_t(std::min(255, 20 + filled + exposure / 20));
-    for (std::size_t k = 0; k < buffers[index].size(); k += 2) buffers[index][k] = y, buffers[index][k + 1] = 128;
+    for (std::size_t k = 0; k < buffers[index].size(); k += 2) {
+      buffers[index][k] = y;
+      buffers[index][k + 1] = 128;
+    }
     ++filled;
   }
 
   int open(const std::string& p) override {
-    if (p != path) return errno = ENOENT, -1;
+    if (p != path) return fail(ENOENT);
     return 42;
   }
   int close(int) override { return closed = true, 0; }
@@ -57,7 +66,7 @@ struct FakeDriver : V4l2Io {
   int munmap(void*, std::size_t) override { return ++unmapped, 0; }
   int wait_readable(int, double) override { return stall || queued.empty() ? 0 : 1; }
   int ioctl(int fd, unsigned long request, void* arg) override {
-    if (fd != 42) return errno = EBADF, -1;
+    if (fd != 42) return fail(EBADF);
     switch (request) {
       case VIDIOC_QUERYCAP: {
         auto* c = static_cast<v4l2_capability*>(arg);
@@ -69,12 +78,12 @@ struct FakeDriver : V4l2Io {
       }
       case VIDIOC_ENUM_FMT: {
         auto* d = static_cast<v4l2_fmtdesc*>(arg);
-        if (d->index >= formats.size()) return errno = EINVAL, -1;
+        if (d->index >= formats.size()) return fail(EINVAL);
         d->pixelformat = formats[d->index];
         return 0;
       }
       case VIDIOC_S_FMT: {
-        if (reject_format) return errno = EINVAL, -1;
+        if (reject_format) return fail(EINVAL);
         fmt = *static_cast<v4l2_format*>(arg);
         fmt.fmt.pix.width = std::min<std::uint32_t>(fmt.fmt.pix.width, std::uint32_t(max_w));
         fmt.fmt.pix.height = std::min<std::uint32_t>(fmt.fmt.pix.height, std::uint32_t(max_h));
@@ -93,7 +102,7 @@ struct FakeDriver : V4l2Io {
       }
       case VIDIOC_QUERYBUF: {
         auto* b = static_cast<v4l2_buffer*>(arg);
-        if (b->index >= buffers.size()) return errno = EINVAL, -1;
+        if (b->index >= buffers.size()) return fail(EINVAL);
         b->length = std::uint32_t(buffers[b->index].size());
         b->m.offset = b->index * 4096;
         return 0;
@@ -109,8 +118,8 @@ struct FakeDriver : V4l2Io {
       case VIDIOC_STREAMOFF:
         return streaming = false, streamoff = true, 0;
       case VIDIOC_DQBUF: {
-        if (!streaming || queued.empty()) return errno = EAGAIN, -1;
-        if (delivered == dqbuf_error_at) return errno = EIO, -1;
+        if (!streaming || queued.empty()) return fail(EAGAIN);
+        if (delivered == dqbuf_error_at) return fail(EIO);
         auto* b = static_cast<v4l2_buffer*>(arg);
         b->index = queued.front();
         queued.pop_front();
@@ -122,8 +131,10 @@ struct FakeDriver : V4l2Io {
       }
       case VIDIOC_QUERYCTRL: {
         auto* q = static_cast<v4l2_queryctrl*>(arg);
-        if (q->id != V4L2_CID_EXPOSURE_ABSOLUTE || !has_exposure) return errno = EINVAL, -1;
-        q->minimum = 1, q->maximum = 5000, q->flags = 0;
+        if (q->id != V4L2_CID_EXPOSURE_ABSOLUTE || !has_exposure) return fail(EINVAL);
+        q->minimum = 1;
+        q->maximum = 5000;
+        q->flags = 0;
         return 0;
       }
       case VIDIOC_S_CTRL: {
@@ -132,7 +143,7 @@ struct FakeDriver : V4l2Io {
         return c->id == V4L2_CID_EXPOSURE_ABSOLUTE || c->id == V4L2_CID_EXPOSURE_AUTO ? 0 : (errno = EINVAL, -1);
       }
       default:
-        return errno = ENOTTY, -1;
+        return fail(ENOTTY);
     }
   }
 };

@@ -38,6 +38,11 @@ struct AravisOptions {
   double timeout_s = 2.0;      ///< per frame
   int retries = 2;             ///< of a frame that arrives incomplete (missing packets)
   int buffers = 4;
+  /// Throws biscale::Error naming the field: an empty id, a negative region
+  /// offset or size, a non-finite gain, a negative or non-finite frame rate,
+  /// a timeout that is not positive and finite, negative retries, fewer than
+  /// two buffers, an empty trigger source with a hardware trigger.
+  void validate() const;
 };
 
 class AravisCamera : public Camera {

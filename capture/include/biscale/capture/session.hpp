@@ -29,6 +29,9 @@ struct SessionOptions {
   const std::atomic<bool>* cancel = nullptr;
   /// Free bytes at a path; replaceable to simulate a full disk.
   std::function<std::uintmax_t(const std::filesystem::path&)> free_space;
+  /// Throws biscale::Error naming the field: no output folder, HDR options
+  /// that do not hold, a context that is not a JSON object.
+  void validate() const;
 };
 
 enum class SessionStatus { complete, interrupted };

@@ -3,14 +3,7 @@
 // would record of a printed chart, for testing the pipeline end to end
 // against a known ground truth.
 //
-// Radiance at a sample point p seen along wo, lit by the tube (Gardner et al.
-// 2003):  L(p, wo) = integral over the tube of rho(wi(s), wo) cos(theta_i)
-// L_e d sin(a(s)) / r(s)^2 ds,  with wi(s), r(s) the direction and distance
-// to the tube point s and a the angle between wi and the tube axis. The
-// integral is taken in the angle phi subtended along the tube (where the
-// diffuse part is smooth), split at the mirror direction's closest point and
-// with nodes clustered there on the scale of the BRDF's roughness, so sharp
-// highlights are resolved.
+// The radiance of the scene is linear_light.hpp's forward model.
 //
 // The camera then applies: exposure, vignetting, photon shot noise and read
 // noise (in electrons), saturation at the full well, the camera response and
@@ -24,6 +17,7 @@
 
 #include "biscale/capture/devices.hpp"
 #include "biscale/capture/hdr.hpp"
+#include "biscale/capture/linear_light.hpp"
 #include "biscale/capture/rig.hpp"
 #include "biscale/capture/virtual_inks.hpp"
 #include "biscale/charts/ink_chart.hpp"
@@ -44,12 +38,6 @@ struct VirtualLabSettings {
   static VirtualLabSettings from_json(const nlohmann::json& j, const std::filesystem::path& rig_dir,
                                       const std::string& where);
 };
-
-/// The integral above for one point, light position and BRDF (exposed for
-/// testing and for reconstruction's forward model).
-template <typename B>
-Rgb linear_light_radiance(const B& brdf, double min_alpha, const Vec3& p, const Vec3& wo, const LinearLight& light,
-                          const Vec3& centre, int nodes_per_side);
 
 /// The virtual camera's sensor: exposure, vignetting, shot and read noise,
 /// full-well saturation, the camera response and quantization.
@@ -148,5 +136,3 @@ VirtualRig make_virtual_rig(const Rig& rig, const charts::InkChart& chart, std::
                             const std::string& where);
 
 }  // namespace biscale::capture
-
-#include "biscale/capture/linear_light.inl"

@@ -1,9 +1,24 @@
-// The quadrature of the linear light's integral; linear_light_radiance is a
-// template so that it serves any BRDF.
 #pragma once
+// The forward model of a capture under the rig's linear light source: what
+// the virtual lab renders and what reconstruction fits.
+//
+// Radiance at a sample point p seen along wo, lit by the tube (Gardner et al.
+// 2003):  L(p, wo) = integral over the tube of rho(wi(s), wo) cos(theta_i)
+// L_e d sin(a(s)) / r(s)^2 ds,  with wi(s), r(s) the direction and distance
+// to the tube point s and a the angle between wi and the tube axis. The
+// integral is taken in the angle phi subtended along the tube (where the
+// diffuse part is smooth), split at the mirror direction's closest point and
+// with nodes clustered there on the scale of the BRDF's roughness, so sharp
+// highlights are resolved.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <span>
+#include <utility>
+#include <vector>
+
+#include "biscale/capture/rig.hpp"
+#include "biscale/core/geometry.hpp"
 
 namespace biscale::capture {
 namespace detail {
@@ -67,13 +82,15 @@ inline int linear_light_nodes(double min_alpha, const Vec3& p, const Vec3& wo, c
       if (cos_i <= 0.0) continue;
       // sin of the angle to the axis is rho / r; the element's solid angle
       // d ds sin(a) / r^2 with ds = rho (1 + tan^2 phi) dphi.
-      out[std::size_t(n++)] = {wi, cos_i * light.diameter_mm * (rho / r) / r2 * rho * (1.0 + tan_phi * tan_phi) *
-                                       doffset_du * wgt};
+      out[std::size_t(n++)] = {
+          wi, cos_i * light.diameter_mm * (rho / r) / r2 * rho * (1.0 + tan_phi * tan_phi) * doffset_du * wgt};
     }
   }
   return n;
 }
 
+/// The integral above for one point, light position and BRDF (any type with
+/// eval(wi, wo)).
 template <typename B>
 Rgb linear_light_radiance(const B& brdf, double min_alpha, const Vec3& p, const Vec3& wo, const LinearLight& light,
                           const Vec3& centre, int nodes_per_side) {
