@@ -1,6 +1,6 @@
 add_library(biscale_reconstruct
   src/registration.cpp
-  src/geometry.cpp
+  src/tile_samples.cpp
   src/tile_fit.cpp
   src/reconstruct.cpp
 )

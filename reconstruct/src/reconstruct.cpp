@@ -5,14 +5,14 @@
 #include <atomic>
 #include <chrono>
 
+#include "biscale/capture/linear_light.hpp"
 #include "biscale/capture/session.hpp"
-#include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/core/provenance.hpp"
-#include "biscale/reconstruct/geometry.hpp"
+#include "biscale/reconstruct/tile_samples.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "biscale/capture/virtual_lab.hpp"
+#include "biscale/capture/linear_light.hpp"
 #include "biscale/core/error.hpp"
 
 namespace biscale::reconstruct {
@@ -36,14 +36,17 @@ struct TraceResidual {
 };
 
 std::vector<Observation> observations(const capture::Rig& rig, const TileTraces& t, const std::vector<int>& pixels,
-                                      double alpha, const FitOptions& o) {
+                                      double alpha, const FitOptions& options) {
   std::vector<Observation> obs;
-  std::vector<LightNode> buffer(std::size_t(2 * o.nodes_per_side));
+  std::vector<LightNode> buffer(std::size_t(2 * options.nodes_per_side));
   double mean = 0.0;
   int count = 0;
   for (int p : pixels)
     for (std::size_t f = 0; f < rig.positions.size(); ++f)
-      if (t.valid[std::size_t(p)][f]) mean += t.values[std::size_t(p)][f].mean(), ++count;
+      if (t.valid[std::size_t(p)][f]) {
+        mean += t.values[std::size_t(p)][f].mean();
+        ++count;
+      }
   mean = count ? mean / count : 1.0;
   for (int p : pixels) {
     const PixelSample& px = t.pixels[std::size_t(p)];
@@ -51,13 +54,13 @@ std::vector<Observation> observations(const capture::Rig& rig, const TileTraces&
       if (!t.valid[std::size_t(p)][f]) continue;
       Observation ob;
       const int n = capture::linear_light_nodes(alpha, px.world_mm, px.view, rig.light, rig.positions[f],
-                                                o.nodes_per_side, buffer);
+                                                options.nodes_per_side, buffer);
       ob.nodes.assign(buffer.begin(), buffer.begin() + n);
       ob.wo = px.view;
-      ob.scale = o.radiometric_scale * px.vignetting * rig.light.radiance;
+      ob.scale = options.radiometric_scale * px.vignetting * rig.light.radiance;
       ob.value = t.values[std::size_t(p)][f];
       // Relative noise with a floor, so that dark parts of a trace still count.
-      ob.sigma = o.noise * (ob.value.max(0.0) + 0.05 * mean);
+      ob.sigma = options.noise * (ob.value.max(0.0) + 0.05 * mean);
       obs.push_back(std::move(ob));
     }
   }
@@ -86,12 +89,12 @@ void FitOptions::validate() const {
   if (fixed_f0 && !(*fixed_f0 >= 0.0 && *fixed_f0 <= 1.0)) fail("fixed_f0", *fixed_f0, "in [0, 1]");
 }
 
-TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOptions& o) {
-  o.validate();
+TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOptions& options) {
+  options.validate();
   TileFit fit;
   const int n_pixels = int(traces.pixels.size());
   std::vector<int> used;
-  const int want = std::min(n_pixels, o.max_pixels);
+  const int want = std::min(n_pixels, options.max_pixels);
   for (int k = 0; k < want; ++k) used.push_back(int((k + 0.5) * n_pixels / want));
   fit.pixels_used = want;
   if (want < 2) fit.flags.push_back("few-pixels");
@@ -99,11 +102,14 @@ TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOpt
 
   std::size_t invalid = 0, total = 0;
   for (int p : used)
-    for (bool v : traces.valid[std::size_t(p)]) invalid += !v, ++total;
+    for (bool v : traces.valid[std::size_t(p)]) {
+      invalid += !v;
+      ++total;
+    }
   if (invalid > total / 10) fit.flags.push_back("saturated");
 
-  double v[8] = {0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 0.2, o.fixed_f0.value_or(0.9)};
-  std::vector<Observation> obs = observations(rig, traces, used, v[6], o);
+  double v[8] = {0.1, 0.1, 0.1, 0.5, 0.5, 0.5, 0.2, options.fixed_f0.value_or(0.9)};
+  std::vector<Observation> obs = observations(rig, traces, used, v[6], options);
   fit.observations = int(obs.size());
   if (obs.size() < 8) {
     fit.flags.push_back("low-signal");
@@ -138,15 +144,15 @@ TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOpt
     for (const Observation& ob : obs)
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TraceResidual, 3, 8>(new TraceResidual{&ob}),
                                new ceres::CauchyLoss(3.0), v);
-    if (o.fixed_f0) problem.SetManifold(v, new ceres::SubsetManifold(8, {7}));
-    for (int k = 0; k < 7 + !o.fixed_f0; ++k) {
+    if (options.fixed_f0) problem.SetManifold(v, new ceres::SubsetManifold(8, {7}));
+    for (int k = 0; k < 7 + !options.fixed_f0; ++k) {
       const ParamInfo& p = k < 3 ? info[0] : k < 6 ? info[1] : k == 6 ? info[2] : info[3];
       problem.SetParameterLowerBound(v, k, std::max(p.min, k == 6 ? 0.01 : 0.0));
       problem.SetParameterUpperBound(v, k, p.max);
     }
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = o.max_iterations;
+    so.max_num_iterations = options.max_iterations;
     so.num_threads = 1;
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
@@ -154,7 +160,7 @@ TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOpt
     fit.converged = summary.termination_type == ceres::CONVERGENCE;
     // Re-place the quadrature nodes for the fitted roughness when it moved.
     if (round == 0 && std::abs(v[6] - 0.2) > 0.02)
-      obs = observations(rig, traces, used, v[6], o);
+      obs = observations(rig, traces, used, v[6], options);
     else
       break;
   }

@@ -1,4 +1,4 @@
-#include "biscale/reconstruct/geometry.hpp"
+#include "biscale/reconstruct/tile_samples.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/brdf_error.hpp"

@@ -1,11 +1,11 @@
 #include <gtest/gtest.h>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/session.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/json_util.hpp"
-#include "biscale/reconstruct/geometry.hpp"
 #include "biscale/reconstruct/registration.hpp"
+#include "biscale/reconstruct/tile_samples.hpp"
 
 using nlohmann::json;
 

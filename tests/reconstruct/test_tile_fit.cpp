@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/virtual_lab.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/json_util.hpp"

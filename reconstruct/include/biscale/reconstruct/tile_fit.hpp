@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "biscale/core/brdf_models.hpp"
-#include "biscale/reconstruct/geometry.hpp"
+#include "biscale/reconstruct/tile_samples.hpp"
 
 namespace biscale::reconstruct {
 
