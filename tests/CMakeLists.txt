@@ -2,19 +2,29 @@ include(GoogleTest)
 
 # Every test carries a label: `unit` (fast; `ctest -L unit`), `accuracy` (the
 # long protocols that check a target against ground truth) or `cli` (the
-# program end to end). biscale_gtests(TARGET [ACCURACY test ...]) discovers a
-# test program's tests, the ACCURACY ones (gtest names) labelled and costed
-# apart so that a parallel ctest starts them first.
+# program end to end). biscale_gtests(TARGET [ACCURACY test ...] [HEAVY test ...])
+# discovers a test program's tests, the ACCURACY ones (gtest names) labelled
+# and costed apart so that a parallel ctest starts them first. HEAVY unit
+# tests (seconds each in Release) also carry `heavy`: the sanitizer
+# configuration (scripts/sanitize.sh), many times slower, leaves them out.
 function(biscale_gtests target)
-  cmake_parse_arguments(ARG "" "" "ACCURACY" ${ARGN})
-  if(NOT ARG_ACCURACY)
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
-    return()
-  endif()
+  cmake_parse_arguments(ARG "" "" "ACCURACY;HEAVY" ${ARGN})
   list(JOIN ARG_ACCURACY ":" accuracy)
-  gtest_discover_tests(${target} TEST_FILTER "-${accuracy}" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
-  gtest_discover_tests(${target} TEST_FILTER "${accuracy}" DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS accuracy COST 1000)
+  list(JOIN ARG_HEAVY ":" heavy)
+  set(apart ${ARG_ACCURACY} ${ARG_HEAVY})
+  list(JOIN apart ":" apart)
+  if(apart)
+    gtest_discover_tests(${target} TEST_FILTER "-${apart}" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  else()
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
+  if(heavy)
+    gtest_discover_tests(${target} TEST_FILTER "${heavy}" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;heavy")
+  endif()
+  if(accuracy)
+    gtest_discover_tests(${target} TEST_FILTER "${accuracy}" DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS accuracy COST 1000)
+  endif()
 endfunction()
 
 add_executable(core_tests
@@ -34,29 +44,33 @@ add_executable(core_tests
 )
 target_link_libraries(core_tests PRIVATE biscale_core GTest::gtest_main opencv_core opencv_imgcodecs)
 target_compile_definitions(core_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-biscale_gtests(core_tests)
+biscale_gtests(core_tests HEAVY Microfacet.SmithG1ConservesProjectedArea Microfacet.BeckmannIsNormalized
+  Microfacet.GgxIsNormalized)
 
-add_executable(charts_tests charts/test_charts.cpp)
+add_executable(charts_tests charts/test_ink_chart.cpp charts/test_chart_detection.cpp charts/test_ink_image.cpp
+  charts/test_vernier.cpp)
 target_link_libraries(charts_tests PRIVATE biscale_charts GTest::gtest_main opencv_core opencv_imgproc)
 target_compile_definitions(charts_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(charts_tests)
 
 add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp capture/test_session.cpp
   capture/test_rig_and_inks.cpp capture/test_camera_calibration.cpp
-  capture/test_light_stages.cpp capture/test_v4l2_camera.cpp
+  capture/test_light_stages.cpp capture/test_open_devices.cpp capture/test_v4l2_camera.cpp
   capture/test_aravis_camera.cpp)
 target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main TBB::tbb opencv_core opencv_calib3d opencv_aruco)
 target_compile_definitions(capture_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
   BISCALE_CLI="$<TARGET_FILE:biscale>")
 add_dependencies(capture_tests biscale)
-biscale_gtests(capture_tests ACCURACY CameraCalibration.*)
+biscale_gtests(capture_tests ACCURACY CameraCalibration.* HEAVY SignalTest.KilledOrInterruptedSessionsResumeToTheSameFrames
+  AravisCamera.ReportsABadIdAndATimeout)
 
 add_executable(reconstruct_tests reconstruct/test_registration.cpp reconstruct/test_tile_fit.cpp
   reconstruct/test_reconstruct.cpp)
 target_link_libraries(reconstruct_tests PRIVATE biscale_reconstruct GTest::gtest_main TBB::tbb)
 target_compile_definitions(reconstruct_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(reconstruct_tests ACCURACY WholeChart.PerPixelFitsMakeParameterMaps
-  WholeChart.RecoversEveryInkCombinationsBrdf)
+  WholeChart.RecoversEveryInkCombinationsBrdf HEAVY WholeChart.RefusesIncompleteSessionsAndOtherCharts
+  Registration.RecoversTheHiddenChartPlacement)
 
 add_test(NAME cli.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples
@@ -67,9 +81,11 @@ add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp)
 target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture GTest::gtest_main TBB::tbb)
 target_compile_definitions(gamut_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(gamut_tests ACCURACY Gamut.VirtualInkSetBasisInterpolationAndLookup
-  BasisFit.RecoversCombinationsOfAKnownBasis)
+  BasisFit.RecoversCombinationsOfAKnownBasis HEAVY Gamut.RefusesDamagedFilesAndBadInput
+  Gamut.AFitWithoutAclsStartsIsWrittenAndReadBack)
 
-add_executable(mapping_tests mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp
+add_executable(mapping_tests mapping/test_height_field.cpp mapping/test_visibility.cpp
+  mapping/test_facet_weights.cpp mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp
   mapping/test_shared_weights.cpp mapping/test_svbrdf_mapping.cpp mapping/test_shading_frame_mapping.cpp mapping/test_whole_surface.cpp mapping/test_print_files.cpp
   mapping/test_render.cpp mapping/test_printing_gamut.cpp)
 target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTest::gtest_main TBB::tbb Ceres::ceres lib3mf::lib3mf)
@@ -77,7 +93,12 @@ target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTes
 target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/mapping/src)
 target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(mapping_tests ACCURACY BrdfMapping.KnownBiscaleMaterialsAreMappedBack BrdfMapping.BundledMeasuredBrdfs
-  BrdfMapping.AnInksOwnBrdfIsPrintedAsWellAsMapped EffectiveBrdf.MatchesAnIndependentMonteCarloRayTracer)
+  BrdfMapping.AnInksOwnBrdfIsPrintedAsWellAsMapped EffectiveBrdf.MatchesAnIndependentMonteCarloRayTracer
+  HEAVY WholeSurface.BoundaryRefitIsTheSameOnAnyThreads SvbrdfMapping.ShadingFramesMapTheTurnedPixelsAndKeepTheRest
+  SharedWeightDesign.PaperGridMemberRefit SvbrdfMapping.SameResultOnAnyThreadsAndAfterAResume
+  HeightStep.AnalyticGradientMatchesDifferences BrdfClusters.MembersStartFromTheirRepresentative
+  PrintingGamut.AreasCountTheTargetsBelowTheBoundOnAnyThreads BrdfMapping.SameResultWithAnyThreadCount
+  Render.TheSameOnAnyThreadsAndBadOptionsAreRefused BrdfMapping.InitializationFindsAPyramidsSlopes)
 
 add_test(NAME capture.gige_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/capture/gige_loopback.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)

@@ -18,48 +18,49 @@ void VernierOptions::validate() const {
   if (!(ridge_height_mm > 0.0)) throw Error("vernier: the ridge height must be positive");
 }
 
-std::vector<VernierMark> vernier_marks(const VernierOptions& o, int interval_px) {
-  o.validate();
+std::vector<VernierMark> vernier_marks(const VernierOptions& options, int interval_px) {
+  options.validate();
   std::vector<VernierMark> marks;
-  for (int k = -o.marks; k <= o.marks; ++k)
-    marks.push_back({k, o.origin_px() + k * interval_px, k % 5 == 0 ? o.bar_length_px * 3 / 2 : o.bar_length_px});
+  for (int k = -options.marks; k <= options.marks; ++k)
+    marks.push_back(
+        {k, options.origin_px() + k * interval_px, k % 5 == 0 ? options.bar_length_px * 3 / 2 : options.bar_length_px});
   return marks;
 }
 
-nlohmann::json vernier_geometry(const VernierOptions& o) {
-  const double mm = 25.4 / o.dpi;
+nlohmann::json vernier_geometry(const VernierOptions& options) {
+  const double mm = 25.4 / options.dpi;
   nlohmann::json bars = nlohmann::json::array();
-  for (const VernierMark& m : vernier_marks(o, o.geometry_interval_px))
+  for (const VernierMark& m : vernier_marks(options, options.geometry_interval_px))
     bars.push_back({{"number", m.number}, {"offset_mm", m.position_px * mm}, {"length_mm", m.length_px * mm}});
   return {{"format", "biscale-vernier-geometry"},
           {"version", 1},
-          {"dpi", o.dpi},
+          {"dpi", options.dpi},
           {"pixel_mm", mm},
-          {"interval_px", o.geometry_interval_px},
-          {"colour_interval_px", o.colour_interval_px},
-          {"origin_px", o.origin_px()},
-          {"extent_mm", o.extent_px() * mm},
-          {"bar_width_mm", o.bar_width_px * mm},
-          {"ridge_height_mm", o.ridge_height_mm},
+          {"interval_px", options.geometry_interval_px},
+          {"colour_interval_px", options.colour_interval_px},
+          {"origin_px", options.origin_px()},
+          {"extent_mm", options.extent_px() * mm},
+          {"bar_width_mm", options.bar_width_px * mm},
+          {"ridge_height_mm", options.ridge_height_mm},
           {"axes", {{"x", bars}, {"y", bars}}},
           {"reading",
            "aligned mark n on an axis: the UV print lies n printer pixels along +axis of the height field; "
            "biscale register shifts the ink image by -n"}};
 }
 
-InkImage vernier_colour_image(const VernierOptions& o, const std::vector<std::string>& channels,
+InkImage vernier_colour_image(const VernierOptions& options, const std::vector<std::string>& channels,
                               const std::string& light_ink, bool along_x) {
-  const std::vector<VernierMark> marks = vernier_marks(o, o.colour_interval_px);
-  const int across = o.bar_length_px * 3 / 2 + 2 * o.margin_px;
+  const std::vector<VernierMark> marks = vernier_marks(options, options.colour_interval_px);
+  const int across = options.bar_length_px * 3 / 2 + 2 * options.margin_px;
   const int nc = int(channels.size());
   InkImage image;
   image.channels = channels;
-  image.dpi = o.dpi;
-  image.coverage =
-      along_x ? Image<std::uint8_t>(o.extent_px(), across, nc, 0) : Image<std::uint8_t>(across, o.extent_px(), nc, 0);
+  image.dpi = options.dpi;
+  image.coverage = along_x ? Image<std::uint8_t>(options.extent_px(), across, nc, 0)
+                           : Image<std::uint8_t>(across, options.extent_px(), nc, 0);
   for (const VernierMark& m : marks)
-    for (int a = m.position_px; a < m.position_px + o.bar_width_px; ++a)
-      for (int b = o.margin_px; b < o.margin_px + m.length_px; ++b)
+    for (int a = m.position_px; a < m.position_px + options.bar_width_px; ++a)
+      for (int b = options.margin_px; b < options.margin_px + m.length_px; ++b)
         for (int c = 0; c < nc; ++c) {
           const std::uint8_t v = channels[c] == light_ink ? 0 : 255;
           if (along_x)
@@ -70,12 +71,12 @@ InkImage vernier_colour_image(const VernierOptions& o, const std::vector<std::st
   return image;
 }
 
-Eigen::Vector2i registration_shift(int mark_x, int mark_y, const VernierOptions& o) {
-  o.validate();
+Eigen::Vector2i registration_shift(int mark_x, int mark_y, const VernierOptions& options) {
+  options.validate();
   for (const auto& [axis, mark] : {std::pair{"x", mark_x}, std::pair{"y", mark_y}})
-    if (mark < -o.marks || mark > o.marks)
+    if (mark < -options.marks || mark > options.marks)
       throw Error(std::string("register: the aligned ") + axis + " mark " + std::to_string(mark) +
-                  " is outside the scale's -" + std::to_string(o.marks) + ".." + std::to_string(o.marks));
+                  " is outside the scale's -" + std::to_string(options.marks) + ".." + std::to_string(options.marks));
   return {-mark_x, -mark_y};
 }
 

@@ -49,7 +49,7 @@ ImageF side_by_side(const std::vector<ImageF>& images) {
 // `unrotated`: stage 1's result when the patch was mapped in a shading frame
 // (stage 2, `r`), else null.
 json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignment& inks,
-                const mapping::BrdfMappingOptions& o, const std::string& brdf, const std::string& gamut_path,
+                const mapping::BrdfMappingOptions& options, const std::string& brdf, const std::string& gamut_path,
                 const ShadingFrame& frame, const mapping::BrdfMappingResult* unrotated) {
   json facets = json::array();
   for (int f = 0; f < r.patch.field.facet_count(); ++f) {
@@ -65,8 +65,8 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
       {"format", "biscale-patch"},
       {"version", 1},
       {"geometry",
-       {{"n_h", o.geometry.n_h},
-        {"pitch_mm", o.geometry.pitch_mm},
+       {{"n_h", options.geometry.n_h},
+        {"pitch_mm", options.geometry.pitch_mm},
         {"diagonal", "(i,j)-(i+1,j+1)"},
         {"heights_mm", r.patch.field.heights()},
         {"ramp_mm", {ramp.x_mm, ramp.y_mm}}}},
@@ -77,14 +77,15 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
         {"fit", r.fit_error},
         {"mapped", inks.error_before},
         {"printed", inks.error_after},
-        {"grid", std::to_string(o.error_grid.n_theta) + "x" + std::to_string(o.error_grid.n_phi)}}},
+        {"grid", std::to_string(options.error_grid.n_theta) + "x" + std::to_string(options.error_grid.n_phi)}}},
       {"optimization",
        {{"rounds", r.rounds},
         {"stop", to_string(r.stop)},
         {"round_errors", r.round_errors},
-        {"step_phi", o.step_phi},
-        {"seed", o.seed}}},
-      {"limits", {{"max_height_range_mm", o.limits.max_height_range_mm}, {"max_slope_rad", o.limits.max_slope_rad}}},
+        {"step_phi", options.step_phi},
+        {"seed", options.seed}}},
+      {"limits",
+       {{"max_height_range_mm", options.limits.max_height_range_mm}, {"max_slope_rad", options.limits.max_slope_rad}}},
       {"provenance",
        {{"brdf", brdf}, {"gamut", gamut_path}, {"date", utc_timestamp()}, {"software", "biscale " BISCALE_VERSION}}}};
   if (unrotated) doc["error"]["unrotated"] = {{"mapped", unrotated->error}, {"rounds", unrotated->rounds}};
@@ -229,8 +230,8 @@ std::size_t physical_memory() {
 }
 
 // Every option that changes the result; a resumed run must have the same.
-json options_json(const mapping::SvbrdfMappingOptions& o, int neighbours) {
-  const auto& b = o.brdf;
+json options_json(const mapping::SvbrdfMappingOptions& options, int neighbours) {
+  const auto& b = options.brdf;
   return {{"n_h", b.geometry.n_h},
           {"pitch_mm", b.geometry.pitch_mm},
           {"max_height_range_mm", b.limits.max_height_range_mm},
@@ -244,15 +245,15 @@ json options_json(const mapping::SvbrdfMappingOptions& o, int neighbours) {
           {"min_reduction", b.min_reduction},
           {"rounds", b.max_rounds},
           {"height_iterations", b.height_iterations},
-          {"shape_tolerance", o.shape_tolerance},
-          {"shape_grid", {o.shape_grid.n_theta, o.shape_grid.n_phi}},
-          {"height_margin", std::isfinite(o.height_margin) ? json(o.height_margin) : json("inf")},
-          {"height_probes", o.height_probes},
-          {"member_rounds", o.member_rounds},
-          {"refit_tolerance", o.refit_tolerance},
-          {"ink_candidates", o.printable.candidates},
-          {"ink_sweeps", o.printable.max_sweeps},
-          {"block_pixels", o.block_pixels},
+          {"shape_tolerance", options.shape_tolerance},
+          {"shape_grid", {options.shape_grid.n_theta, options.shape_grid.n_phi}},
+          {"height_margin", std::isfinite(options.height_margin) ? json(options.height_margin) : json("inf")},
+          {"height_probes", options.height_probes},
+          {"member_rounds", options.member_rounds},
+          {"refit_tolerance", options.refit_tolerance},
+          {"ink_candidates", options.printable.candidates},
+          {"ink_sweeps", options.printable.max_sweeps},
+          {"block_pixels", options.block_pixels},
           {"neighbours", neighbours}};
 }
 
@@ -406,7 +407,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     const json inputs = {
         {"svbrdf",
          {{"path", fs::absolute(a->svbrdf).lexically_normal().string()}, {"fingerprint", fingerprint(a->svbrdf)}}},
-        {"gamut", {{"path", fs::absolute(a->gamut).lexically_normal().string()}, {"fingerprint", fingerprint(a->gamut)}}}};
+        {"gamut",
+         {{"path", fs::absolute(a->gamut).lexically_normal().string()}, {"fingerprint", fingerprint(a->gamut)}}}};
     const json settings = options_json(options, a->neighbours);
 
     // The run folder: new, resumed (same inputs and options), or replaced.

@@ -15,7 +15,7 @@ double relative_brdf_error(const BrdfSamples& target, const BrdfSamples& approx,
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o) {
     double diff_o = 0.0, norm_o = 0.0;
     for (std::size_t i = 0; i < ni; ++i) {
-      const std::size_t p = o * ni + i;
+      const std::size_t p = domain.pair_index(i, o);
       const double w = domain.incident.weights[i];
       diff_o += w * (target.row(p) - approx.row(p)).square().sum();
       norm_o += w * target.row(p).square().sum();

@@ -22,31 +22,37 @@ void BrushedMedallionOptions::validate() const {
   if (bumps < 1 || bumps > 1000) fail("bumps must be 1 to 1000 per side");
 }
 
-Svbrdf brushed_medallion(const BrushedMedallionOptions& o) {
-  o.validate();
+Svbrdf brushed_medallion(const BrushedMedallionOptions& options) {
+  options.validate();
   Svbrdf s;
-  s.width = o.width;
-  s.height = o.height;
-  s.pixel_pitch_mm = o.pixel_pitch_mm;
+  s.width = options.width;
+  s.height = options.height;
+  s.pixel_pitch_mm = options.pixel_pitch_mm;
   SvbrdfParameterMaps maps{&analytic_model("microfacet-ggx"), {}};
-  const double side = std::min(o.width, o.height), slope = std::tan(o.bump_deg * kPi / 180.0);
-  const double k = 2.0 * kPi * o.bumps / side;  // bump frequency, radians per pixel
-  for (int y = 0; y < o.height; ++y)
-    for (int x = 0; x < o.width; ++x) {
+  const double side = std::min(options.width, options.height), slope = std::tan(options.bump_deg * kPi / 180.0);
+  const double k = 2.0 * kPi * options.bumps / side;  // bump frequency, radians per pixel
+  for (int y = 0; y < options.height; ++y)
+    for (int x = 0; x < options.width; ++x) {
       // Offsets from the centre in units of the shorter side (+y down the image).
       const double px = x + 0.5, py = y + 0.5;
-      const double u = (px - 0.5 * o.width) / side, v = (py - 0.5 * o.height) / side, rho = std::hypot(u, v);
-      const bool metal = rho <= o.radius;
+      const double u = (px - 0.5 * options.width) / side, v = (py - 0.5 * options.height) / side,
+                   rho = std::hypot(u, v);
+      const bool metal = rho <= options.radius;
       // Kd, f0, alpha_x, alpha_y: gold-like brushed metal; a dark red glaze.
-      const double values[8] = {metal ? 0.02 : 0.18,          metal ? 0.015 : 0.04,         metal ? 0.01 : 0.03,
-                                metal ? 0.62 : 0.3,           metal ? 0.48 : 0.3,           metal ? 0.3 : 0.3,
-                                metal ? o.alpha_along : 0.35, metal ? o.alpha_across : 0.35};
+      const double values[8] = {metal ? 0.02 : 0.18,
+                                metal ? 0.015 : 0.04,
+                                metal ? 0.01 : 0.03,
+                                metal ? 0.62 : 0.3,
+                                metal ? 0.48 : 0.3,
+                                metal ? 0.3 : 0.3,
+                                metal ? options.alpha_along : 0.35,
+                                metal ? options.alpha_across : 0.35};
       for (double value : values) maps.values.push_back(float(value));
       const Vec3 n =
           Vec3(-slope * std::cos(k * px) * std::sin(k * py), -slope * std::sin(k * px) * std::cos(k * py), 1.0)
               .normalized();
       // The brushing: circles around the centre, turned by the swirl.
-      const double angle = metal ? std::atan2(v, u) + 0.5 * kPi + o.swirl_rad * rho / o.radius : 0.0;
+      const double angle = metal ? std::atan2(v, u) + 0.5 * kPi + options.swirl_rad * rho / options.radius : 0.0;
       const Vec3 along(std::cos(angle), std::sin(angle), 0.0);
       const Vec3 t = (along - along.dot(n) * n).normalized();
       s.normals.push_back(n.cast<float>());
@@ -54,12 +60,12 @@ Svbrdf brushed_medallion(const BrushedMedallionOptions& o) {
     }
   s.reflectance = std::move(maps);
   s.provenance = {{"generator", "biscale svbrdf design (core/designed_svbrdf.hpp, brushed_medallion)"},
-                  {"radius", o.radius},
-                  {"alpha_along", o.alpha_along},
-                  {"alpha_across", o.alpha_across},
-                  {"swirl_rad", o.swirl_rad},
-                  {"bump_deg", o.bump_deg},
-                  {"bumps", o.bumps}};
+                  {"radius", options.radius},
+                  {"alpha_along", options.alpha_along},
+                  {"alpha_across", options.alpha_across},
+                  {"swirl_rad", options.swirl_rad},
+                  {"bump_deg", options.bump_deg},
+                  {"bumps", options.bumps}};
   validate_svbrdf(s, "brushed medallion");
   return s;
 }

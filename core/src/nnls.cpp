@@ -68,7 +68,10 @@ Eigen::VectorXd active_set(const Eigen::MatrixXd& gram, const Eigen::VectorXd& r
     Eigen::Index best = -1;
     double best_grad = tol;
     for (Eigen::Index i = 0; i < n; ++i)
-      if (!passive[std::size_t(i)] && grad[i] > best_grad) best = i, best_grad = grad[i];
+      if (!passive[std::size_t(i)] && grad[i] > best_grad) {
+        best = i;
+        best_grad = grad[i];
+      }
     if (best < 0) break;
     passive[std::size_t(best)] = true;
     for (int inner = 0; inner <= int(n); ++inner) {
@@ -116,8 +119,19 @@ double largest_eigenvalue(const Eigen::MatrixXd& gram) {
       .maxCoeff();
 }
 
+void IterativeWeightsOptions::validate() const {
+  if (!(tolerance > 0.0 && std::isfinite(tolerance)))
+    throw Error("IterativeWeightsOptions: tolerance must be positive and finite, not " + std::to_string(tolerance));
+  if (max_iterations < 1)
+    throw Error("IterativeWeightsOptions: max_iterations must be at least 1, not " + std::to_string(max_iterations));
+  if (!(lipschitz >= 0.0 && std::isfinite(lipschitz)))
+    throw Error("IterativeWeightsOptions: lipschitz must be 0 (computed) or positive and finite, not " +
+                std::to_string(lipschitz));
+}
+
 Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
                                           const IterativeWeightsOptions& options) {
+  options.validate();
   const Eigen::Index n = rhs.size();
   if (group <= 0) group = n;
   if (n % group != 0 || gram.rows() != n || gram.cols() != n ||
@@ -187,7 +201,10 @@ Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::Vector
       Eigen::Index release = -1;
       for (Eigen::Index g = 0; g < groups; ++g)
         if (held[std::size_t(g)] && mu[g] < -tol && (release < 0 || mu[g] < mu[release])) release = g;
-      if (release >= 0) held[std::size_t(release)] = false, changed = true;
+      if (release >= 0) {
+        held[std::size_t(release)] = false;
+        changed = true;
+      }
     }
     if (!changed) break;
   }

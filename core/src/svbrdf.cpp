@@ -114,7 +114,10 @@ void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, Svbrdf
     const Eigen::Vector3f nn = nv.normalized();
     t = (t - t.dot(nn) * nn).normalized();
     ++repaired;
-    if (d > worst) worst = d, worst_k = k;
+    if (d > worst) {
+      worst = d;
+      worst_k = k;
+    }
   }
   if (repaired && report)
     report->warnings.push_back(file(names.tangent) + ": " + std::to_string(repaired) +

@@ -32,7 +32,7 @@ Tabulation tabulate(const std::vector<BrdfSamples>& measured, const AngularDomai
   const std::size_t ni = domain.incident.size();
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
     for (std::size_t i = 0; i < ni; ++i)
-      t.d.segment<3>(3 * Eigen::Index(o * ni + i)).setConstant(domain.pair_weight(i, o));
+      t.d.segment<3>(3 * Eigen::Index(domain.pair_index(i, o))).setConstant(domain.pair_weight(i, o));
   t.inv_norm2.resize(Eigen::Index(measured.size()));
   for (std::size_t c = 0; c < measured.size(); ++c) {
     if (std::size_t(measured[c].rows()) != domain.pair_count())
@@ -161,7 +161,7 @@ CookTorrance fit_column(const Eigen::VectorXd& column, const AngularDomain& doma
   res.reserve(pairs);
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
     for (std::size_t i = 0; i < ni; ++i) {
-      const Eigen::Index p = Eigen::Index(o * ni + i);
+      const Eigen::Index p = Eigen::Index(domain.pair_index(i, o));
       res.push_back({domain.incident.directions[i], domain.outgoing.directions[o], column.segment<3>(3 * p),
                      std::sqrt(domain.pair_weight(i, o))});
     }
@@ -191,7 +191,10 @@ CookTorrance fit_column(const Eigen::VectorXd& column, const AngularDomain& doma
     set_bounds(problem, v.data());
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options(100), &problem, &summary);
-    if (summary.final_cost < best_cost) best_cost = summary.final_cost, best = v;
+    if (summary.final_cost < best_cost) {
+      best_cost = summary.final_cost;
+      best = v;
+    }
   }
   return CookTorrance::from_values(best);
 }
@@ -264,7 +267,7 @@ void refine_basis_jointly(const Tabulation& t, const Eigen::MatrixXd& w, const A
   for (auto& b : v) blocks.push_back(b.data());
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
     for (std::size_t i = 0; i < ni; ++i) {
-      const Eigen::Index p = Eigen::Index(o * ni + i);
+      const Eigen::Index p = Eigen::Index(domain.pair_index(i, o));
       problem.AddResidualBlock(new JointCost(domain.incident.directions[i], domain.outgoing.directions[o], lt,
                                              u.middleCols(3 * p, 3), std::sqrt(domain.pair_weight(i, o))),
                                nullptr, blocks);
@@ -297,7 +300,7 @@ Eigen::MatrixXd basis_gram(const Eigen::MatrixXd& tabulated, const AngularDomain
   const std::size_t ni = domain.incident.size();
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
     for (std::size_t i = 0; i < ni; ++i)
-      d.segment<3>(3 * Eigen::Index(o * ni + i)).setConstant(domain.pair_weight(i, o));
+      d.segment<3>(3 * Eigen::Index(domain.pair_index(i, o))).setConstant(domain.pair_weight(i, o));
   return tabulated.transpose() * d.asDiagonal() * tabulated;
 }
 
@@ -309,7 +312,7 @@ Eigen::VectorXd mixture_weights(const Eigen::MatrixXd& tabulated, const Eigen::M
   const std::size_t ni = domain.incident.size();
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
     for (std::size_t i = 0; i < ni; ++i) {
-      const Eigen::Index r = 3 * Eigen::Index(o * ni + i);
+      const Eigen::Index r = 3 * Eigen::Index(domain.pair_index(i, o));
       rhs += domain.pair_weight(i, o) * tabulated.middleRows<3>(r).transpose() * y.segment<3>(r);
     }
   return bounded_weights(gram, rhs);
@@ -328,15 +331,15 @@ void BasisFitOptions::validate() const {
   grid.validate("basis fit options: grid");
 }
 
-BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFitOptions& o) {
-  o.validate();
-  if (int(measured.size()) < o.terms)
+BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFitOptions& options) {
+  options.validate();
+  if (int(measured.size()) < options.terms)
     throw Error("basis fit: " + std::to_string(measured.size()) + " combinations cannot determine " +
-                std::to_string(o.terms) + " basis BRDFs");
-  const AngularDomain domain = basis_fit_domain(o);
+                std::to_string(options.terms) + " basis BRDFs");
+  const AngularDomain domain = basis_fit_domain(options);
   const Tabulation t = tabulate(measured, domain);
   const Eigen::Index count = t.y.cols();
-  const int restarts = o.restarts, total_steps = 1 + restarts + o.refine_rounds;
+  const int restarts = options.restarts, total_steps = 1 + restarts + options.refine_rounds;
   int step = 0;
 
   // Starting bases: the hull's vertices (successive projection), and ACLS
@@ -348,37 +351,44 @@ BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFit
   std::vector<Eigen::Index> subset;
   // A seeded random subset: regular strides alias with the chart's grid.
   subset = all;
-  std::shuffle(subset.begin(), subset.end(), std::mt19937_64(o.seed));
+  std::shuffle(subset.begin(), subset.end(), std::mt19937_64(options.seed));
   subset.resize(std::size_t(std::min<Eigen::Index>(count, 512)));
   std::sort(subset.begin(), subset.end());
-  std::vector<Eigen::MatrixXd> starts = {successive_projection(t, o.terms)};
+  std::vector<Eigen::MatrixXd> starts = {successive_projection(t, options.terms)};
   BasisFit fit;
   fit.summary.acls_error = std::numeric_limits<double>::infinity();
   for (int r = 0; r < restarts; ++r) {
-    AclsResult a = acls(t, subset, o.terms, o.acls_iterations, o.seed * 1000003u + std::uint64_t(r));
+    AclsResult a = acls(t, subset, options.terms, options.acls_iterations, options.seed * 1000003u + std::uint64_t(r));
     fit.summary.acls_error = std::min(fit.summary.acls_error, std::sqrt(a.objective / double(subset.size())));
     starts.push_back(std::move(a.basis));
   }
-  Eigen::MatrixXd w(o.terms, count);
+  Eigen::MatrixXd w(options.terms, count);
   double objective = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < starts.size(); ++k) {
-    std::vector<CookTorrance> basis(std::size_t(o.terms));
-    tbb::parallel_for(0, o.terms, [&](int m) { basis[std::size_t(m)] = fit_column(starts[k].col(m), domain); });
-    Eigen::MatrixXd wk(o.terms, count);
+    std::vector<CookTorrance> basis(std::size_t(options.terms));
+    tbb::parallel_for(0, options.terms, [&](int m) { basis[std::size_t(m)] = fit_column(starts[k].col(m), domain); });
+    Eigen::MatrixXd wk(options.terms, count);
     const double e = solve_weights(t, tabulate_basis(basis, domain), all, wk);
-    if (e < objective)
-      objective = e, fit.basis = std::move(basis), w = std::move(wk), fit.summary.best_restart = int(k);
-    if (o.progress) o.progress(std::size_t(++step), std::size_t(total_steps));
+    if (e < objective) {
+      objective = e;
+      fit.basis = std::move(basis);
+      w = std::move(wk);
+      fit.summary.best_restart = int(k);
+    }
+    if (options.progress) options.progress(std::size_t(++step), std::size_t(total_steps));
   }
   fit.summary.termination = "round limit";
-  for (int round = 0; round < o.refine_rounds; ++round) {
+  for (int round = 0; round < options.refine_rounds; ++round) {
     std::vector<CookTorrance> trial = fit.basis;
     refine_basis_jointly(t, w, domain, trial, 4);
-    Eigen::MatrixXd trial_w(o.terms, count);
+    Eigen::MatrixXd trial_w(options.terms, count);
     const double next = solve_weights(t, tabulate_basis(trial, domain), all, trial_w);
     fit.summary.refine_rounds = round + 1;
-    if (o.progress) o.progress(std::size_t(++step), std::size_t(total_steps));
-    if (next < objective) fit.basis = std::move(trial), w = std::move(trial_w);
+    if (options.progress) options.progress(std::size_t(++step), std::size_t(total_steps));
+    if (next < objective) {
+      fit.basis = std::move(trial);
+      w = std::move(trial_w);
+    }
     if (objective - next < 1e-3 * objective) {
       fit.summary.termination = "converged (error change below 0.1% in a round)";
       objective = std::min(objective, next);
@@ -386,7 +396,7 @@ BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFit
     }
     objective = next;
   }
-  if (o.progress) o.progress(std::size_t(total_steps), std::size_t(total_steps));
+  if (options.progress) options.progress(std::size_t(total_steps), std::size_t(total_steps));
 
   fit.weights = w.transpose();
   const Eigen::MatrixXd b = tabulate_basis(fit.basis, domain);

@@ -58,8 +58,12 @@ ImageF plot_isotropic_gamut(const Gamut& gamut, int width, int height) {
   for (Eigen::Index k = 0; k < gamut.data().measured_weights.rows(); ++k)
     measured.push_back(point_of(basis, gamut.data().measured_weights.row(k).transpose()));
   double max_rough = 0.05, max_albedo = 0.05;
-  for (const auto& p : lut) max_rough = std::max(max_rough, p.roughness), max_albedo = std::max(max_albedo, p.albedo);
-  max_rough *= 1.1, max_albedo *= 1.1;
+  for (const auto& p : lut) {
+    max_rough = std::max(max_rough, p.roughness);
+    max_albedo = std::max(max_albedo, p.albedo);
+  }
+  max_rough *= 1.1;
+  max_albedo *= 1.1;
 
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(245, 245, 245));
   const int left = 70, right = 20, top = 40, bottom = 55;

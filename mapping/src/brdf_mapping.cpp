@@ -24,13 +24,21 @@ RowMatrix weights_matrix(const Eigen::VectorXd& stacked, Eigen::Index terms) {
   return Eigen::Map<const RowMatrix>(stacked.data(), stacked.size() / terms, terms);
 }
 
-// L-BFGS (Nocedal 1980) on a smooth objective of few variables, as Ceres runs it.
-void minimize(ceres::FirstOrderFunction* objective, std::vector<double>& x, int iterations) {
-  ceres::GradientProblem problem(objective);
+// L-BFGS (Nocedal 1980) on a smooth objective of few variables, as Ceres
+// runs it, silently, with Ceres's default tolerances.
+ceres::GradientProblemSolver::Options lbfgs_options(int iterations) {
   ceres::GradientProblemSolver::Options options;
   options.line_search_direction_type = ceres::LBFGS;
   options.max_num_iterations = iterations;
   options.logging_type = ceres::SILENT;
+  return options;
+}
+
+// The height step's minimizer: Ceres's L-BFGS with tighter tolerances than
+// its defaults, as the relative error changes little per step near a fit.
+void minimize(ceres::FirstOrderFunction* objective, std::vector<double>& x, int iterations) {
+  ceres::GradientProblem problem(objective);
+  ceres::GradientProblemSolver::Options options = lbfgs_options(iterations);
   options.function_tolerance = 1e-7;
   options.gradient_tolerance = 1e-12;
   ceres::GradientProblemSolver::Summary summary;
@@ -239,12 +247,8 @@ BiscalePatch initial_patch(const MappingTarget& target, std::span<const CookTorr
         best_loss = l;
         best = s;
       }
-    ceres::GradientProblemSolver::Options o;
-    o.line_search_direction_type = ceres::LBFGS;
-    o.max_num_iterations = 30;
-    o.logging_type = ceres::SILENT;
     ceres::GradientProblemSolver::Summary summary;
-    ceres::Solve(o, problem, best.data(), &summary);
+    ceres::Solve(lbfgs_options(30), problem, best.data(), &summary);
     // Without shadowing only the slopes' magnitudes matter; order them into
     // a convex pyramid.
     for (double& a : best) a = std::abs(a);

@@ -104,7 +104,8 @@ BrdfSamples effective_brdf(const HeightField& field, const FacetVisibility& visi
   if (rows.mirrored())
     for (std::size_t o = 0; o < no; ++o)
       for (std::size_t i = 0; i < o; ++i)
-        sum.row(Eigen::Index(i * ni + o)) = rows.mirror_factor(i, o) * sum.row(Eigen::Index(o * ni + i));
+        sum.row(Eigen::Index(domain.pair_index(o, i))) =
+            rows.mirror_factor(i, o) * sum.row(Eigen::Index(domain.pair_index(i, o)));
   return sum;
 }
 

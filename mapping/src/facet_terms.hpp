@@ -22,7 +22,7 @@ inline Eigen::VectorXd pair_weights(const AngularDomain& domain) {
   Eigen::VectorXd w(Eigen::Index(domain.pair_count()));
   const std::size_t ni = domain.incident.size();
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
-    for (std::size_t i = 0; i < ni; ++i) w[Eigen::Index(o * ni + i)] = domain.pair_weight(i, o);
+    for (std::size_t i = 0; i < ni; ++i) w[Eigen::Index(domain.pair_index(i, o))] = domain.pair_weight(i, o);
   return w;
 }
 

@@ -132,7 +132,7 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
       for (std::size_t o = o0; o < o1; ++o)
         for (std::size_t i = 0; i < ni; ++i) {
           if (!rows.has(i, o)) continue;
-          const Eigen::Index p = Eigen::Index(o * ni + i), q = Eigen::Index(i * ni + o);
+          const Eigen::Index p = Eigen::Index(domain.pair_index(i, o)), q = Eigen::Index(domain.pair_index(o, i));
           Eigen::RowVector3d t = sqrt_w[p] * target.row(p).matrix();
           if (const double s = rows.mirror_factor(i, o); s > 0.0) t += s * sqrt_w[q] * target.row(q).matrix();
           y.row(Eigen::Index(rows.row(i, o) - r0)) = t / rows.scale(i, o);

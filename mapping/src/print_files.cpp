@@ -80,7 +80,7 @@ class StlStream {
 int cells_for(double mm, double pitch) { return int(std::ceil(mm / pitch - 1e-9)); }
 
 // The colour scale's strip across its axis, pixels.
-int strip_px(const charts::VernierOptions& o) { return o.bar_length_px * 3 / 2 + 2 * o.margin_px; }
+int strip_px(const charts::VernierOptions& options) { return options.bar_length_px * 3 / 2 + 2 * options.margin_px; }
 
 }  // namespace
 

@@ -41,9 +41,10 @@ CT='{"model":"cook-torrance","kd":[0.1,0.2,0.3],"ks":0.5,"alpha":0.2,"f0":0.9}'
 
 expect 0 "version" -- "$BISCALE" version
 check "version prints the version" stdout_has "biscale 0.1.0"
-for cmd in "" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
+COMMANDS=("" "brdf" "brdf eval" "brdf slice" "brdf error" "brdf bake" "svbrdf" "svbrdf info" "svbrdf validate" \
   "svbrdf import-pbr" "svbrdf slices" "svbrdf design" "chart" "chart ink" "chart vernier" "register" "capture" "cameras" "calibrate" \
-  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch" "print" "render" "report"; do
+  "calibrate response" "calibrate camera" "calibrate pose" "reconstruct" "gamut build" "gamut info" "gamut query" "gamut plot" "map" "map patch" "print" "render" "report")
+for cmd in "${COMMANDS[@]}"; do
   # shellcheck disable=SC2086
   expect 0 "help of '$cmd'" -- "$BISCALE" $cmd --help
   check "help of '$cmd' prints usage" stdout_has "Usage:"
@@ -64,6 +65,26 @@ check "step-phi beyond the error grid: explained" stderr_has "step directions pe
 expect 2 "chart ink: no levels" -- "$BISCALE" chart ink --out "$WORK/ci_bad" --levels 0
 expect 2 "chart vernier: no resolution" -- "$BISCALE" chart vernier --out "$WORK/cv_bad" --dpi 0
 check "refused charts wrote nothing" test ! -e "$WORK/ci_bad" -a ! -e "$WORK/cv_bad" -a ! -e "$WORK/mp_bad"
+
+# Every numeric option of every command, walked with values out of any range
+# (not numbers, not finite, fractions for integers, overflow, and what its
+# declared range excludes): exit 2 and one line each.
+walked=0
+for cmd in "${COMMANDS[@]}"; do
+  # shellcheck disable=SC2086
+  while read -r opt type; do
+    values=(nan inf -inf 1e999 abc)
+    [[ $type == *:POSITIVE* ]] && values+=(0 -1)
+    [[ $type == *NONNEGATIVE* || $type == UINT* ]] && values+=(-1)
+    [[ $type == *INT* ]] && values+=(1.5 99999999999999999999)
+    for v in "${values[@]}"; do
+      walked=$((walked + 1))
+      expect 2 "$cmd $opt $v" -- timeout 20 "$BISCALE" $cmd "$opt" "$v"
+      check "$cmd $opt $v: one line" one_line_stderr
+    done
+  done < <("$BISCALE" $cmd --help | sed -n 's/^ *\(-[a-z],\)\{0,1\}\(--[a-z0-9-]*\) \(\(INT\|UINT\|FLOAT\)[^ ]*\).*/\2 \3/p')
+done
+check "the walk reached the numeric options ($walked values)" test "$walked" -gt 300
 
 # Failures: exit 1, one line naming the file or field.
 expect 1 "missing BRDF file" -- "$BISCALE" brdf eval --brdf "$WORK/none.bsdf" --at 0,0,0,0

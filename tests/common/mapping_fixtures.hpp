@@ -19,6 +19,31 @@ inline Eigen::RowVectorXd printable(std::size_t entry) {
   return sample_gamut().lookup_weights().row(Eigen::Index(entry));
 }
 
+// A random periodic height field: heights in [0, amplitude] mm, opposite
+// edges equal.
+inline HeightField random_periodic(int n, double pitch, double amplitude, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, amplitude);
+  std::vector<double> h(std::size_t((n + 1) * (n + 1)));
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) h[std::size_t(j * (n + 1) + i)] = u(rng);
+  for (int k = 0; k <= n; ++k) {
+    h[std::size_t(k * (n + 1) + n)] = h[std::size_t(k * (n + 1))];  // x = size equals x = 0
+    h[std::size_t(n * (n + 1) + k)] = h[std::size_t(k)];            // y = size equals y = 0
+  }
+  h[std::size_t(n * (n + 1) + n)] = h[0];
+  return {{n, pitch}, h};
+}
+
+inline DirectionSet directions(std::initializer_list<std::pair<double, double>> theta_phi_deg) {
+  DirectionSet s;
+  for (const auto& [t, p] : theta_phi_deg) {
+    s.directions.push_back(from_spherical(t * kPi / 180, p * kPi / 180));
+    s.weights.push_back(1.0);
+  }
+  return s;
+}
+
 inline HeightField periodic(const std::vector<double>& free, int n, double pitch) {
   std::vector<double> h;
   for (int b = 0; b <= n; ++b)

@@ -1,5 +1,5 @@
 #pragma once
-// Helpers shared by the core tests.
+// Helpers shared by every test program.
 #include <gtest/gtest.h>
 #include <unistd.h>
 

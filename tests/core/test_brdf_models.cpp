@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/core/rotated_brdf.hpp"
-#include "test_util.hpp"
 
 namespace biscale {
 namespace {

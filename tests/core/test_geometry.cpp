@@ -2,10 +2,10 @@
 
 #include <numeric>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/angular_domain.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/geometry.hpp"
-#include "test_util.hpp"
 
 namespace biscale {
 namespace {

@@ -6,10 +6,10 @@
 #include <map>
 #include <random>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
-#include "test_util.hpp"
 
 namespace biscale {
 namespace {

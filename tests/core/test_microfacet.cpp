@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/microfacet.hpp"
-#include "test_util.hpp"
 
 namespace biscale {
 namespace {

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <random>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/nnls.hpp"
 
 namespace biscale {
@@ -36,7 +37,10 @@ Eigen::VectorXd brute_force(const Eigen::MatrixXd& g, const Eigen::VectorXd& r, 
       Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
       for (int a = 0; a < m; ++a) w[idx[a]] = s[a];
       if (w.minCoeff() < -1e-12 || (sum_bound && w.sum() > 1 + 1e-12)) continue;
-      if (const double q = objective(g, r, w); q < best_q) best_q = q, best = w;
+      if (const double q = objective(g, r, w); q < best_q) {
+        best_q = q;
+        best = w;
+      }
     }
   return best;
 }
@@ -101,7 +105,10 @@ Eigen::VectorXd brute_force_grouped(const Eigen::MatrixXd& g, const Eigen::Vecto
       for (int a = 0; a < m; ++a) w[idx[a]] = s[a];
       bool ok = w.minCoeff() >= -1e-12;
       for (int q = 0; q < groups && ok; ++q) ok = w.segment(q * group, group).sum() <= 1 + 1e-12;
-      if (ok && objective(g, r, w) < best_q) best_q = objective(g, r, w), best = w;
+      if (ok && objective(g, r, w) < best_q) {
+        best_q = objective(g, r, w);
+        best = w;
+      }
     }
   return best;
 }
@@ -167,6 +174,25 @@ TEST(Nnls, RecoversAnExactNonNegativeMixture) {
   const Eigen::Vector3d truth(0.2, 0.0, 0.5);
   const Eigen::VectorXd w = bounded_weights(a.transpose() * a, a.transpose() * (a * truth));
   EXPECT_LT((w - truth).norm(), 1e-10);
+}
+
+TEST(BoundedWeightsIterative, OptionsAreValidatedByField) {
+  EXPECT_NO_THROW(IterativeWeightsOptions{}.validate());
+  const auto error = [](auto edit) {
+    IterativeWeightsOptions o;
+    edit(o);
+    return test::error_of([&] { o.validate(); });
+  };
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "tolerance must be positive", error([](auto& o) { o.tolerance = 0.0; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "max_iterations must be at least 1, not 0",
+                      error([](auto& o) { o.max_iterations = 0; }));
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "lipschitz", error([](auto& o) { o.lipschitz = -1.0; }));
+  // The solver's entry point checks them.
+  const Eigen::MatrixXd gram = Eigen::MatrixXd::Identity(2, 2);
+  const Eigen::VectorXd rhs = Eigen::VectorXd::Ones(2);
+  IterativeWeightsOptions bad;
+  bad.max_iterations = -3;
+  EXPECT_THROW(bounded_weights_iterative(gram, rhs, 2, bad), Error);
 }
 
 }  // namespace

@@ -2,9 +2,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/pbr_import.hpp"
-#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 

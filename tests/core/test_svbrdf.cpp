@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/image_io.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/core/svbrdf.hpp"
-#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 

@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 
+#include "../common/test_util.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/tabulated_brdf.hpp"
-#include "test_util.hpp"
 
 namespace biscale {
 namespace {

@@ -7,7 +7,7 @@
 #include <numeric>
 #include <random>
 
-#include "../core/test_util.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/capture/virtual_inks.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/gamut/gamut.hpp"

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/capture/virtual_inks.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/measured_brdf.hpp"
@@ -15,7 +16,6 @@
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {

@@ -3,6 +3,7 @@
 
 #include <random>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
@@ -11,30 +12,8 @@
 namespace biscale::mapping {
 namespace {
 
-// A random periodic height field: heights in [0, amplitude] mm, opposite
-// edges equal.
-HeightField random_periodic(int n, double pitch, double amplitude, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, amplitude);
-  std::vector<double> h(std::size_t((n + 1) * (n + 1)));
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) h[std::size_t(j * (n + 1) + i)] = u(rng);
-  for (int k = 0; k <= n; ++k) {
-    h[std::size_t(k * (n + 1) + n)] = h[std::size_t(k * (n + 1))];  // x = size equals x = 0
-    h[std::size_t(n * (n + 1) + k)] = h[std::size_t(k)];            // y = size equals y = 0
-  }
-  h[std::size_t(n * (n + 1) + n)] = h[0];
-  return {{n, pitch}, h};
-}
-
-DirectionSet directions(std::initializer_list<std::pair<double, double>> theta_phi_deg) {
-  DirectionSet s;
-  for (const auto& [t, p] : theta_phi_deg) {
-    s.directions.push_back(from_spherical(t * kPi / 180, p * kPi / 180));
-    s.weights.push_back(1.0);
-  }
-  return s;
-}
+using test::directions;
+using test::random_periodic;
 
 TEST(EffectiveBrdf, FlatPatchIsTheBrdfTimesTheCosine) {
   const HeightField flat = HeightField::flat({});
@@ -129,144 +108,6 @@ TEST(EffectiveBrdf, IsLinearInTheFacetsBasisWeights) {
   EXPECT_LT((a - b).abs().maxCoeff(), 1e-12 * b.abs().maxCoeff());
 }
 
-// A rough red, a sharp white and a blue: three distinct basis BRDFs.
-std::vector<CookTorrance> three_inks() {
-  return {{Rgb(0.3, 0.1, 0.05), Rgb(0.1, 0.1, 0.1), 0.5, 0.9},
-          {Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.08, 0.8},
-          {Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
-}
-
-// The weights step of BRDF mapping: a target made by known facet weights on
-// a fixed height field is matched again (the weights themselves need not be
-// unique), within the bounds w >= 0, sum <= 1 per facet.
-TEST(FacetWeights, MatchTargetsMadeFromKnownWeights) {
-  const HeightField h = random_periodic(3, 0.14, 0.1, 8);
-  const AngularDomain domain = AngularDomain::from_grid({6, 24});
-  const FacetVisibility vis(h, domain, {8});
-  const std::vector<CookTorrance> basis = three_inks();
-  const Eigen::MatrixXd design = effective_brdf_design(h, vis, domain, basis);
-  std::mt19937_64 rng(2);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  Eigen::VectorXd truth(design.cols());
-  for (int f = 0; f < h.facet_count(); ++f) {
-    const double a = u(rng), b = u(rng), c = u(rng), s = (a + b + c) * (0.8 + 0.4 * u(rng));
-    truth.segment<3>(3 * f) = Eigen::Vector3d(a, b, c) / std::max(s, a + b + c);  // sum <= 1, often = 1
-  }
-  const Eigen::VectorXd made = design * truth;
-  const BrdfSamples target = Eigen::Map<const BrdfSamples>(made.data(), made.size() / 3, 3);
-  const FacetWeights w = solve_facet_weights(weight_normal_equations(design, target, domain), 3);
-  std::printf("facet weights: %d facets x 3 terms matched with relative error %.2e\n", h.facet_count(), w.error);
-  EXPECT_LT(w.error, 1e-6);
-  for (int f = 0; f < h.facet_count(); ++f) {
-    EXPECT_GE(w.weights.segment<3>(3 * f).minCoeff(), 0.0);
-    EXPECT_LE(w.weights.segment<3>(3 * f).sum(), 1.0 + 1e-12);
-  }
-  // A target brighter than any printable facet gets the best bounded answer.
-  const FacetWeights bright =
-      solve_facet_weights(weight_normal_equations(design, BrdfSamples(3.0 * target), domain), 3);
-  EXPECT_GT(bright.error, 0.3);
-  for (int f = 0; f < h.facet_count(); ++f) EXPECT_LE(bright.weights.segment<3>(3 * f).sum(), 1.0 + 1e-12);
-}
-
-// The normal equations straight from the patch (no design matrix) are the
-// design's, and the error of a solution read off them is the core metric's:
-// on a symmetric domain (half the pairs, by reciprocity) and on one whose
-// outgoing directions differ from its incident ones.
-TEST(FacetWeights, NormalEquationsWithoutTheDesignMatrixAreTheDesigns) {
-  const HeightField h = random_periodic(3, 0.14, 0.1, 5);
-  const std::vector<CookTorrance> basis = three_inks();
-  const Brdf lobe(CookTorrance{Rgb(0.2, 0.15, 0.1), Rgb(0.1, 0.1, 0.1), 0.4, 0.85});
-  AngularDomain asymmetric = AngularDomain::from_grid({5, 16});
-  asymmetric.outgoing = DirectionSet::from_grid({4, 11});
-  for (const AngularDomain& domain : {AngularDomain::from_grid({5, 16}), asymmetric}) {
-    const FacetVisibility vis(h, domain, {8});
-    const BrdfSamples target = sample_brdf(lobe, domain);
-    const WeightNormalEquations a =
-        weight_normal_equations(effective_brdf_design(h, vis, domain, basis), target, domain);
-    const WeightNormalEquations b = weight_normal_equations(h, vis, domain, basis, target);
-    const double gram_diff = (a.gram - b.gram).cwiseAbs().maxCoeff() / a.gram.cwiseAbs().maxCoeff();
-    const double rhs_diff = (a.rhs - b.rhs).cwiseAbs().maxCoeff() / a.rhs.cwiseAbs().maxCoeff();
-    std::printf("normal equations without the design (%s domain): Gram within %.1e, right-hand side within %.1e\n",
-                domain.symmetric() ? "symmetric" : "asymmetric", gram_diff, rhs_diff);
-    EXPECT_LT(gram_diff, 1e-12);
-    EXPECT_LT(rhs_diff, 1e-12);
-    EXPECT_NEAR(a.norm2, b.norm2, 1e-12 * a.norm2);
-  }
-  const AngularDomain domain = AngularDomain::from_grid({5, 16});
-  const FacetVisibility vis(h, domain, {8});
-  const BrdfSamples target = sample_brdf(lobe, domain);
-  const WeightNormalEquations b = weight_normal_equations(h, vis, domain, basis, target);
-  const FacetWeights w = solve_facet_weights(b, 3);
-  const Eigen::MatrixXd per_facet =
-      Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(w.weights.data(), h.facet_count(), 3);
-  const double metric = relative_brdf_error(target, effective_brdf(h, vis, domain, basis, per_facet), domain);
-  std::printf("weights error %.6f from the normal equations, %.6f by the metric\n", w.error, metric);
-  EXPECT_GT(metric, 0.01);  // a single Cook-Torrance lobe is no mixture of these
-  EXPECT_NEAR(w.error, metric, 1e-9);
-  EXPECT_THROW(solve_facet_weights(b, 4), Error);
-}
-
-// A patch among explicit copies of itself sees what the periodic tiling
-// shows, as long as no ray can rise past the copies before clearing the
-// surface: heights under 0.05 mm reach at most 0.05 tan(82.5 deg) = 0.38 mm,
-// two copies (1.4 mm) are around the centre one.
-TEST(Visibility, ExplicitNeighboursMatchThePeriodicTiling) {
-  const int n = 5, copies = 5, big = n * copies;
-  const HeightField h = random_periodic(n, 0.14, 0.05, 21);
-  std::vector<double> heights;
-  for (int j = 0; j <= big; ++j)
-    for (int i = 0; i <= big; ++i) heights.push_back(h.height(i % n, j % n));
-  const Surroundings tiled{HeightField({big, 0.14}, heights), 2 * n, 2 * n};
-  const AngularDomain domain = AngularDomain::from_grid({6, 24});
-  const FacetVisibility periodic(h, domain, {8}), among(h, tiled, domain, {8});
-  int differ = 0, total = 0;
-  for (int f = 0; f < h.facet_count(); ++f)
-    for (std::size_t d = 0; d < domain.outgoing.size(); ++d, ++total)
-      differ += periodic.fraction_out(f, d) != among.fraction_out(f, d);
-  std::printf("explicit neighbours vs periodic tiling: %d of %d visible fractions differ\n", differ, total);
-  EXPECT_LE(differ, total / 1000);
-  const std::vector<CookTorrance> basis = {{Rgb(0.2, 0.1, 0.1), Rgb(0.5, 0.5, 0.5), 0.2, 0.9}};
-  const Eigen::MatrixXd w = Eigen::MatrixXd::Ones(h.facet_count(), 1);
-  EXPECT_LT(relative_brdf_error(effective_brdf(h, periodic, domain, basis, w),
-                                effective_brdf(h, among, domain, basis, w), domain),
-            1e-3);
-}
-
-// A flat patch at the bottom of a pit: walls 1 mm high one cell beyond its
-// edges shadow grazing light that the periodic flat plane lets through.
-TEST(Visibility, ExplicitNeighboursCastShadows) {
-  const int n = 5, big = 3 * n;
-  const HeightField flat = HeightField::flat({n, 0.14});
-  std::vector<double> heights;
-  for (int j = 0; j <= big; ++j)
-    for (int i = 0; i <= big; ++i) heights.push_back(i >= n && i <= 2 * n && j >= n && j <= 2 * n ? 0.0 : 1.0);
-  const Surroundings pit{HeightField({big, 0.14}, heights), n, n};
-  AngularDomain domain;
-  domain.incident = directions({{0, 0}, {80, 0}, {80, 135}});
-  domain.outgoing = directions({{0, 0}});
-  const FacetVisibility open(flat, domain, {8}), walled(flat, pit, domain, {8});
-  for (int f = 0; f < flat.facet_count(); ++f) {
-    EXPECT_EQ(walled.fraction_in(f, 0), 1.0);  // straight up
-    EXPECT_EQ(open.fraction_in(f, 1), 1.0);
-    EXPECT_EQ(walled.fraction_in(f, 1), 0.0);  // 10 degrees above the horizon, towards a wall
-    EXPECT_EQ(walled.fraction_in(f, 2), 0.0);
-  }
-  // The patch must sit in its surroundings with the same heights.
-  EXPECT_THROW(FacetVisibility(flat, Surroundings{HeightField({big, 0.14}, heights), 0, 0}, domain), Error);
-  EXPECT_THROW(FacetVisibility(flat, Surroundings{HeightField({big, 0.14}, heights), 2 * n + 1, n}, domain), Error);
-  EXPECT_THROW(FacetVisibility(flat, Surroundings{HeightField({big, 0.2}, heights), n, n}, domain), Error);
-}
-
-TEST(HeightField, RefusesBadGeometryAndNonPeriodicTiling) {
-  EXPECT_THROW(HeightField({0, 0.14}, {}), Error);
-  EXPECT_THROW(HeightField({2, 0.14}, std::vector<double>(8, 0.0)), Error);
-  std::vector<double> h(9, 0.0);
-  h[2] = 0.1;  // x = size differs from x = 0
-  const HeightField step({2, 0.14}, h);
-  EXPECT_FALSE(step.is_periodic());
-  EXPECT_THROW(RayCaster(step, Boundary::periodic), Error);
-}
-
 // An independent Monte Carlo ray tracer of the same tiled height field: rays
 // from above along -wo over a jittered grid of the footprint, the nearest hit
 // by brute force over the tiles around, a shadow ray towards wi, and the
@@ -294,7 +135,10 @@ struct Tracer {
           // Inside test by the signs of the edge cross products.
           bool inside = true;
           for (int e = 0; e < 3; ++e) inside = inside && (v[(e + 1) % 3] - v[e]).cross(q - v[e]).dot(n) >= 0.0;
-          if (inside) best = f, best_t = t;
+          if (inside) {
+            best = f;
+            best_t = t;
+          }
         }
     return {best, best_t};
   }
@@ -342,7 +186,10 @@ TEST(EffectiveBrdf, MatchesAnIndependentMonteCarloRayTracer) {
     });
     int total = 0;
     BrdfSamples sum = BrdfSamples::Zero(Eigen::Index(ni), 3);
-    for (int gy = 0; gy < grid; ++gy) sum += rows[std::size_t(gy)], total += hits[std::size_t(gy)];
+    for (int gy = 0; gy < grid; ++gy) {
+      sum += rows[std::size_t(gy)];
+      total += hits[std::size_t(gy)];
+    }
     EXPECT_EQ(total, grid * grid);  // every ray meets a periodic surface
     mc.middleRows(Eigen::Index(o * ni), Eigen::Index(ni)) = sum / double(total);
   }

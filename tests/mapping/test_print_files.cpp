@@ -9,10 +9,10 @@
 #include <filesystem>
 #include <map>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/print_files.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {

@@ -5,10 +5,10 @@
 #include <limits>
 #include <random>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/printing_gamut.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {
@@ -69,8 +69,8 @@ TEST(BrdfMapping, OneBrdfKeepsEveryFacetsWeightsEqual) {
   BrdfMappingOptions o = quick_options();
   o.one_brdf = true;
   const MappingDomains d(o);
-  const BrdfMappingResult r =
-      map_brdf(sample_target(Brdf(CookTorrance{Rgb::Constant(0.05), Rgb::Constant(0.4), 0.6, 0.661}), d), basis(), o, d);
+  const BrdfMappingResult r = map_brdf(
+      sample_target(Brdf(CookTorrance{Rgb::Constant(0.05), Rgb::Constant(0.4), 0.6, 0.661}), d), basis(), o, d);
   for (Eigen::Index f = 1; f < r.patch.weights.rows(); ++f)
     EXPECT_EQ((r.patch.weights.row(f) - r.patch.weights.row(0)).norm(), 0.0) << "facet " << f;
   EXPECT_GT(r.patch.field.max_height() - r.patch.field.min_height(), 0.0);  // heights alone shape the lobe

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <random>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/tabulated_brdf.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
 #include "biscale/mapping/render.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {

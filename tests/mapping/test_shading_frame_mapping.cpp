@@ -2,11 +2,11 @@
 
 #include <cmath>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/visibility.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {

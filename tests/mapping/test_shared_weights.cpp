@@ -3,12 +3,12 @@
 #include <chrono>
 #include <cmath>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
 #include "biscale/mapping/shared_weights.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {

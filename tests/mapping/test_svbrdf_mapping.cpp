@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
@@ -13,7 +14,6 @@
 #include "biscale/mapping/patches_file.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {

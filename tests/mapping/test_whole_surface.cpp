@@ -5,12 +5,12 @@
 #include <cmath>
 #include <filesystem>
 
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/image_io.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/whole_surface.hpp"
-#include "mapping_fixtures.hpp"
 
 namespace biscale::mapping {
 namespace {

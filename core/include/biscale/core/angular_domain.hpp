@@ -66,6 +66,9 @@ struct AngularDomain {
   static AngularDomain isotropic_reduction(const ThetaPhiGrid& grid);
 
   std::size_t pair_count() const { return incident.size() * outgoing.size(); }
+  /// Where pair (incident i, outgoing o) is in every per-pair array: outgoing
+  /// major, so one outgoing direction's pairs are contiguous.
+  std::size_t pair_index(std::size_t i, std::size_t o) const { return o * incident.size() + i; }
   /// Incident and outgoing directions and weights are the same set (as on
   /// from_grid's domains): pair (i, o) then has a mirror pair (o, i) of the
   /// same weight, which reciprocal models share work across.

@@ -27,7 +27,8 @@ BrdfSamples sample_brdf(const CosineWeighted& brdf, const AngularDomain& domain)
   BrdfSamples s(domain.pair_count(), 3);
   for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
     for (std::size_t i = 0; i < ni; ++i)
-      s.row(o * ni + i) = brdf.eval_cosine(domain.incident.directions[i], domain.outgoing.directions[o]).transpose();
+      s.row(domain.pair_index(i, o)) =
+          brdf.eval_cosine(domain.incident.directions[i], domain.outgoing.directions[o]).transpose();
   return s;
 }
 

@@ -34,6 +34,10 @@ struct IterativeWeightsOptions {
   /// The largest eigenvalue of `gram` when the caller knows it (shared by
   /// every problem of one Gram); 0: computed here.
   double lipschitz = 0.0;
+  /// Throws biscale::Error naming the field: a tolerance that is not
+  /// positive and finite, fewer than one iteration, a negative or non-finite
+  /// Lipschitz constant.
+  void validate() const;
 };
 
 /// The problem of bounded_weights by accelerated projected gradient (FISTA

@@ -15,16 +15,17 @@
 //     without the design matrix, facet_weights.hpp), so the weights see the
 //     very error that is reported; heights by L-BFGS with the weights and the
 //     BFVF fixed (the BFVF is recomputed exactly after each height step, and
-//     a step that the exact error rejects is halved, then dropped). Each
+//     a step that the exact error rejects is halved, at most twice, then
+//     dropped). Each
 //     height step uses directions of the error grid drawn anew (`step_phi`
 //     per theta row): a patch fitted on one fixed sparse grid also fits that
 //     grid's gaps. Each round ends with the exact error-grid error of its
 //     patch, read off the next weights step's normal equations; the best
 //     patch is kept, and the alternation stops when three rounds in a row
-//     lower the best error by less than `min_reduction` of itself. On the
-//     Fig. 9 set, weights fitted on the same drawn subset as the heights
-//     fitted it 1.5 points better than the whole grid, and left the set at a
-//     mean of 4.25%; on the whole grid they reach 2.74%.
+//     lower the best error by less than `min_reduction` of itself. Weights
+//     fitted on the heights' drawn subset instead fit that subset better
+//     and the whole grid worse (docs/architecture.md, "mapping
+//     in brief", has the measurements).
 //
 // Heights are in millimetres; the patch is tiled periodically (an area of one
 // BRDF), so opposite edges share heights: N_h^2 free heights, one of them
@@ -62,7 +63,7 @@ struct BrdfMappingOptions {
   int step_phi = 8;
   std::uint64_t seed = 1;       ///< for the draws of step directions
   int fit_subdivisions = 10;    ///< visibility sample points per facet edge during the fit
-  int error_subdivisions = 16;  ///< and for the reported error (256 points per facet: BFVF within 0.5%)
+  int error_subdivisions = 16;  ///< and for the reported error (16 x 16 points per facet)
   double min_reduction = 0.01;  ///< stop when 3 rounds in a row lower the best error by less than this fraction of it
   int max_rounds = 16;
   int height_iterations = 15;  ///< L-BFGS iterations per height step
