@@ -51,23 +51,20 @@ void evaluate(const std::function<Rgb(const Vec3&, const Vec3&)>& eval) {
 // The reader under test: given the path of the file (or folder) to read.
 using Reader = std::function<void(const fs::path&)>;
 
+// A measured or tabulated BRDF file, read and evaluated.
+template <typename FileBrdf>
+Reader file_brdf_reader() {
+  return [](const fs::path& p) {
+    const FileBrdf b = FileBrdf::read(p);
+    evaluate([&](const Vec3& i, const Vec3& o) { return b.eval(i, o); });
+  };
+}
+
 const std::map<std::string, Reader>& readers() {
   static const std::map<std::string, Reader> table = {
-      {"rgl",
-       [](const fs::path& p) {
-         const RglBrdf b = RglBrdf::read(p);
-         evaluate([&](const Vec3& i, const Vec3& o) { return b.eval(i, o); });
-       }},
-      {"merl",
-       [](const fs::path& p) {
-         const MerlBrdf b = MerlBrdf::read(p);
-         evaluate([&](const Vec3& i, const Vec3& o) { return b.eval(i, o); });
-       }},
-      {"tabulated",
-       [](const fs::path& p) {
-         const TabulatedBrdf b = TabulatedBrdf::read(p);
-         evaluate([&](const Vec3& i, const Vec3& o) { return b.eval(i, o); });
-       }},
+      {"rgl", file_brdf_reader<RglBrdf>()},
+      {"merl", file_brdf_reader<MerlBrdf>()},
+      {"tabulated", file_brdf_reader<TabulatedBrdf>()},
       {"brdf_spec",
        [](const fs::path& p) {
          const Brdf b = load_brdf(p.string());
