@@ -23,12 +23,6 @@ std::string known_models() {
   return s + ", rgl, merl, tabulated";
 }
 
-std::string number_text(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 }  // namespace
 
 std::string Brdf::kind() const {

@@ -7,15 +7,6 @@
 #include "biscale/core/error.hpp"
 
 namespace biscale::json_util {
-namespace {
-
-std::string number_text(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-}  // namespace
 
 json parse_text(const std::string& text, const std::string& where) {
   try {

@@ -40,19 +40,13 @@ std::string pixel_text(std::size_t k, int width) {
   return "pixel (" + std::to_string(k % width) + ", " + std::to_string(k / width) + ")";
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, SvbrdfReport* report) {
   const std::string where = dir.string();
   if (s.width < 1 || s.height < 1 || s.width > kMaxSide || s.height > kMaxSide)
     throw Error(where + ": size " + std::to_string(s.width) + " x " + std::to_string(s.height) +
                 " is invalid; expected 1.." + std::to_string(kMaxSide) + " pixels per side");
   if (!(s.pixel_pitch_mm > 0.0) || !(s.pixel_pitch_mm <= 1000.0))
-    throw Error(where + ": pixel_pitch_mm = " + num(s.pixel_pitch_mm) + " must be in (0, 1000]");
+    throw Error(where + ": pixel_pitch_mm = " + number_text(s.pixel_pitch_mm) + " must be in (0, 1000]");
   const std::size_t n = s.pixel_count();
   auto file = [&](const std::string& name) { return (dir / name).string(); };
 
@@ -90,11 +84,12 @@ void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, Svbrdf
     const Eigen::Vector3f& nv = s.normals[k];
     if (!nv.allFinite()) throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal is not finite");
     if (std::abs(nv.norm() - 1.0f) > kUnitTolerance)
-      throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal has length " + num(nv.norm()) +
+      throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal has length " + number_text(nv.norm()) +
                   ", expected unit length");
     if (!(nv.z() > 0.0f))
-      throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal (" + num(nv.x()) + ", " + num(nv.y()) +
-                  ", " + num(nv.z()) + ") is not in the upper hemisphere (z must be > 0)");
+      throw Error(file(names.normal) + ": " + pixel_text(k, s.width) + ": normal (" + number_text(nv.x()) + ", " +
+                  number_text(nv.y()) + ", " + number_text(nv.z()) +
+                  ") is not in the upper hemisphere (z must be > 0)");
   }
   std::size_t repaired = 0, worst_k = 0;
   double worst = 0.0;
@@ -103,14 +98,14 @@ void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, Svbrdf
     const Eigen::Vector3f& nv = s.normals[k];
     if (!t.allFinite()) throw Error(file(names.tangent) + ": " + pixel_text(k, s.width) + ": tangent is not finite");
     if (std::abs(t.norm() - 1.0f) > kUnitTolerance)
-      throw Error(file(names.tangent) + ": " + pixel_text(k, s.width) + ": tangent has length " + num(t.norm()) +
-                  ", expected unit length");
+      throw Error(file(names.tangent) + ": " + pixel_text(k, s.width) + ": tangent has length " +
+                  number_text(t.norm()) + ", expected unit length");
     const double d = std::abs(double(t.dot(nv.normalized())));
     if (d <= kOrthoExact) continue;
     if (d > kOrthoRepairable)
       throw Error(file(names.tangent) + ": " + pixel_text(k, s.width) +
-                  ": tangent is not orthogonal to the normal (|t.n| = " + num(d) + ", at most " +
-                  num(kOrthoRepairable) + " can be repaired)");
+                  ": tangent is not orthogonal to the normal (|t.n| = " + number_text(d) + ", at most " +
+                  number_text(kOrthoRepairable) + " can be repaired)");
     const Eigen::Vector3f nn = nv.normalized();
     t = (t - t.dot(nn) * nn).normalized();
     ++repaired;
@@ -121,8 +116,8 @@ void validate_impl(Svbrdf& s, const fs::path& dir, const MapNames& names, Svbrdf
   }
   if (repaired && report)
     report->warnings.push_back(file(names.tangent) + ": " + std::to_string(repaired) +
-                               " tangents were not orthogonal to their normals (worst |t.n| = " + num(worst) + " at " +
-                               pixel_text(worst_k, s.width) + "); re-orthogonalized");
+                               " tangents were not orthogonal to their normals (worst |t.n| = " + number_text(worst) +
+                               " at " + pixel_text(worst_k, s.width) + "); re-orthogonalized");
 }
 
 ImageF read_map(const fs::path& path, const std::vector<std::string>& channels, const Svbrdf& s) {
