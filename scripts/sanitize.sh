@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The second test configuration: biscale built by clang with AddressSanitizer
 # and UndefinedBehaviorSanitizer (any report fails) into build-sanitize/,
-# running the fast tests (label `unit`, less the `heavy` ones, which take
-# seconds each even in Release) and every file reader's fuzz harness for
-# BISCALE_FUZZ_SECONDS (label `fuzz`).
+# running the fast tests (label `unit`; the `heavy` ones, which take seconds
+# each even in Release, are left out) and every file reader's fuzz harness
+# for BISCALE_FUZZ_SECONDS (label `fuzz`).
 # Usage: scripts/sanitize.sh [--build-only]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,4 +16,4 @@ cmake --build build-sanitize -j "$(nproc)"
 [[ ${1:-} == --build-only ]] && exit 0
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1
-ctest --test-dir build-sanitize --output-on-failure -j "$(nproc)" -L 'unit|fuzz' -LE heavy
+ctest --test-dir build-sanitize --output-on-failure -j "$(nproc)" -L 'unit|fuzz'

@@ -4,9 +4,10 @@ include(GoogleTest)
 # long protocols that check a target against ground truth) or `cli` (the
 # program end to end). biscale_gtests(TARGET [ACCURACY test ...] [HEAVY test ...])
 # discovers a test program's tests, the ACCURACY ones (gtest names) labelled
-# and costed apart so that a parallel ctest starts them first. HEAVY unit
-# tests (seconds each in Release) also carry `heavy`: the sanitizer
-# configuration (scripts/sanitize.sh), many times slower, leaves them out.
+# and costed apart so that a parallel ctest starts them first. HEAVY tests,
+# unit tests of seconds each, are labelled `heavy` instead of `unit`: the
+# Release configuration runs them, the sanitizer configuration
+# (scripts/sanitize.sh, many times slower) and `ctest -L unit` leave them out.
 function(biscale_gtests target)
   cmake_parse_arguments(ARG "" "" "ACCURACY;HEAVY" ${ARGN})
   list(JOIN ARG_ACCURACY ":" accuracy)
@@ -19,7 +20,7 @@ function(biscale_gtests target)
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
   endif()
   if(heavy)
-    gtest_discover_tests(${target} TEST_FILTER "${heavy}" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;heavy")
+    gtest_discover_tests(${target} TEST_FILTER "${heavy}" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS heavy)
   endif()
   if(accuracy)
     gtest_discover_tests(${target} TEST_FILTER "${accuracy}" DISCOVERY_TIMEOUT 60
