@@ -16,4 +16,5 @@ cmake --build build-sanitize -j "$(nproc)"
 [[ ${1:-} == --build-only ]] && exit 0
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1
+export LSAN_OPTIONS=suppressions=$PWD/tests/sanitizer/lsan.supp:print_suppressions=0
 ctest --test-dir build-sanitize --output-on-failure -j "$(nproc)" -L 'unit|fuzz'

@@ -67,6 +67,14 @@ void write_exr_impl(const fs::path& path, const Image<T>& image, const std::vect
 // whatever its compression.
 std::uint64_t pixel_bytes_bound(std::uint64_t file_size) { return 4096 * file_size + (std::uint64_t(1) << 20); }
 
+// An image named where a folder (or nothing) is: said so, before anything
+// asks the file system for its size.
+void require_regular_file(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(path.string() + ": file not found");
+  if (!fs::is_regular_file(path, ec)) throw Error(path.string() + ": not a file (a folder or a device?)");
+}
+
 // The value sizes of OpenEXR's fixed-size attribute types. OpenEXR reads
 // these many bytes whatever size the attribute declares, so a declared size
 // that differs would make it read the rest of the header from elsewhere.
@@ -194,7 +202,7 @@ void check_png_header(const fs::path& path) {
 
 template <typename T>
 Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& names, ExrAttributes* attributes) {
-  if (!fs::exists(path)) throw Error(path.string() + ": file not found");
+  require_regular_file(path);
   check_exr_header(path, names.size(), sizeof(T));
   try {
     Imf::InputFile file(path.c_str());
@@ -254,7 +262,7 @@ ImageU32 read_exr_uint(const fs::path& path, const std::vector<std::string>& nam
 }
 
 ImageF read_picture(const fs::path& path) {
-  if (!fs::exists(path)) throw Error(path.string() + ": file not found");
+  require_regular_file(path);
   check_png_header(path);
   cv::Mat m;
   try {

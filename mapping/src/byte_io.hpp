@@ -60,6 +60,7 @@ class ByteReader {
   template <typename T>
   void get_into(std::span<T> out) {
     need(out.size_bytes(), "an array");
+    if (out.empty()) return;  // memcpy's pointers must not be null, even for no bytes
     std::memcpy(out.data(), bytes_.data() + at_, out.size_bytes());
     at_ += out.size_bytes();
   }
