@@ -11,6 +11,7 @@ add_library(biscale_mapping
   src/shared_weights.cpp
   src/svbrdf_mapping.cpp
   src/patches_file.cpp
+  src/run_manifest.cpp
   src/whole_surface.cpp
   src/print_files.cpp
   src/render.cpp

@@ -71,17 +71,12 @@ std::filesystem::path surface_folder(const std::string& arg) {
   return dir;
 }
 
-std::string run_input(const std::filesystem::path& run_dir, const std::string& input, const std::string& option) {
-  const std::filesystem::path run_file = run_dir / "run.json";
-  const nlohmann::json run = json_util::parse_file(run_file);
-  json_util::require_format(run, "biscale-run", 1, run_file.string());
-  const std::string where = run_file.string() + ": inputs";
-  const std::string path =
-      json_util::get_string(json_util::require(json_util::require(run, "inputs", run_file.string()), input, where),
-                            "path", where + "." + input);
+std::string run_input(const mapping::RunManifest& run, const std::filesystem::path& run_dir, const std::string& name,
+                      const std::string& option) {
+  const std::string& path = (name == "gamut" ? run.gamut : run.svbrdf).path;
   if (!std::filesystem::exists(path))
-    throw Error(where + "." + input + ".path: " + path + " (the run's input) is not there any more; give it with " +
-                option);
+    throw Error((run_dir / "run.json").string() + ": inputs." + name + ".path: " + path +
+                " (the run's input) is not there any more; give it with " + option);
   return path;
 }
 

@@ -10,6 +10,7 @@
 
 #include "biscale/core/error.hpp"
 #include "biscale/core/geometry.hpp"
+#include "biscale/mapping/run_manifest.hpp"
 
 namespace biscale::cli {
 
@@ -81,10 +82,11 @@ std::pair<int, int> parse_size(const std::string& text, const std::string& optio
 /// The surface folder that `arg` names: itself, or the stage3/ of a
 /// 'biscale map' run folder; throws biscale::Error when it is neither.
 std::filesystem::path surface_folder(const std::string& arg);
-/// Where a run folder's input `input` ("svbrdf" or "gamut") was, as its
-/// run.json records it; throws biscale::Error when run.json is damaged or the
-/// input is not there any more (suggesting `option` to give it).
-std::string run_input(const std::filesystem::path& run_dir, const std::string& input, const std::string& option);
+/// Where the input `name` ("svbrdf" or "gamut") of the run in `run_dir` was,
+/// as `run` (its manifest) records it; throws biscale::Error when it is not
+/// there any more, suggesting `option` to give it.
+std::string run_input(const mapping::RunManifest& run, const std::filesystem::path& run_dir, const std::string& name,
+                      const std::string& option);
 
 /// Informational output (suppressed by --quiet); results go to std::cout.
 void info(const GlobalOptions& g, const std::string& line);

@@ -10,6 +10,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <tuple>
 
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/brdf.hpp"
@@ -24,6 +25,7 @@
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
 #include "biscale/mapping/patches_file.hpp"
+#include "biscale/mapping/run_manifest.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
 #include "biscale/mapping/whole_surface.hpp"
@@ -257,10 +259,6 @@ json options_json(const mapping::SvbrdfMappingOptions& options, int neighbours) 
           {"neighbours", neighbours}};
 }
 
-json summary_json(const mapping::ErrorDistribution& s) {
-  return {{"mean", s.mean}, {"median", s.median}, {"p95", s.p95}, {"max", s.max}};
-}
-
 // A heat-map scale that reads well: the 99th percentile rounded up to 1, 2 or 5 in its decade.
 double nice_scale(std::vector<double> values) {
   std::sort(values.begin(), values.end());
@@ -272,18 +270,13 @@ double nice_scale(std::vector<double> values) {
   return 10.0 * decade;
 }
 
-// The stages of 'biscale map', as run.json names them.
-constexpr std::array<const char*, 3> kStageNames{"brdf", "frames", "surface"};
-
-// Whether run.json records stage `s` (1-based) and all before it as done,
+// Whether the run records stage `s` (1-based) and all before it as done,
 // with their patches files in place.
-bool stage_done(const json& run, const fs::path& out, int s) {
-  for (int k = 1; k <= s; ++k) {
-    const char* key = kStageNames[std::size_t(k - 1)];
-    if (!run["stages"].contains(key) || !run["stages"][key].value("done", false) ||
+bool stage_done(const mapping::RunManifest& run, const fs::path& out, int s) {
+  for (int k = 1; k <= s; ++k)
+    if (!run.stages.contains(mapping::kRunStageNames[std::size_t(k - 1)]) ||
         !fs::exists(out / ("stage" + std::to_string(k)) / "patches.bin"))
       return false;
-  }
   return true;
 }
 
@@ -400,36 +393,32 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     options.brdf.limits.max_slope_rad = a->max_slope_deg * kPi / 180.0;
     options.brdf.seed = g.seed;
     as_usage([&] { options.validate(); });
-    const fs::path out(a->out), run_file = out / "run.json";
+    const fs::path out(a->out);
     const Svbrdf svbrdf = read_svbrdf(a->svbrdf);
     const gamut::Gamut gamut = gamut::read_gamut(a->gamut);
     // Absolute paths, so that 'render' and 'report' find the inputs from anywhere.
-    const json inputs = {
-        {"svbrdf",
-         {{"path", fs::absolute(a->svbrdf).lexically_normal().string()}, {"fingerprint", fingerprint(a->svbrdf)}}},
-        {"gamut",
-         {{"path", fs::absolute(a->gamut).lexically_normal().string()}, {"fingerprint", fingerprint(a->gamut)}}}};
+    const mapping::RunInput svbrdf_input{fs::absolute(a->svbrdf).lexically_normal().string(), fingerprint(a->svbrdf)},
+        gamut_input{fs::absolute(a->gamut).lexically_normal().string(), fingerprint(a->gamut)};
     const json settings = options_json(options, a->neighbours);
 
     // The run folder: new, resumed (same inputs and options), or replaced.
-    json run;
+    mapping::RunManifest run{svbrdf_input, gamut_input, settings, {}, utc_timestamp(), "biscale " BISCALE_VERSION};
     if (fs::exists(out)) {
       if (!a->resume && !a->overwrite)
         throw Error(a->out + ": already exists; pass --resume to continue that run or --overwrite to start again");
       if (a->resume) {
-        if (!fs::exists(run_file)) throw Error(a->out + ": not a biscale run folder (no run.json); nothing resumed");
-        run = json_util::parse_file(run_file);
-        json_util::require_format(run, "biscale-run", 1, run_file.string());
-        for (const char* input : {"svbrdf", "gamut"})
-          if (run["inputs"][input]["fingerprint"] != inputs[input]["fingerprint"])
-            throw Error(run_file.string() + ": inputs." + input + ": this run was made from another " + input + " (" +
-                        run["inputs"][input]["path"].dump() + ", " + run["inputs"][input]["fingerprint"].dump() +
-                        "); use another --out");
+        run = mapping::read_run_manifest(out);
+        const std::string run_file = (out / "run.json").string();
+        for (const auto& [name, had, now] :
+             {std::tuple{"svbrdf", &run.svbrdf, &svbrdf_input}, std::tuple{"gamut", &run.gamut, &gamut_input}})
+          if (had->fingerprint != now->fingerprint)
+            throw Error(run_file + ": inputs." + name + ": this run was made from another " + name + " (" + had->path +
+                        ", " + had->fingerprint + "); use another --out");
         for (const auto& [key, value] : settings.items())
-          if (!run["options"].contains(key) || run["options"][key] != value)
-            throw Error(run_file.string() + ": options." + key + ": this run used " +
-                        (run["options"].contains(key) ? run["options"][key].dump() : "no value") + ", not " +
-                        value.dump() + "; resume with the run's options or use another --out");
+          if (!run.options.contains(key) || run.options[key] != value)
+            throw Error(run_file + ": options." + key + ": this run used " +
+                        (run.options.contains(key) ? run.options[key].dump() : "no value") + ", not " + value.dump() +
+                        "; resume with the run's options or use another --out");
         if (stage_done(run, out, a->stages)) {
           info(g, a->out + ": " +
                       (a->stages == 1 ? "stage 1 is" : "stages 1 to " + std::to_string(a->stages) + " are") +
@@ -448,26 +437,18 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                   " pixels needs about " + std::to_string(double(estimate) / double(1ull << 30)).substr(0, 5) +
                   " GiB, above the limit of " + std::to_string(limit / double(1ull << 30)).substr(0, 5) +
                   " GiB; map a crop of it, or raise --memory-limit");
-    if (run.is_null())
-      run = {{"format", "biscale-run"},
-             {"version", 1},
-             {"inputs", inputs},
-             {"options", settings},
-             {"stages", json::object()},
-             {"created", utc_timestamp()},
-             {"software", "biscale " BISCALE_VERSION}};
     fs::create_directories(out);
-    json_util::write_file(run_file, run);
+    mapping::write_run_manifest(out, run);
 
     // Stage 1, or the one a resumed run finished; then stage 2 from the
     // file's content, so that a resumed stage 2 starts where a whole run does.
     const int terms = int(gamut.data().basis.size());
-    const json provenance = {{"svbrdf", inputs["svbrdf"]["fingerprint"]},
-                             {"gamut", inputs["gamut"]["fingerprint"]},
+    const json provenance = {{"svbrdf", svbrdf_input.fingerprint},
+                             {"gamut", gamut_input.fingerprint},
                              {"software", "biscale " BISCALE_VERSION}};
     std::optional<mapping::PatchesFile> previous;
     for (int s = 1; s <= std::min(a->stages, 2); ++s) {
-      const std::string name = kStageNames[std::size_t(s - 1)];
+      const std::string name = mapping::kRunStageNames[std::size_t(s - 1)];
       const fs::path stage_dir = out / ("stage" + std::to_string(s));
       if (stage_done(run, out, s)) {
         previous = mapping::read_patches(stage_dir / "patches.bin");
@@ -498,22 +479,18 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       previous = mapping::patches_from(result, svbrdf.width, svbrdf.height, options, gamut.data().channels, terms,
                                        stage_provenance);
       const auto [m, pr] = write_stage(stage_dir, *previous, options, s);
-      run["stages"][name] = {{"done", true},
-                             {"pixels", previous->pixel_count()},
-                             {"pixels_mapped", result.pixels_mapped},
-                             {"clusters", result.cluster_heights.size()},
-                             {"height_refits", result.height_refits},
-                             {"own_heights", result.own_heights},
-                             {"error_mapped", summary_json(m)},
-                             {"error_printed", summary_json(pr)},
-                             {"seconds",
-                              {{"total", seconds},
-                               {"clustering", times.clustering},
-                               {"representatives", times.representatives},
-                               {"designs", times.designs},
-                               {"members", times.members}}},
-                             {"finished", utc_timestamp()}};
-      json_util::write_file(run_file, run);
+      mapping::RunStage& record = run.stages[name] = {};
+      record.pixels = previous->pixel_count();
+      record.pixels_mapped = result.pixels_mapped;
+      record.clusters = result.cluster_heights.size();
+      record.height_refits = result.height_refits;
+      record.own_heights = result.own_heights;
+      record.error_mapped = m;
+      record.error_printed = pr;
+      record.seconds = seconds;
+      record.times = times;
+      record.finished = utc_timestamp();
+      mapping::write_run_manifest(out, run);
       fs::remove_all(options.checkpoint_dir);
       std::printf(
           "stage %d (%s): %d x %d pixels, %zu mapped in %zu clusters, %zu tried heights of their own (%zu kept); "
@@ -549,27 +526,24 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       const mapping::PatchesFile patches =
           mapping::surface_patches(surface, errors, framed, options, gamut.data().channels, stage_provenance);
       const mapping::ErrorDistribution b = mapping::error_distribution(errors.before);
-      const json limits_json = {{"steepest_rad", limits.steepest_rad},
-                                {"steep_facets", limits.steep_facets},
-                                {"widest_relief_mm", limits.widest_relief_mm},
-                                {"wide_patches", limits.wide_patches}};
       const auto [m, pr] = write_stage(stage_dir, patches, options, 3, &errors.before, [&](const fs::path& dir) {
-        mapping::write_surface(dir, surface, patches,
-                               {{"error_before", summary_json(b)},
-                                {"error_mapped", summary_json(mapping::error_distribution(errors.mapped))},
-                                {"error_printed", summary_json(mapping::error_distribution(errors.printed))},
-                                {"limits", limits_json}});
+        mapping::write_surface(
+            dir, surface, patches,
+            {{"error_before", mapping::error_distribution_json(b)},
+             {"error_mapped", mapping::error_distribution_json(mapping::error_distribution(errors.mapped))},
+             {"error_printed", mapping::error_distribution_json(mapping::error_distribution(errors.printed))},
+             {"limits", mapping::limits_json(limits)}});
       });
-      run["stages"]["surface"] = {{"done", true},
-                                  {"pixels", patches.pixel_count()},
-                                  {"neighbours", a->neighbours},
-                                  {"error_before", summary_json(b)},
-                                  {"error_mapped", summary_json(m)},
-                                  {"error_printed", summary_json(pr)},
-                                  {"limits", limits_json},
-                                  {"seconds", {{"total", seconds}}},
-                                  {"finished", utc_timestamp()}};
-      json_util::write_file(run_file, run);
+      mapping::RunStage& record = run.stages["surface"] = {};
+      record.pixels = patches.pixel_count();
+      record.neighbours = a->neighbours;
+      record.error_before = b;
+      record.error_mapped = m;
+      record.error_printed = pr;
+      record.limits = limits;
+      record.seconds = seconds;
+      record.finished = utc_timestamp();
+      mapping::write_run_manifest(out, run);
       std::printf(
           "stage 3 (whole surface): %d x %d pixels, %d x %d vertices; error with real neighbours: tiled mean %.2f%% "
           "(p95 %.2f%%), boundary weights refit mean %.2f%% (p95 %.2f%%, max %.2f%%), printed mean %.2f%% (p95 "

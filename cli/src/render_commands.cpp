@@ -80,7 +80,7 @@ void add_render_commands(CLI::App& app, const GlobalOptions& g) {
     if (!a->surface.empty()) {
       surface_dir = surface_folder(a->surface);
       if (svbrdf_path.empty() && fs::exists(fs::path(a->surface) / "run.json"))
-        svbrdf_path = run_input(a->surface, "svbrdf", "--svbrdf");
+        svbrdf_path = run_input(mapping::read_run_manifest(a->surface), a->surface, "svbrdf", "--svbrdf");
       surface = mapping::read_surface(surface_dir);
       gamut = gamut::read_gamut(a->gamut);
     }

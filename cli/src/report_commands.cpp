@@ -24,9 +24,8 @@ using json = nlohmann::json;
 namespace biscale::cli {
 namespace {
 
-// The stages of 'biscale map', as run.json names them and as the page shows them.
-constexpr std::array<std::pair<const char*, const char*>, 3> kStages{
-    {{"brdf", "1. BRDF mapping"}, {"frames", "2. Shading frames"}, {"surface", "3. Whole surface"}}};
+// The stages of 'biscale map' (mapping::kRunStageNames) as the page shows them.
+constexpr std::array<const char*, 3> kStageLabels{"1. BRDF mapping", "2. Shading frames", "3. Whole surface"};
 
 std::string escape(const std::string& text) {
   std::string out;
@@ -152,10 +151,8 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
       ->capture_default_str();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output directory");
   cmd->callback([a, &g] {
-    const fs::path run_dir(a->run), run_file = run_dir / "run.json";
-    if (!fs::exists(run_file)) throw Error(a->run + ": not a biscale run folder (no run.json)");
-    const json run = json_util::parse_file(run_file);
-    json_util::require_format(run, "biscale-run", 1, run_file.string());
+    const fs::path run_dir(a->run);
+    const mapping::RunManifest run = mapping::read_run_manifest(run_dir);
     const fs::path out(a->out);
     if (fs::exists(out) && !a->overwrite) throw Error(a->out + ": already exists; pass --overwrite to replace it");
     const auto [grid_theta, grid_phi] = parse_size(a->env_grid, "--env-grid", 1024);
@@ -165,12 +162,11 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
       lights.push_back(parse_light("point:30,0", true, {grid_theta, grid_phi}));
       lights.push_back(parse_light("point:60,210", true, {grid_theta, grid_phi}));
     }
-    const std::string gamut_path = a->gamut.empty() ? run_input(run_dir, "gamut", "--gamut") : a->gamut;
-    const std::string svbrdf_path = a->svbrdf.empty() ? run_input(run_dir, "svbrdf", "--svbrdf") : a->svbrdf;
+    const std::string gamut_path = a->gamut.empty() ? run_input(run, run_dir, "gamut", "--gamut") : a->gamut;
+    const std::string svbrdf_path = a->svbrdf.empty() ? run_input(run, run_dir, "svbrdf", "--svbrdf") : a->svbrdf;
     const gamut::Gamut gamut = gamut::read_gamut(gamut_path);
     const Svbrdf input = read_svbrdf(svbrdf_path);
-    const json stages = run.value("stages", json::object());
-    const bool has_surface = stages.contains("surface") && fs::exists(run_dir / "stage3" / "surface.json");
+    const bool has_surface = run.stages.contains("surface") && fs::exists(run_dir / "stage3" / "surface.json");
     std::optional<mapping::Surface> surface;
     if (has_surface) surface = mapping::read_surface(run_dir / "stage3");
     if (surface && (surface->width != input.width || surface->height != input.height))
@@ -209,7 +205,7 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
                 "inks, visibility cast against their real neighbours.</p>\n";
       }
       mapping::RenderOptions options;
-      options.neighbours = int(run.value("options", json::object()).value("neighbours", 1));
+      options.neighbours = int(run.options.value("neighbours", 1));
       options.subdivisions = a->subdivisions;
       const RenderJob job{&input, surface ? &*surface : nullptr, &gamut, options, 0.0, bool(surface)};
       for (std::size_t k = 0; k < lights.size(); ++k) {
@@ -227,26 +223,23 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
       html << "<h2>Mapping stages</h2>\n<table><tr><th>stage</th><th>pixels</th><th>clusters</th>"
               "<th>mapped mean</th><th>p95</th><th>max</th><th>printed mean</th><th>p95</th><th>max</th>"
               "<th>seconds</th><th>patches.bin</th></tr>\n";
-      for (std::size_t s = 0; s < kStages.size(); ++s) {
-        const auto& [key, label] = kStages[s];
-        if (!stages.contains(key)) continue;
-        const json& st = stages[key];
+      for (std::size_t s = 0; s < kStageLabels.size(); ++s) {
+        const auto it = run.stages.find(mapping::kRunStageNames[s]);
+        if (it == run.stages.end()) continue;
+        const mapping::RunStage& st = it->second;
         const fs::path patches = run_dir / ("stage" + std::to_string(s + 1)) / "patches.bin";
-        html << "<tr><td>" << label << "</td><td>" << st.value("pixels", 0) << "</td><td>"
-             << (st.contains("clusters") ? std::to_string(st["clusters"].get<long long>()) : "-") << "</td>";
-        for (const char* e : {"error_mapped", "error_printed"})
-          for (const char* q : {"mean", "p95", "max"})
-            html << "<td>" << percent(st.contains(e) ? st[e].value(q, json()) : json()) << "</td>";
-        html << "<td>" << format("%.1f", st.contains("seconds") ? st["seconds"].value("total", 0.0) : 0.0)
-             << "</td><td>" << (fs::exists(patches) ? std::to_string(fs::file_size(patches)) + " B" : "-")
-             << "</td></tr>\n";
+        html << "<tr><td>" << kStageLabels[s] << "</td><td>" << st.pixels << "</td><td>"
+             << (s < 2 ? std::to_string(st.clusters) : "-") << "</td>";
+        for (const mapping::ErrorDistribution* e : {&st.error_mapped, &st.error_printed})
+          for (const double q : {e->mean, e->p95, e->max}) html << "<td>" << percent(q) << "</td>";
+        html << "<td>" << format("%.1f", st.seconds) << "</td><td>"
+             << (fs::exists(patches) ? std::to_string(fs::file_size(patches)) + " B" : "-") << "</td></tr>\n";
       }
       html << "</table>\n";
-      for (std::size_t s = 0; s < kStages.size(); ++s) {
-        const auto& [key, label] = kStages[s];
+      for (std::size_t s = 0; s < kStageLabels.size(); ++s) {
         const fs::path dir = run_dir / ("stage" + std::to_string(s + 1));
-        if (!stages.contains(key) || !fs::exists(dir / "errors.exr")) continue;
-        html << "<h3>" << label << "</h3>\n";
+        if (!run.stages.contains(mapping::kRunStageNames[s]) || !fs::exists(dir / "errors.exr")) continue;
+        html << "<h3>" << kStageLabels[s] << "</h3>\n";
         std::vector<std::string> maps{"mapped", "printed"};
         if (s == 2) maps.insert(maps.begin(), "before");
         for (const std::string& m : maps) {
@@ -294,10 +287,13 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
 
       // Provenance.
       html << "<h2>Provenance</h2>\n<table>\n";
-      key_values(html, run.value("inputs", json::object()), "inputs.");
-      key_values(html, run.value("options", json::object()), "options.");
-      html << "<tr><th>run created</th><td>" << escape(run.value("created", std::string())) << "</td></tr>\n"
-           << "<tr><th>run software</th><td>" << escape(run.value("software", std::string())) << "</td></tr>\n";
+      key_values(html,
+                 {{"svbrdf", {{"path", run.svbrdf.path}, {"fingerprint", run.svbrdf.fingerprint}}},
+                  {"gamut", {{"path", run.gamut.path}, {"fingerprint", run.gamut.fingerprint}}}},
+                 "inputs.");
+      key_values(html, run.options, "options.");
+      html << "<tr><th>run created</th><td>" << escape(run.created) << "</td></tr>\n"
+           << "<tr><th>run software</th><td>" << escape(run.software) << "</td></tr>\n";
       if (print) key_values(html, print->value("provenance", json::object()), "print.");
       html << "<tr><th>report</th><td>" << escape(utc_timestamp()) << ", biscale " BISCALE_VERSION "</td></tr>\n"
            << "</table>\n<script>" << kImageCheck << "</script>\n</body></html>\n";
