@@ -151,10 +151,20 @@ HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& resp
   return out;
 }
 
-CameraResponse calibrate_response(std::span<const RawFrame> stack, int levels, double smoothness) {
+void ResponseCalibrationOptions::validate() const {
+  if (levels < 16 || levels > 4096)
+    throw Error("response calibration options: levels must be 16 to 4096, not " + std::to_string(levels));
+  if (!(smoothness >= 0.0 && std::isfinite(smoothness)))
+    throw Error("response calibration options: smoothness must be non-negative and finite, not " +
+                number_text(smoothness));
+}
+
+CameraResponse calibrate_response(std::span<const RawFrame> stack, const ResponseCalibrationOptions& options) {
+  options.validate();
+  const int levels = options.levels;
+  const double smoothness = options.smoothness;
   check_frames(stack, "response calibration");
   if (stack.size() < 2) throw Error("response calibration: needs frames at 2 or more exposures");
-  if (levels < 16 || levels > 4096) throw Error("response calibration: levels must be 16..4096");
   const int w = stack[0].pixels.width, h = stack[0].pixels.height;
   const double max = stack[0].max_value();
   // Sample pixels on a regular grid (deterministic).

@@ -212,8 +212,7 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
   struct Args {
     std::vector<std::string> images;
     std::string exposures, out;
-    int levels = 256;
-    double smoothness = 50.0;
+    ResponseCalibrationOptions options;
   };
   auto a = std::make_shared<Args>();
   CLI::App* calibrate = app.add_subcommand("calibrate", "calibrate the camera");
@@ -223,10 +222,11 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
       ->required()
       ->take_all();
   cmd->add_option("--exposures", a->exposures, "their exposure times in seconds, comma-separated")->required();
-  cmd->add_option("--levels", a->levels, "raw value bins of the solve");
-  cmd->add_option("--smoothness", a->smoothness, "weight of the smoothness term");
+  cmd->add_option("--levels", a->options.levels, "raw value bins of the solve")->capture_default_str();
+  cmd->add_option("--smoothness", a->options.smoothness, "weight of the smoothness term")->capture_default_str();
   cmd->add_option("--out", a->out, "response.json")->required();
   cmd->callback([a, &g] {
+    as_usage([&] { a->options.validate(); });
     const auto exposures = parse_numbers(a->exposures, a->images.size(), "--exposures");
     std::vector<RawFrame> stack;
     for (std::size_t k = 0; k < a->images.size(); ++k) {
@@ -243,7 +243,7 @@ void add_calibrate(CLI::App& app, const GlobalOptions& g) {
                 std::uint16_t(std::lround(picture.at(x, y, picture.channels == 3 ? c : 0) * 65535.0));
       stack.push_back(std::move(f));
     }
-    const CameraResponse r = calibrate_response(stack, a->levels, a->smoothness);
+    const CameraResponse r = calibrate_response(stack, a->options);
     json_util::write_file(a->out, r.to_json());
     info(g, "wrote " + a->out);
   });

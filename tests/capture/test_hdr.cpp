@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "../common/test_util.hpp"
 #include "biscale/capture/hdr.hpp"
@@ -118,6 +119,23 @@ TEST(HdrMerge, OptionsAreValidatedByField) {
   EXPECT_NO_THROW(HdrOptions{}.validate());
   EXPECT_NE(test::error_of([] { HdrOptions{0.5, 0.4}.validate(); }).find("dark = 0.5"), std::string::npos);
   EXPECT_NE(test::error_of([] { HdrOptions{0.0, 1.5}.validate(); }).find("saturated = 1.5"), std::string::npos);
+}
+
+TEST(ResponseCalibration, OptionsAreValidatedByField) {
+  EXPECT_NO_THROW(ResponseCalibrationOptions{}.validate());
+  EXPECT_EQ(test::error_of([] {
+              ResponseCalibrationOptions{8, 50.0}.validate();
+            }),
+            "response calibration options: levels must be 16 to 4096, not 8");
+  EXPECT_EQ(test::error_of([] {
+              ResponseCalibrationOptions{256, -1.0}.validate();
+            }),
+            "response calibration options: smoothness must be non-negative and finite, not -1");
+  // The entry point checks them before it reads the frames.
+  EXPECT_NE(test::error_of([] {
+              calibrate_response({}, ResponseCalibrationOptions{256, std::nan("")});
+            }).find("smoothness"),
+            std::string::npos);
 }
 
 }  // namespace

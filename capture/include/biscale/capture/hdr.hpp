@@ -61,11 +61,18 @@ struct HdrImage {
 /// biscale::Error when the frames disagree in size or bit depth.
 HdrImage merge_hdr(std::span<const RawFrame> bracket, const CameraResponse& response, const HdrOptions& options = {});
 
+struct ResponseCalibrationOptions {
+  int levels = 256;          ///< raw value bins of the solve
+  double smoothness = 50.0;  ///< weight of the second-difference term
+  /// Throws biscale::Error naming the field that is out of range.
+  void validate() const;
+};
+
 /// Recovers the inverse response from a stack of frames of a static scene at
 /// known exposures (Debevec & Malik 1997): the log response at `levels` raw
 /// bins and the log irradiance of sample pixels, by least squares with a
 /// second-difference smoothness term. Throws biscale::Error for fewer than
 /// two exposures or frames of different sizes.
-CameraResponse calibrate_response(std::span<const RawFrame> stack, int levels = 256, double smoothness = 50.0);
+CameraResponse calibrate_response(std::span<const RawFrame> stack, const ResponseCalibrationOptions& options = {});
 
 }  // namespace biscale::capture
