@@ -55,7 +55,7 @@ target_compile_definitions(charts_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_S
 biscale_gtests(charts_tests)
 
 add_executable(capture_tests capture/test_linear_light.cpp capture/test_hdr.cpp capture/test_session.cpp
-  capture/test_rig_and_inks.cpp capture/test_camera_calibration.cpp
+  capture/test_rig.cpp capture/test_virtual_inks.cpp capture/test_camera_calibration.cpp
   capture/test_light_stages.cpp capture/test_open_devices.cpp capture/test_v4l2_camera.cpp
   capture/test_aravis_camera.cpp)
 target_link_libraries(capture_tests PRIVATE biscale_capture GTest::gtest_main TBB::tbb opencv_core opencv_calib3d opencv_aruco)
@@ -78,8 +78,9 @@ add_test(NAME cli.commands
                  ${CMAKE_BINARY_DIR}/artifacts)
 set_tests_properties(cli.commands PROPERTIES LABELS cli COST 500)
 
-add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp)
-target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture GTest::gtest_main TBB::tbb)
+add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp gamut/test_gamut_plot.cpp
+  gamut/test_ink_interpolation.cpp gamut/test_ink_lookup.cpp)
+target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture biscale_reconstruct GTest::gtest_main TBB::tbb)
 target_compile_definitions(gamut_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(gamut_tests ACCURACY Gamut.VirtualInkSetBasisInterpolationAndLookup
   BasisFit.RecoversCombinationsOfAKnownBasis HEAVY Gamut.RefusesDamagedFilesAndBadInput

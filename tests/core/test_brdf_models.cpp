@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "../common/test_util.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
@@ -108,6 +110,22 @@ TEST(RotatedBrdf, EqualsTheUnrotatedBrdfInTheRotatedFrame) {
       EXPECT_LT(test::rel_diff(rb.eval(gi, go), b.eval(wi, wo)), 1e-12) << b.kind();
       EXPECT_LT(test::rel_diff(rb.eval_cosine(gi, go), b.eval(wi, wo) * wi.z()), 1e-12) << b.kind();
     }
+}
+
+TEST(BrdfSpec, EveryAnalyticModelRoundTripsThroughItsSpec) {
+  // analytic_to_json writes what brdf_from_json reads: the same model, the
+  // same values, and so the same BRDF everywhere.
+  std::mt19937 rng(4);
+  for (const Brdf& b : analytic_examples()) {
+    const nlohmann::json spec = analytic_to_json(b);
+    const Brdf back = brdf_from_json(json_util::parse_text(spec.dump(), "spec"), ".", "spec");
+    EXPECT_EQ(back.kind(), b.kind());
+    EXPECT_EQ(analytic_to_json(back), spec);
+    for (int k = 0; k < 50; ++k) {
+      const Vec3 wi = test::random_upper(rng), wo = test::random_upper(rng);
+      EXPECT_TRUE((back.eval(wi, wo) == b.eval(wi, wo)).all()) << spec.dump();
+    }
+  }
 }
 
 TEST(BrdfSpec, ParsesEveryAnalyticModelAndRejectsBadFields) {

@@ -11,7 +11,7 @@
 #include "biscale/capture/virtual_inks.hpp"
 #include "biscale/core/json_util.hpp"
 #include "biscale/gamut/gamut.hpp"
-#include "biscale/gamut/gamut_plot.hpp"
+#include "biscale/reconstruct/reconstruct.hpp"
 
 namespace fs = std::filesystem;
 
@@ -121,7 +121,7 @@ TEST(Gamut, VirtualInkSetBasisInterpolationAndLookup) {
     EXPECT_NEAR(m.error, relative_brdf_error(want, got, domain), 1e-9);  // the core metric, exactly
   }
 
-  // The file: round trip, and its pictures.
+  // The file: round trip.
   test::TempDir dir;
   write_gamut(dir / "inks.gamut", g, false);
   const Gamut back = read_gamut(dir / "inks.gamut");
@@ -130,12 +130,6 @@ TEST(Gamut, VirtualInkSetBasisInterpolationAndLookup) {
   EXPECT_EQ(back.lookup().size(), g.lookup().size());
   EXPECT_LT((back.lookup_weights() - g.lookup_weights()).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_EQ(back.data().basis[2].alpha, d.basis[2].alpha);
-  const ImageF plot = plot_isotropic_gamut(back);
-  EXPECT_EQ(plot.width, 900);
-  double lit = 0;
-  for (float v : plot.data) lit += v;
-  EXPECT_GT(lit, 0.0);
-  EXPECT_EQ(plot_basis(back).width, 160 * int(d.basis.size()));
 }
 
 TEST(Gamut, AFitWithoutAclsStartsIsWrittenAndReadBack) {
@@ -215,6 +209,53 @@ TEST(Gamut, RefusesDamagedFilesAndBadInput) {
   EXPECT_NE(test::error_of([&] { g.weights_of({1, 2}); }).find("the gamut has 4 channels"), std::string::npos);
   EXPECT_NE(test::error_of([&] { g.lookup().query(Eigen::VectorXd::Zero(2)); }).find("the basis has 6 terms"),
             std::string::npos);
+}
+
+TEST(Gamut, ReadsWhatReconstructWrites) {
+  // The measurements format's writer (reconstruct) and reader (gamut) agree:
+  // every combination tile comes back with its ink values and BRDF; flagged
+  // and control tiles are counted, not used.
+  charts::InkChartOptions chart_options;
+  chart_options.inks = charts::InkSet::parse("C,M,Y", 3);
+  chart_options.controls = {{"base", {0, 0, 0}, 2}};
+  chart_options.fiducials = false;
+  const charts::InkChart chart = charts::layout_ink_chart(chart_options);
+  reconstruct::Measurements m;
+  m.provenance = {{"chart", "/lab/chart.json"}};
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.05, 0.6);
+  for (std::size_t t = 0; t < chart.tiles.size(); ++t) {
+    reconstruct::TileMeasurement tm;
+    tm.tile = int(t);
+    tm.fit.brdf = CookTorrance{Rgb(u(rng), u(rng), u(rng)), Rgb(u(rng), u(rng), u(rng)), u(rng), 0.661};
+    tm.fit.converged = true;
+    if (t == 4) tm.fit.flags = {"saturated"};
+    m.tiles.push_back(tm);
+  }
+  test::TempDir dir;
+  reconstruct::write_measurements(dir / "m", m, chart, false);
+  const GamutOptions options;
+  const GamutInput in = read_measurements(dir / "m", options);
+  EXPECT_EQ(in.channels, chart_options.inks.channels);
+  EXPECT_EQ(in.provenance["skipped_flagged"], 1);
+  EXPECT_EQ(in.provenance["skipped_controls"], 2);
+  EXPECT_EQ(in.provenance["chart"], "/lab/chart.json");
+  ASSERT_EQ(in.inks.size(), 27u - 1u);
+  const AngularDomain domain = basis_fit_domain(options.basis);
+  std::size_t k = 0;
+  for (std::size_t t = 0; t < chart.tiles.size(); ++t) {
+    const charts::ChartTile& tile = chart.tiles[t];
+    if (tile.kind != "combination" || t == 4) continue;
+    InkValues want;
+    for (int level : tile.levels) want.push_back(chart_options.inks.level_value(level));
+    EXPECT_EQ(in.inks[k], want) << "tile " << t;
+    ASSERT_TRUE(in.brdfs[k].has_value());
+    EXPECT_EQ(in.brdfs[k]->alpha, m.tiles[t].fit.brdf.alpha);
+    EXPECT_TRUE((in.brdfs[k]->kd == m.tiles[t].fit.brdf.kd).all());
+    EXPECT_LT(relative_brdf_error(sample_brdf(Brdf(m.tiles[t].fit.brdf), domain), in.samples[k], domain), 1e-12);
+    ++k;
+  }
+  EXPECT_EQ(k, in.inks.size());
 }
 
 TEST(Gamut, ReadsTheMeasurementsFileOfReconstruct) {
