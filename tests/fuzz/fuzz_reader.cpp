@@ -79,7 +79,14 @@ const std::map<std::string, Reader>& readers() {
          if (s.pixel_count() > 0) evaluate([&](const Vec3& i, const Vec3& o) { return s.brdf_at(0, 0).eval(i, o); });
        }},
       {"gamut", [](const fs::path& p) { (void)gamut::read_gamut(p); }},
-      {"measurements", [](const fs::path& p) { (void)gamut::read_measurements(p, gamut::GamutOptions{}); }},
+      {"measurements",
+       [](const fs::path& p) {
+         // The reader samples each tile's BRDF for the basis fit: a small
+         // grid keeps the executions many and the parsing the same.
+         gamut::GamutOptions options;
+         options.basis.grid = {2, 4};
+         (void)gamut::read_measurements(p, options);
+       }},
       {"chart", [](const fs::path& p) { (void)charts::read_chart_manifest(p); }},
       {"rig", [](const fs::path& p) { (void)capture::read_rig(p); }},
       {"session", [](const fs::path& p) { (void)capture::read_session(p); }},
