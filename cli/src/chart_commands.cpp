@@ -64,6 +64,7 @@ void add_ink(CLI::App& chart, const GlobalOptions& g) {
     a->options.seed = g.seed;
     a->options.fiducials = !a->no_fiducials;
     for (const auto& c : a->controls) a->options.controls.push_back(parse_control(c, a->options.inks));
+    as_usage([&] { a->options.validate(); });
     const InkChart chart = layout_ink_chart(a->options);
     write_ink_chart(a->out, chart, a->overwrite);
     char line[256];

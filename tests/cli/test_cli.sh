@@ -68,23 +68,53 @@ check "refused charts wrote nothing" test ! -e "$WORK/ci_bad" -a ! -e "$WORK/cv_
 
 # Every numeric option of every command, walked with values out of any range
 # (not numbers, not finite, fractions for integers, overflow, and what its
-# declared range excludes): exit 2 and one line each.
+# declared range excludes: below and above "in [LO - HI]"): exit 2 and one
+# line each.
 walked=0
 for cmd in "${COMMANDS[@]}"; do
   # shellcheck disable=SC2086
-  while read -r opt type; do
+  while read -r opt type lo hi; do
     values=(nan inf -inf 1e999 abc)
     [[ $type == *:POSITIVE* ]] && values+=(0 -1)
     [[ $type == *NONNEGATIVE* || $type == UINT* ]] && values+=(-1)
     [[ $type == *INT* ]] && values+=(1.5 99999999999999999999)
+    [[ -n $lo ]] && values+=("$(awk -v v="$lo" 'BEGIN { print v - 1 }')" "$(awk -v v="$hi" 'BEGIN { print v + 1 }')")
     for v in "${values[@]}"; do
       walked=$((walked + 1))
       expect 2 "$cmd $opt $v" -- timeout 20 "$BISCALE" $cmd "$opt" "$v"
       check "$cmd $opt $v: one line" one_line_stderr
     done
-  done < <("$BISCALE" $cmd --help | sed -n 's/^ *\(-[a-z],\)\{0,1\}\(--[a-z0-9-]*\) \(\(INT\|UINT\|FLOAT\)[^ ]*\).*/\2 \3/p')
+  done < <("$BISCALE" $cmd --help |
+    sed -En 's/^ *(-[a-z],)?(--[a-z0-9-]+) ((INT|UINT|FLOAT)[^ ]*)( in \[([^ ]+) - ([^]]+)\])?.*/\2 \3 \6 \7/p')
 done
-check "the walk reached the numeric options ($walked values)" test "$walked" -gt 300
+check "the walk reached the numeric options ($walked values)" test "$walked" -gt 450
+
+# Options whose range only their options struct's validate() knows, each
+# given to a command line that is otherwise valid (so that parsing passes and
+# the value reaches validate()): exit 2, one line, nothing written.
+while IFS='|' read -r base opt bad; do
+  for v in $bad; do
+    walked=$((walked + 1))
+    rm -rf "$WORK/walk_out"
+    # shellcheck disable=SC2086
+    expect 2 "$base $opt $v" -- timeout 60 "$BISCALE" $base "$opt" "$v"
+    check "$base $opt $v: one line" one_line_stderr
+    check "$base $opt $v: nothing written" test ! -e "$WORK/walk_out"
+  done
+done <<WALK
+chart ink --out $WORK/walk_out|--levels|0 1 257
+chart ink --out $WORK/walk_out|--tile-px|0 1 4097
+chart ink --out $WORK/walk_out|--inset-px|-1 10
+chart ink --out $WORK/walk_out|--dpi|0 -1 100001
+chart ink --out $WORK/walk_out|--marker-px|0 23 4097
+chart vernier --out $WORK/walk_out|--marks|0 1001
+chart vernier --out $WORK/walk_out|--dpi|0 -1
+chart vernier --out $WORK/walk_out|--colour-interval-px|0 1
+chart vernier --out $WORK/walk_out|--bar-px|0 10
+chart vernier --out $WORK/walk_out|--ridge-mm|0 -1
+calibrate response --images $SAMPLES/none.png --exposures 0.01 --out $WORK/walk_out|--levels|8 4097
+calibrate response --images $SAMPLES/none.png --exposures 0.01 --out $WORK/walk_out|--smoothness|-1
+WALK
 
 # Failures: exit 1, one line naming the file or field.
 expect 1 "missing BRDF file" -- "$BISCALE" brdf eval --brdf "$WORK/none.bsdf" --at 0,0,0,0
