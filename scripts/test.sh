@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
-# Quick start (2): set up, build, and run the whole test suite of the Release
-# build (labels unit, heavy, accuracy, cli). The second configuration,
-# scripts/sanitize.sh (the unit tests and every reader's fuzz harness under
-# AddressSanitizer and UndefinedBehaviorSanitizer), runs apart until its
-# last findings are fixed (README, "Tests").
+# Quick start (2): set up, build, and run the whole test suite: the Release
+# build's tests (labels unit, heavy, accuracy, cli), then the second
+# configuration, scripts/sanitize.sh (the unit tests and every file reader's
+# fuzz harness under AddressSanitizer and UndefinedBehaviorSanitizer).
 # Usage: scripts/test.sh [--fast]   (--fast: the Release build's `unit` tests only)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,3 +12,4 @@ if [[ ${1:-} == --fast ]]; then
   exit 0
 fi
 ctest --test-dir build --output-on-failure -j "$(nproc)"
+bash scripts/sanitize.sh
