@@ -36,7 +36,8 @@ add_executable(core_tests
   core/test_tabulated_brdf.cpp
   core/test_brdf_error.cpp
   core/test_nnls.cpp
-  core/test_measured_brdf.cpp
+  core/test_rgl_brdf.cpp
+  core/test_merl_brdf.cpp
   core/test_svbrdf.cpp
   core/test_pbr_import.cpp
   core/test_image_io.cpp
@@ -88,7 +89,7 @@ biscale_gtests(gamut_tests ACCURACY Gamut.VirtualInkSetBasisInterpolationAndLook
 
 add_executable(mapping_tests mapping/test_height_field.cpp mapping/test_visibility.cpp
   mapping/test_facet_weights.cpp mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp
-  mapping/test_shared_weights.cpp mapping/test_svbrdf_mapping.cpp mapping/test_shading_frame_mapping.cpp mapping/test_whole_surface.cpp mapping/test_run_manifest.cpp mapping/test_print_files.cpp
+  mapping/test_shared_weights.cpp mapping/test_brdf_clusters.cpp mapping/test_ink_assignment.cpp mapping/test_svbrdf_mapping.cpp mapping/test_shading_frame_mapping.cpp mapping/test_whole_surface.cpp mapping/test_run_manifest.cpp mapping/test_print_files.cpp
   mapping/test_render.cpp mapping/test_printing_gamut.cpp)
 target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTest::gtest_main TBB::tbb Ceres::ceres lib3mf::lib3mf)
 # The height step's gradient test reaches the mapping module's private header.

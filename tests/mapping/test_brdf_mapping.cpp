@@ -12,7 +12,6 @@
 #include "biscale/core/error.hpp"
 #include "biscale/core/measured_brdf.hpp"
 #include "biscale/gamut/gamut.hpp"
-#include "biscale/mapping/brdf_clusters.hpp"
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
@@ -187,77 +186,6 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   EXPECT_THROW(refine_patch(initial_patch(target, basis(), o, domains), target, basis(), other, domains), Error);
 }
 
-TEST(InkAssignment, PrintableWeightsQuantizeToTheirOwnInk) {
-  const BrdfMappingOptions o = quick_options();
-  const MappingDomains domains(o);
-  const BiscalePatch patch = random_material(5);
-  const MappingTarget target = target_of(patch, domains);
-  const InkAssignment a = assign_inks(patch, sample_gamut(), target.error, domains.error, 16);
-  for (int f = 0; f < patch.field.facet_count(); ++f) EXPECT_LT(a.facets[std::size_t(f)].error, 1e-9);
-  // A patch's error is read off its normal equations (w'Gw - 2w'r + |y|^2,
-  // which cancels): its rounding floor is the square root of the machine
-  // epsilon, about 1.5e-8, so "exact" is checked at 1e-7 there.
-  EXPECT_LT(a.error_before, 1e-7);
-  EXPECT_LT(a.error_after, 1e-7);
-  // Weights no ink prints are moved to the nearest printable combination.
-  BiscalePatch off = patch;
-  off.weights.setConstant(1.0 / 6.0);
-  off.weights.col(0) *= 3.0;
-  const InkAssignment q = assign_inks(off, sample_gamut(), target.error, domains.error, 8);
-  EXPECT_GT(q.facets[0].error, 0.0);
-  std::printf("off-gamut facets: lookup error %.2f%%; patch error %.2f%% before, %.2f%% after quantization\n",
-              100 * q.facets[0].error, 100 * q.error_before, 100 * q.error_after);
-}
-
-TEST(BrdfClusters, GroupsNearCopiesAndSeparatesDistinctBrdfs) {
-  const AngularDomain domain = AngularDomain::from_grid({3, 12});
-  const std::vector<CookTorrance> kinds = {{Rgb(0.3, 0.1, 0.05), Rgb(0.2, 0.2, 0.2), 0.4, 0.9},
-                                           {Rgb(0.02, 0.02, 0.02), Rgb(0.9, 0.85, 0.8), 0.15, 0.8},
-                                           {Rgb(0.05, 0.2, 0.4), Rgb(0.5, 0.5, 0.6), 0.25, 0.7}};
-  std::vector<BrdfSamples> brdfs;
-  for (int copy = 0; copy < 5; ++copy)
-    for (const CookTorrance& k : kinds) {
-      CookTorrance c = k;
-      c.kd *= 1.0 + 0.0005 * copy;  // 0.2% apart at most
-      brdfs.push_back(sample_brdf(Brdf(c), domain));
-    }
-  const BrdfClusters c = cluster_brdfs(brdfs, domain, {});
-  ASSERT_EQ(c.representative.size(), 3u);
-  for (std::size_t i = 0; i < brdfs.size(); ++i) {
-    EXPECT_EQ(c.label[i], c.label[i % 3]) << "copy " << i;
-    EXPECT_EQ(c.label[std::size_t(c.representative[std::size_t(c.label[i])])], c.label[i]);
-  }
-  // A tighter threshold splits the copies.
-  EXPECT_GT(cluster_brdfs(brdfs, domain, {0.0004, 1, 1}).representative.size(), 3u);
-}
-
-TEST(BrdfClusters, MembersStartFromTheirRepresentative) {
-  const BrdfMappingOptions options = quick_options();
-  const MappingDomains domains(options);
-  const BiscalePatch a = random_material(11);
-  BiscalePatch a2 = a;
-  a2.weights *= 0.999;
-  const std::vector<MappingTarget> targets = {target_of(a, domains), target_of(a2, domains),
-                                              target_of(random_material(12), domains)};
-  std::vector<BrdfSamples> samples;
-  for (const auto& t : targets) samples.push_back(t.init);
-  const BrdfClusters clusters = cluster_brdfs(samples, domains.init, {});
-  ASSERT_EQ(clusters.representative.size(), 2u);
-  std::size_t calls = 0;
-  const auto results =
-      map_brdfs(targets, clusters, basis(), options, {}, domains, [&](std::size_t done, std::size_t total) {
-        ++calls;
-        EXPECT_LE(done, total);
-      });
-  EXPECT_EQ(calls, 3u);
-  const std::size_t rep = std::size_t(clusters.representative[std::size_t(clusters.label[0])]);
-  const std::size_t member = rep == 0 ? 1 : 0;
-  // The member's start is its representative's patch: it begins near that
-  // patch's error and ends no worse.
-  EXPECT_LE(results[member].fit_error, results[member].initial_error);
-  EXPECT_LT(results[member].initial_error, results[rep].fit_error + 0.01);
-}
-
 // A user's first try: the virtual ink set's own BRDF for one ink. Every
 // facet's weights must stay printable: the nearest-ink quantization alone
 // left facets with all-zero weights, which quantize to the darkest ink.
@@ -294,6 +222,18 @@ TEST(BrdfMapping, BundledMeasuredBrdfs) {
     EXPECT_TRUE(std::isfinite(inks.error_after));
     EXPECT_LE(r.fit_error, r.initial_error);
   }
+}
+
+TEST(BrdfMapping, OneBrdfKeepsEveryFacetsWeightsEqual) {
+  BrdfMappingOptions o = quick_options();
+  o.one_brdf = true;
+  const MappingDomains d(o);
+  const BrdfMappingResult r = map_brdf(
+      sample_target(Brdf(CookTorrance{Rgb::Constant(0.05), Rgb::Constant(0.4), 0.6, 0.661}), d), basis(), o, d);
+  for (Eigen::Index f = 1; f < r.patch.weights.rows(); ++f)
+    EXPECT_EQ((r.patch.weights.row(f) - r.patch.weights.row(0)).norm(), 0.0) << "facet " << f;
+  EXPECT_GT(r.patch.field.max_height() - r.patch.field.min_height(), 0.0);  // heights alone shape the lobe
+  EXPECT_LE(r.fit_error, r.initial_error);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "../common/mapping_fixtures.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/error.hpp"
@@ -87,6 +89,23 @@ TEST(FacetWeights, NormalEquationsWithoutTheDesignMatrixAreTheDesigns) {
   EXPECT_GT(metric, 0.01);  // a single Cook-Torrance lobe is no mixture of these
   EXPECT_NEAR(w.error, metric, 1e-9);
   EXPECT_THROW(solve_facet_weights(b, 4), Error);
+}
+
+TEST(FacetWeights, SharedEquationsAreTheFullOnesOnEqualFacets) {
+  const BiscalePatch material = test::random_material(4);
+  const AngularDomain domain = AngularDomain::from_grid({4, 8});
+  const BrdfSamples target = sample_brdf(Brdf(CookTorrance{}), domain);
+  const WeightNormalEquations full = weight_normal_equations(
+      material.field, FacetVisibility(material.field, domain, {4}), domain, test::basis(), target);
+  const WeightNormalEquations shared = shared_facet_equations(full, int(test::basis().size()));
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 0.3);
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::VectorXd v(Eigen::Index(test::basis().size()));
+    for (double& x : v) x = u(rng);
+    EXPECT_NEAR(weights_error(shared, v), weights_error(full, v.replicate(material.field.facet_count(), 1)), 1e-12);
+  }
+  EXPECT_THROW(shared_facet_equations(full, 7), Error);
 }
 
 }  // namespace

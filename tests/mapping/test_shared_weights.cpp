@@ -92,37 +92,5 @@ TEST(SharedWeightDesign, PaperGridMemberRefit) {
       design.classes().count(), ms(t0, t1), ms(t1, t2), ms(t2, t3), 100 * refit.error, 100 * printed.error);
 }
 
-TEST(PrintableWeights, NeverWorseThanTheNearestInkAndExactOnPrintableWeights) {
-  const BrdfMappingOptions o = quick_options();
-  const MappingDomains domains(o);
-  const BiscalePatch patch = random_material(5);
-  const FacetVisibility vis(patch.field, domains.error, {16});  // as target_of's: the target is exact
-  const MappingTarget target = target_of(patch, domains);
-  const WeightNormalEquations eq = weight_normal_equations(patch.field, vis, domains.error, basis(), target.error);
-  // Printable weights stay as they are.
-  const Eigen::VectorXd own = patch.weights.transpose().reshaped();
-  const PrintableWeights same = printable_weights(eq, own, sample_gamut());
-  EXPECT_LT((same.weights - own).norm(), 1e-12);
-  // Weights that no ink prints: every other facet black (all zero), the
-  // rest the facets' own inks scaled up (off the gamut).
-  Eigen::VectorXd off = own;
-  const Eigen::Index terms = Eigen::Index(basis().size());
-  for (Eigen::Index f = 0; f < patch.field.facet_count(); f += 2) off.segment(f * terms, terms).setZero();
-  for (Eigen::Index f = 1; f < patch.field.facet_count(); f += 2) off.segment(f * terms, terms) *= 1.6;
-  Eigen::VectorXd nearest(off.size());
-  for (Eigen::Index f = 0; f < patch.field.facet_count(); ++f)
-    nearest.segment(f * terms, terms) = sample_gamut().lookup().query(off.segment(f * terms, terms)).weights;
-  const PrintableWeights p = printable_weights(eq, off, sample_gamut());
-  std::printf("mapped %.2f%%, nearest inks %.2f%%, printable weights %.2f%%\n", 100 * weights_error(eq, off),
-              100 * weights_error(eq, nearest), 100 * p.error);
-  EXPECT_LE(p.error, weights_error(eq, nearest) + 1e-12);
-  EXPECT_LT(p.error, 0.5 * weights_error(eq, nearest));
-  for (Eigen::Index f = 0; f < patch.field.facet_count(); ++f)
-    EXPECT_EQ(p.facets[std::size_t(f)].weights, p.weights.segment(f * terms, terms));
-  PrintableOptions bad;
-  bad.candidates = 0;
-  EXPECT_THROW(printable_weights(eq, off, sample_gamut(), bad), Error);
-}
-
 }  // namespace
 }  // namespace biscale::mapping

@@ -1,0 +1,103 @@
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "../common/mapping_fixtures.hpp"
+#include "biscale/core/error.hpp"
+#include "biscale/mapping/facet_weights.hpp"
+#include "biscale/mapping/ink_assignment.hpp"
+
+namespace biscale::mapping {
+namespace {
+
+using namespace test;
+
+WeightNormalEquations flat_equations(const BrdfSamples& target, const AngularDomain& domain) {
+  const HeightField flat = HeightField::flat({});
+  return weight_normal_equations(flat, FacetVisibility(flat, domain, {4}), domain, basis(), target);
+}
+
+TEST(InkAssignment, PrintableWeightsQuantizeToTheirOwnInk) {
+  const BrdfMappingOptions o = quick_options();
+  const MappingDomains domains(o);
+  const BiscalePatch patch = random_material(5);
+  const MappingTarget target = target_of(patch, domains);
+  const InkAssignment a = assign_inks(patch, sample_gamut(), target.error, domains.error, 16);
+  for (int f = 0; f < patch.field.facet_count(); ++f) EXPECT_LT(a.facets[std::size_t(f)].error, 1e-9);
+  // A patch's error is read off its normal equations (w'Gw - 2w'r + |y|^2,
+  // which cancels): its rounding floor is the square root of the machine
+  // epsilon, about 1.5e-8, so "exact" is checked at 1e-7 there.
+  EXPECT_LT(a.error_before, 1e-7);
+  EXPECT_LT(a.error_after, 1e-7);
+  // Weights no ink prints are moved to the nearest printable combination.
+  BiscalePatch off = patch;
+  off.weights.setConstant(1.0 / 6.0);
+  off.weights.col(0) *= 3.0;
+  const InkAssignment q = assign_inks(off, sample_gamut(), target.error, domains.error, 8);
+  EXPECT_GT(q.facets[0].error, 0.0);
+  std::printf("off-gamut facets: lookup error %.2f%%; patch error %.2f%% before, %.2f%% after quantization\n",
+              100 * q.facets[0].error, 100 * q.error_before, 100 * q.error_after);
+}
+
+TEST(InkAssignment, OneInkIsTheTablesBestEntry) {
+  // On a flat patch the effective BRDF of one ink everywhere is the ink's
+  // own mixture: check the choice against every entry of the table, each
+  // mixture summed from the basis' samples (not the normal equations).
+  const AngularDomain domain = AngularDomain::from_grid({4, 8});
+  const Brdf target_brdf = CookTorrance{Rgb(0.05, 0.08, 0.03), Rgb::Constant(0.3), 0.35, 0.661};
+  const BrdfSamples target = sample_brdf(target_brdf, domain);
+  const PrintableWeights one = one_ink_weights(flat_equations(target, domain), sample_gamut());
+  std::vector<BrdfSamples> terms;
+  for (const CookTorrance& b : basis()) terms.push_back(sample_brdf(Brdf(b), domain));
+  const Eigen::MatrixXd& table = sample_gamut().lookup_weights();
+  double best = std::numeric_limits<double>::infinity();
+  for (Eigen::Index e = 0; e < table.rows(); ++e) {
+    BrdfSamples mixture = BrdfSamples::Zero(target.rows(), 3);
+    for (std::size_t m = 0; m < terms.size(); ++m) mixture += table(e, Eigen::Index(m)) * terms[m];
+    best = std::min(best, relative_brdf_error(target, mixture, domain));
+  }
+  std::printf("one ink on a flat patch: %.4f%% (the best of %lld entries by direct sums: %.4f%%)\n", 100 * one.error,
+              static_cast<long long>(table.rows()), 100 * best);
+  EXPECT_NEAR(one.error, best, 1e-9);
+  ASSERT_EQ(one.facets.size(), std::size_t(HeightField::flat({}).facet_count()));
+  for (const auto& f : one.facets) EXPECT_EQ(f.ink, one.facets.front().ink);
+  // An ink's own BRDF is found exactly.
+  BrdfSamples ink = BrdfSamples::Zero(target.rows(), 3);
+  for (std::size_t m = 0; m < terms.size(); ++m) ink += table(4321, Eigen::Index(m)) * terms[m];
+  EXPECT_LT(one_ink_weights(flat_equations(ink, domain), sample_gamut()).error, 1e-6);
+}
+
+TEST(PrintableWeights, NeverWorseThanTheNearestInkAndExactOnPrintableWeights) {
+  const BrdfMappingOptions o = quick_options();
+  const MappingDomains domains(o);
+  const BiscalePatch patch = random_material(5);
+  const FacetVisibility vis(patch.field, domains.error, {16});  // as target_of's: the target is exact
+  const MappingTarget target = target_of(patch, domains);
+  const WeightNormalEquations eq = weight_normal_equations(patch.field, vis, domains.error, basis(), target.error);
+  // Printable weights stay as they are.
+  const Eigen::VectorXd own = patch.weights.transpose().reshaped();
+  const PrintableWeights same = printable_weights(eq, own, sample_gamut());
+  EXPECT_LT((same.weights - own).norm(), 1e-12);
+  // Weights that no ink prints: every other facet black (all zero), the
+  // rest the facets' own inks scaled up (off the gamut).
+  Eigen::VectorXd off = own;
+  const Eigen::Index terms = Eigen::Index(basis().size());
+  for (Eigen::Index f = 0; f < patch.field.facet_count(); f += 2) off.segment(f * terms, terms).setZero();
+  for (Eigen::Index f = 1; f < patch.field.facet_count(); f += 2) off.segment(f * terms, terms) *= 1.6;
+  Eigen::VectorXd nearest(off.size());
+  for (Eigen::Index f = 0; f < patch.field.facet_count(); ++f)
+    nearest.segment(f * terms, terms) = sample_gamut().lookup().query(off.segment(f * terms, terms)).weights;
+  const PrintableWeights p = printable_weights(eq, off, sample_gamut());
+  std::printf("mapped %.2f%%, nearest inks %.2f%%, printable weights %.2f%%\n", 100 * weights_error(eq, off),
+              100 * weights_error(eq, nearest), 100 * p.error);
+  EXPECT_LE(p.error, weights_error(eq, nearest) + 1e-12);
+  EXPECT_LT(p.error, 0.5 * weights_error(eq, nearest));
+  for (Eigen::Index f = 0; f < patch.field.facet_count(); ++f)
+    EXPECT_EQ(p.facets[std::size_t(f)].weights, p.weights.segment(f * terms, terms));
+  PrintableOptions bad;
+  bad.candidates = 0;
+  EXPECT_THROW(printable_weights(eq, off, sample_gamut(), bad), Error);
+}
+
+}  // namespace
+}  // namespace biscale::mapping
