@@ -179,23 +179,94 @@ void check_exr_header(const fs::path& path, std::size_t values, std::size_t valu
   if (!window) fail("no data window");
 }
 
-// A PNG's IHDR (width, height, bit depth, colour type) checked as an EXR
-// header is, before a decoder allocates what it claims; other formats are
-// left to the decoder.
-void check_png_header(const fs::path& path) {
-  unsigned char b[26];
+// The picture formats biscale reads, told by their signatures; OpenCV would
+// hand anything else to whichever of its many decoders claims it.
+enum class PictureFormat { png, jpeg, tiff };
+
+// A picture's size as its header gives it (PNG's IHDR, a JPEG's frame
+// header, a TIFF's first directory), checked as an EXR header is, before a
+// decoder allocates what it claims.
+void check_picture_header(const fs::path& path) {
+  const std::string where = path.string();
+  const std::uint64_t size = fs::file_size(path);
   std::ifstream in(path, std::ios::binary);
-  if (!in.read(reinterpret_cast<char*>(b), 26) || std::memcmp(b, "\x89PNG\r\n\x1a\n", 8) != 0) return;
-  const auto be32 = [&](int at) {
-    return std::uint32_t(b[at]) << 24 | std::uint32_t(b[at + 1]) << 16 | std::uint32_t(b[at + 2]) << 8 | b[at + 3];
+  // n bytes at `at`, or none where the file ends first.
+  std::vector<unsigned char> b;
+  const auto read_at = [&](std::uint64_t at, std::size_t n) {
+    b.assign(n, 0);
+    if (at + n > size) return false;
+    in.clear();
+    in.seekg(std::streamoff(at));
+    return bool(in.read(reinterpret_cast<char*>(b.data()), std::streamsize(n)));
   };
-  const std::uint64_t w = be32(16), h = be32(20), depth = b[24];
+  const auto be = [&](std::size_t at, int n) {
+    std::uint32_t v = 0;
+    for (int k = 0; k < n; ++k) v = v << 8 | b[at + std::size_t(k)];
+    return v;
+  };
+  PictureFormat format;
+  std::uint64_t w = 0, h = 0, bytes_per_pixel = 0;
+  if (!read_at(0, 8)) throw Error(where + ": not a PNG, JPEG or TIFF picture (" + std::to_string(size) + " bytes)");
+  if (std::memcmp(b.data(), "\x89PNG\r\n\x1a\n", 8) == 0) {
+    format = PictureFormat::png;
+    if (read_at(16, 10)) {
+      w = be(0, 4);
+      h = be(4, 4);
+      const std::uint64_t samples = b[9] == 2 ? 3 : b[9] == 4 ? 2 : b[9] == 6 ? 4 : 1;
+      bytes_per_pixel = samples * std::max<std::uint64_t>(b[8], 8) / 8;
+    }
+  } else if (b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) {
+    format = PictureFormat::jpeg;
+    // Marker segments up to the first frame header (SOF0..SOF15 but DHT,
+    // JPG and DAC), which gives the height, width and components.
+    for (std::uint64_t at = 2; read_at(at, 4) && b[0] == 0xFF;) {
+      const unsigned marker = b[1];
+      const std::uint64_t length = be(2, 2);
+      if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+        if (read_at(at + 5, 5)) {
+          h = be(0, 2);
+          w = be(2, 2);
+          bytes_per_pixel = b[4];  // components of 8 bits (12-bit JPEGs decode to 8)
+        }
+        break;
+      }
+      if (length < 2) break;
+      at += 2 + length;
+    }
+  } else if (std::memcmp(b.data(), "II*\0", 4) == 0 || std::memcmp(b.data(), "MM\0*", 4) == 0) {
+    format = PictureFormat::tiff;
+    const bool little = b[0] == 'I';
+    const auto num = [&](std::size_t at, int n) {
+      std::uint32_t v = 0;
+      for (int k = 0; k < n; ++k) v |= std::uint32_t(b[at + std::size_t(k)]) << (8 * (little ? k : n - 1 - k));
+      return v;
+    };
+    // The first image file directory, wherever in the file it lies.
+    const std::uint64_t ifd = num(4, 4);
+    std::uint64_t samples = 1, bits = 8;
+    if (read_at(ifd, 2)) {
+      const std::uint64_t entries = num(0, 2);
+      if (read_at(ifd + 2, std::size_t(12 * entries)))
+        for (std::size_t e = 0; e < entries; ++e) {
+          const std::size_t at = 12 * e;
+          const unsigned tag = num(at, 2), type = num(at + 2, 2);
+          const std::uint32_t value = type == 3 ? num(at + 8, 2) : num(at + 8, 4);  // SHORT or LONG
+          if (tag == 256) w = value;
+          if (tag == 257) h = value;
+          if (tag == 258 && num(at + 4, 4) == 1) bits = value;
+          if (tag == 277) samples = value;
+        }
+    }
+    bytes_per_pixel = samples * std::max<std::uint64_t>(bits, 8) / 8;
+  } else {
+    throw Error(where + ": not a PNG, JPEG or TIFF picture");
+  }
+  const char* name = format == PictureFormat::png ? "PNG" : format == PictureFormat::jpeg ? "JPEG" : "TIFF";
   if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide)
-    throw Error(path.string() + ": PNG of " + std::to_string(w) + " x " + std::to_string(h) +
+    throw Error(where + ": " + name + " of " + std::to_string(w) + " x " + std::to_string(h) +
                 " pixels, expected sides of 1 to " + std::to_string(kMaxImageSide));
-  const std::uint64_t samples = b[25] == 2 ? 3 : b[25] == 4 ? 2 : b[25] == 6 ? 4 : 1;
-  if (w * h * samples * std::max<std::uint64_t>(depth, 8) / 8 > pixel_bytes_bound(fs::file_size(path)))
-    throw Error(path.string() + ": PNG of " + std::to_string(w) + " x " + std::to_string(h) +
+  if (w * h * std::max<std::uint64_t>(bytes_per_pixel, 1) > pixel_bytes_bound(fs::file_size(path)))
+    throw Error(where + ": " + name + " of " + std::to_string(w) + " x " + std::to_string(h) +
                 " pixels is more than a file of " + std::to_string(fs::file_size(path)) +
                 " bytes can hold (damaged header?)");
 }
@@ -263,14 +334,14 @@ ImageU32 read_exr_uint(const fs::path& path, const std::vector<std::string>& nam
 
 ImageF read_picture(const fs::path& path) {
   require_regular_file(path);
-  check_png_header(path);
+  check_picture_header(path);
   cv::Mat m;
   try {
     m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
   } catch (const cv::Exception& e) {
     throw Error(path.string() + ": not a readable image (" + e.err + ")");
   }
-  if (m.empty()) throw Error(path.string() + ": not a readable image (PNG, JPEG, TIFF, ...)");
+  if (m.empty()) throw Error(path.string() + ": not a readable image (PNG, JPEG or TIFF)");
   double scale;
   switch (m.depth()) {
     case CV_8U:

@@ -196,7 +196,7 @@ expect 0 "chart ink CMYK+W" -- "$BISCALE" chart ink --inks C,M,Y,K,W --levels 3 
 expect 2 "chart ink levels 1" -- "$BISCALE" chart ink --levels 1 --out "$WORK/bad1"
 check "levels 1: explained" stderr_has "expected 2 to 256"
 check "levels 1: nothing written" test ! -e "$WORK/bad1"
-expect 1 "chart ink tiles too small" -- "$BISCALE" chart ink --tile-px 6 --out "$WORK/bad2"
+expect 2 "chart ink tiles too small" -- "$BISCALE" chart ink --tile-px 6 --out "$WORK/bad2"
 check "tiles too small: explained" stderr_has "no measurement interior"
 expect 2 "chart ink bad control" -- "$BISCALE" chart ink --control base:0,0 --out "$WORK/bad3"
 check "bad control: explained" stderr_has "expected 4 comma-separated numbers"

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <tuple>
 
 #include "../common/test_util.hpp"
 #include "biscale/core/atomic_file.hpp"
@@ -111,7 +113,70 @@ TEST(ImageIo, DamagedPngHeadersAreRefusedBeforeDecoding) {
   const std::string wide = test::error_of([&] { read_picture(write_bytes(dir / "wide.png", with_size(70000, 1))); });
   EXPECT_NE(wide.find("wide.png: PNG of 70000 x 1 pixels, expected sides of 1 to 65536"), std::string::npos) << wide;
   const std::string junk = test::error_of([&] { read_picture(write_bytes(dir / "junk.png", "not a picture")); });
-  EXPECT_NE(junk.find("junk.png: not a readable image"), std::string::npos) << junk;
+  EXPECT_NE(junk.find("junk.png: not a PNG, JPEG or TIFF picture"), std::string::npos) << junk;
+}
+
+TEST(ImageIo, OnlyPngJpegAndTiffPicturesAreDecodedAndTheirSizesChecked) {
+  test::TempDir dir;
+  // Written by OpenCV (libjpeg, libtiff), they read back.
+  const cv::Mat grey(6, 10, CV_8UC1, cv::Scalar(128));
+  ASSERT_TRUE(cv::imwrite((dir / "good.jpg").string(), grey));
+  ASSERT_TRUE(cv::imwrite((dir / "good.tif").string(), grey));
+  EXPECT_EQ(read_picture(dir / "good.jpg").width, 10);
+  EXPECT_EQ(read_picture(dir / "good.tif").height, 6);
+  // A JPEG whose frame header claims 60000 x 60000 pixels in a small file.
+  std::string jpeg = bytes_of(dir / "good.jpg");
+  const std::size_t sof = jpeg.find("\xFF\xC0");
+  ASSERT_NE(sof, std::string::npos);
+  for (const std::size_t at : {sof + 5, sof + 7}) {
+    jpeg[at] = char(60000 >> 8);
+    jpeg[at + 1] = char(60000 & 0xFF);
+  }
+  const std::string big_jpeg = test::error_of([&] { read_picture(write_bytes(dir / "big.jpg", jpeg)); });
+  EXPECT_NE(big_jpeg.find("big.jpg: JPEG of 60000 x 60000 pixels is more than a file of"), std::string::npos)
+      << big_jpeg;
+  // A little-endian TIFF directory by hand: width, length, bits, samples.
+  const auto tiff = [](std::uint32_t w, std::uint32_t h, std::uint32_t ifd) {
+    std::string t("II*\0", 4);
+    const auto put = [&](std::uint64_t v, int n) {
+      for (int k = 0; k < n; ++k) t += char(v >> (8 * k));
+    };
+    put(ifd, 4);
+    put(4, 2);
+    for (const auto& [tag, type, value] : {std::tuple{256u, 4u, w}, {257u, 4u, h}, {258u, 3u, 8u}, {277u, 3u, 1u}}) {
+      put(tag, 2);
+      put(type, 2);
+      put(1, 4);
+      put(value, 4);
+    }
+    put(0, 4);
+    return t;
+  };
+  const std::string big_tiff =
+      test::error_of([&] { read_picture(write_bytes(dir / "big.tif", tiff(60000, 60000, 8))); });
+  EXPECT_NE(big_tiff.find("big.tif: TIFF of 60000 x 60000 pixels is more than a file of 62 bytes"), std::string::npos)
+      << big_tiff;
+  const std::string lost = test::error_of([&] { read_picture(write_bytes(dir / "lost.tif", tiff(8, 8, 4000))); });
+  EXPECT_NE(lost.find("lost.tif: TIFF of 0 x 0 pixels"), std::string::npos) << lost;
+  // Found by fuzz.picture: neither a JPEG (its first byte is 0xFB) nor any
+  // other picture, it carries "DICM" at byte 128, and OpenCV's DICOM decoder
+  // (GDCM) aborted the process on it.
+  const std::string dicom_like(
+      "\xfb\xd8\xff\xe0\x00\x10\x4a\x46\x49\x46\x00\x01\x01\x00\x00\x01\x00\x01\x00\x00\xff\xdb\x00\x43"
+      "\x00\x03\x02\x02\x02\x02\x02\x03\x25\x02\x02\x02\x03\x03\x03\x03\x04\x06\x04\x04\x04\x04\x0e\x03"
+      "\x00\x00\x00\x00\x00\x00\x29\x0a\x0a\x09\x08\x09\x09\x0a\x0f\x0c\x0a\x0b\x0e\x0b\x09\x09\x0d\x11"
+      "\x0d\x0e\x0f\x10\x10\x11\x10\x0a\x2e\x0c\x12\x13\x12\x10\x13\x0f\x10\x10\x10\xff\xc0\x00\x0b\x08"
+      "\x08\xc0\x00\x40\x01\x01\x11\x00\xff\xff\xda\x00\x08\x01\x01\x00\x00\x00\x4c\x00\x00\x2d\x00\x00"
+      "\x00\x00\x00\x00\xdd\x47\xee\x00\x44\x49\x43\x4d\x54\x73\x60",
+      135);
+  const std::string crash = test::error_of([&] { read_picture(write_bytes(dir / "crash.jpg", dicom_like)); });
+  EXPECT_NE(crash.find("crash.jpg: not a PNG, JPEG or TIFF picture"), std::string::npos) << crash;
+  // Other formats OpenCV would decode are refused before any decoder runs.
+  for (const std::string& other : {std::string("GIF89a\x08\x00\x08\x00"), std::string("#?RADIANCE\n"),
+                                   std::string("BM\x3e\x00\x00\x00\x00\x00"), std::string("P5\n8 8\n255\n")}) {
+    const std::string e = test::error_of([&] { read_picture(write_bytes(dir / "other.png", other)); });
+    EXPECT_NE(e.find("other.png: not a PNG, JPEG or TIFF picture"), std::string::npos) << e;
+  }
 }
 
 }  // namespace

@@ -58,7 +58,7 @@ ImageF read_exr_float(const std::filesystem::path& path, const std::vector<std::
 ImageU32 read_exr_uint(const std::filesystem::path& path, const std::vector<std::string>& channel_names,
                        ExrAttributes* attributes = nullptr);
 
-/// Reads an 8- or 16-bit picture (PNG, JPEG, TIFF, ...) as values in [0, 1]
+/// Reads an 8- or 16-bit PNG, JPEG or TIFF picture as values in [0, 1]
 /// without any colour transform; RGB order; grey images have one channel.
 ImageF read_picture(const std::filesystem::path& path);
 
