@@ -4,7 +4,8 @@
 # bench target). Usage:
 #   scripts/fuzz.sh [--runs N] [--jobs J] [SECONDS] [HARNESS...]
 # Each harness runs until SECONDS (default 600) or N executions, whichever
-# comes first, J harnesses at a time (default 1). Builds build-sanitize/ first
+# comes first, J harnesses at a time (default 1), each from a random seed
+# (the test suite's runs use a fixed one). Builds build-sanitize/ first
 # (scripts/sanitize.sh's configuration). Work folders, corpora and any
 # findings stay in build-sanitize/fuzz-long/NAME.
 set -euo pipefail
@@ -33,7 +34,7 @@ run_one() {
   read -r -a argv <<<"$args"
   argv[3]=$seconds
   argv[4]=build-sanitize/fuzz-long/$name
-  BISCALE_FUZZ_RUNS=$runs "${argv[@]}" >"build-sanitize/fuzz-long/$name.out" 2>&1
+  BISCALE_FUZZ_RUNS=$runs BISCALE_FUZZ_SEED=0 "${argv[@]}" >"build-sanitize/fuzz-long/$name.out" 2>&1
 }
 status=0
 running=0

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Runs one fuzz harness for a set time on its seeds and prints one line of
 # figures. Usage: run_fuzzer.sh HARNESS SECONDS WORKDIR (SEED... | --folder DIR)
-# BISCALE_FUZZ_RUNS=N stops it after N executions if that comes first.
+# BISCALE_FUZZ_RUNS=N stops it after N executions if that comes first;
+# BISCALE_FUZZ_SEED (default 1, 0: random) seeds the mutations, so that the
+# test suite's runs repeat.
 # Seeds are files or folders of files; --folder DIR makes one seed per file of
 # the folder (its index in name order as the first byte, then its bytes).
 # A finding (crash, sanitizer report, leak, an allocation over 1 GiB, an input
@@ -27,7 +29,7 @@ seeds=$(find "$work/corpus" -type f | wc -l)
 status=0
 start=$SECONDS
 TMPDIR="$work/tmp" ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 "$harness" \
-  -max_total_time="$seconds" -runs="${BISCALE_FUZZ_RUNS:--1}" -timeout=10 -malloc_limit_mb=1024 -rss_limit_mb=4096 -print_final_stats=1 \
+  -max_total_time="$seconds" -runs="${BISCALE_FUZZ_RUNS:--1}" -seed="${BISCALE_FUZZ_SEED:-1}" -timeout=10 -malloc_limit_mb=1024 -rss_limit_mb=4096 -print_final_stats=1 \
   -artifact_prefix="$work/findings/" "$work/corpus" >"$work/log" 2>&1 || status=$?
 execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/log")
 peak=$(sed -n 's/^stat::peak_rss_mb: *//p' "$work/log")
