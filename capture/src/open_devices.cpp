@@ -1,5 +1,6 @@
 #include "biscale/capture/open_devices.hpp"
 
+#include <cmath>
 #include <iostream>
 
 #include "biscale/capture/v4l2_camera.hpp"
@@ -24,8 +25,15 @@ std::unique_ptr<Camera> of_rig_size(std::unique_ptr<DeviceCamera> camera, const 
 
 bool is_real_camera(const std::string& name) { return starts_with(name, "v4l2:") || starts_with(name, "aravis:"); }
 
+void OpenCameraOptions::validate() const {
+  if (!std::isfinite(gain))
+    throw Error("open camera options: gain must be finite (negative: as the camera is set), not " + number_text(gain));
+  if (trigger.empty()) throw Error("open camera options: trigger must be 'software' or a trigger line such as Line1");
+}
+
 std::unique_ptr<Camera> open_camera(const std::string& name, const CameraModel& rig_camera,
                                     const OpenCameraOptions& options) {
+  options.validate();
   if (starts_with(name, "v4l2:"))
     return of_rig_size(
         std::make_unique<V4l2Camera>(libv4l2_io(), V4l2Options{name.substr(5), rig_camera.width, rig_camera.height}),

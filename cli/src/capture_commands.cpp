@@ -85,9 +85,10 @@ void add_capture(CLI::App& app, const GlobalOptions& g) {
     if (is_real_camera(a->camera)) {
       if (a->stage == "virtual")
         throw UsageError("--stage: a real camera needs a real stage, --stage command or --stage manual");
-      camera =
-          open_camera(a->camera, rig.camera,
-                      OpenCameraOptions{AravisInterfaces::parse(a->interfaces), a->pixel_format, a->gain, a->trigger});
+      const OpenCameraOptions camera_options{AravisInterfaces::parse(a->interfaces), a->pixel_format, a->gain,
+                                             a->trigger};
+      as_usage([&] { camera_options.validate(); });
+      camera = open_camera(a->camera, rig.camera, camera_options);
       response = load_response(rig.camera.response, rig.directory, a->rig + ": camera: response");
       stage = open_stage(a->stage, command, nullptr);
       if (!a->chart.empty()) options.context["chart"] = fs::absolute(a->chart).lexically_normal().string();

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "../common/test_util.hpp"
 #include "biscale/capture/open_devices.hpp"
 
@@ -39,6 +41,18 @@ TEST(OpenDevices, CamerasByNameOfTheRigsSize) {
                       test::error_of([&] { (void)open_camera("gphoto:canon", rig_camera, fake_only()); }));
   EXPECT_PRED_FORMAT2(::testing::IsSubstring, "/nonexistent/video9",
                       test::error_of([&] { (void)open_camera("v4l2:/nonexistent/video9", rig_camera, fake_only()); }));
+}
+
+TEST(OpenDevices, CameraOptionsAreValidatedByField) {
+  EXPECT_NO_THROW(OpenCameraOptions{}.validate());
+  OpenCameraOptions o;
+  o.gain = std::nan("");
+  EXPECT_EQ(test::error_of([&] { o.validate(); }),
+            "open camera options: gain must be finite (negative: as the camera is set), not nan");
+  o = {};
+  o.trigger.clear();
+  EXPECT_NE(test::error_of([&] { open_camera("v4l2:/dev/video99", CameraModel{}, o); }).find("trigger must be"),
+            std::string::npos);
 }
 
 TEST(OpenDevices, StagesByKind) {

@@ -17,6 +17,8 @@ struct OpenCameraOptions {
   std::string pixel_format;          ///< Aravis; empty: as the camera is set
   double gain = -1.0;                ///< Aravis; negative: as the camera is set
   std::string trigger = "software";  ///< Aravis: software, or a trigger line such as Line1
+  /// Throws biscale::Error naming the field that is out of range.
+  void validate() const;
 };
 
 /// Whether `name` names a real camera: v4l2:/dev/videoN or aravis:ID.
