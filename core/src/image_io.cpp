@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -294,9 +295,14 @@ Image<T> read_exr_impl(const fs::path& path, const std::vector<std::string>& nam
                      : ch->type == Imf::HALF ? "half"
                                              : "float") +
                     ", expected " + (pixel_type<T>() == Imf::UINT ? "uint" : "float"));
-      // OpenEXR addresses pixels by absolute data-window coordinates.
-      char* base = reinterpret_cast<char*>(image.data.data() + c) -
-                   (std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(dw.min.y) * w) * std::ptrdiff_t(xs);
+      // OpenEXR addresses pixels by absolute data-window coordinates, so the
+      // slice's base lies the window's origin before the buffer: computed in
+      // integers, since for a window far from the origin that address lies
+      // outside any object (and may wrap), which pointer arithmetic may not.
+      const std::uintptr_t origin =
+          (std::uintptr_t(std::intptr_t(dw.min.x)) + std::uintptr_t(std::intptr_t(dw.min.y)) * std::uintptr_t(w)) *
+          std::uintptr_t(xs);
+      char* base = reinterpret_cast<char*>(reinterpret_cast<std::uintptr_t>(image.data.data() + c) - origin);
       fb.insert(names[c], Imf::Slice(pixel_type<T>(), base, xs, xs * w));
     }
     file.setFrameBuffer(fb);
