@@ -206,7 +206,8 @@ void check_picture_header(const fs::path& path) {
     return v;
   };
   PictureFormat format;
-  std::uint64_t w = 0, h = 0, bytes_per_pixel = 0;
+  std::uint64_t w = 0, h = 0;
+  double bytes_per_pixel = 0.0;  // a TIFF may claim any sample count and depth
   if (!read_at(0, 8)) throw Error(where + ": not a PNG, JPEG or TIFF picture (" + std::to_string(size) + " bytes)");
   if (std::memcmp(b.data(), "\x89PNG\r\n\x1a\n", 8) == 0) {
     format = PictureFormat::png;
@@ -214,7 +215,7 @@ void check_picture_header(const fs::path& path) {
       w = be(0, 4);
       h = be(4, 4);
       const std::uint64_t samples = b[9] == 2 ? 3 : b[9] == 4 ? 2 : b[9] == 6 ? 4 : 1;
-      bytes_per_pixel = samples * std::max<std::uint64_t>(b[8], 8) / 8;
+      bytes_per_pixel = double(samples) * double(std::max<unsigned>(b[8], 8)) / 8.0;
     }
   } else if (b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) {
     format = PictureFormat::jpeg;
@@ -258,7 +259,7 @@ void check_picture_header(const fs::path& path) {
           if (tag == 277) samples = value;
         }
     }
-    bytes_per_pixel = samples * std::max<std::uint64_t>(bits, 8) / 8;
+    bytes_per_pixel = double(samples) * double(std::max<std::uint64_t>(bits, 8)) / 8.0;
   } else {
     throw Error(where + ": not a PNG, JPEG or TIFF picture");
   }
@@ -266,7 +267,7 @@ void check_picture_header(const fs::path& path) {
   if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide)
     throw Error(where + ": " + name + " of " + std::to_string(w) + " x " + std::to_string(h) +
                 " pixels, expected sides of 1 to " + std::to_string(kMaxImageSide));
-  if (w * h * std::max<std::uint64_t>(bytes_per_pixel, 1) > pixel_bytes_bound(fs::file_size(path)))
+  if (double(w) * double(h) * std::max(bytes_per_pixel, 1.0) > double(pixel_bytes_bound(fs::file_size(path))))
     throw Error(where + ": " + name + " of " + std::to_string(w) + " x " + std::to_string(h) +
                 " pixels is more than a file of " + std::to_string(fs::file_size(path)) +
                 " bytes can hold (damaged header?)");

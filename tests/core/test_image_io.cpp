@@ -178,6 +178,12 @@ TEST(ImageIo, OnlyPngJpegAndTiffPicturesAreDecodedAndTheirSizesChecked) {
       test::error_of([&] { read_picture(write_bytes(dir / "big.tif", tiff(60000, 60000, 8))); });
   EXPECT_NE(big_tiff.find("big.tif: TIFF of 60000 x 60000 pixels is more than a file of 62 bytes"), std::string::npos)
       << big_tiff;
+  std::string deep = tiff(1, 1, 8);  // one pixel of 2^32 - 1 samples of 2^32 - 1 bits
+  for (const std::size_t entry : {2u, 3u}) deep.replace(8 + 2 + 12 * entry + 8, 4, "\xff\xff\xff\xff", 4);
+  for (const std::size_t entry : {2u, 3u}) deep.replace(8 + 2 + 12 * entry + 2, 2, "\x04\x00", 2);  // LONG
+  const std::string deep_error = test::error_of([&] { read_picture(write_bytes(dir / "deep.tif", deep)); });
+  EXPECT_NE(deep_error.find("deep.tif: TIFF of 1 x 1 pixels is more than a file of 62 bytes"), std::string::npos)
+      << deep_error;
   const std::string lost = test::error_of([&] { read_picture(write_bytes(dir / "lost.tif", tiff(8, 8, 4000))); });
   EXPECT_NE(lost.find("lost.tif: TIFF of 0 x 0 pixels"), std::string::npos) << lost;
   // Found by fuzz.picture: neither a JPEG (its first byte is 0xFB) nor any
