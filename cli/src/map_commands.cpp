@@ -270,6 +270,18 @@ double nice_scale(std::vector<double> values) {
   return 10.0 * decade;
 }
 
+// What every finished stage records; each adds its own fields.
+mapping::RunStage finished_stage(std::size_t pixels, const mapping::ErrorDistribution& mapped,
+                                 const mapping::ErrorDistribution& printed, double seconds) {
+  mapping::RunStage record;
+  record.pixels = pixels;
+  record.error_mapped = mapped;
+  record.error_printed = printed;
+  record.seconds = seconds;
+  record.finished = utc_timestamp();
+  return record;
+}
+
 // Whether the run records stage `s` (1-based) and all before it as done,
 // with their patches files in place.
 bool stage_done(const mapping::RunManifest& run, const fs::path& out, int s) {
@@ -479,17 +491,12 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       previous = mapping::patches_from(result, svbrdf.width, svbrdf.height, options, gamut.data().channels, terms,
                                        stage_provenance);
       const auto [m, pr] = write_stage(stage_dir, *previous, options, s);
-      mapping::RunStage& record = run.stages[name] = {};
-      record.pixels = previous->pixel_count();
+      mapping::RunStage& record = run.stages[name] = finished_stage(previous->pixel_count(), m, pr, seconds);
       record.pixels_mapped = result.pixels_mapped;
       record.clusters = result.cluster_heights.size();
       record.height_refits = result.height_refits;
       record.own_heights = result.own_heights;
-      record.error_mapped = m;
-      record.error_printed = pr;
-      record.seconds = seconds;
       record.times = times;
-      record.finished = utc_timestamp();
       mapping::write_run_manifest(out, run);
       fs::remove_all(options.checkpoint_dir);
       std::printf(
@@ -534,15 +541,10 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
              {"error_printed", mapping::error_distribution_json(mapping::error_distribution(errors.printed))},
              {"limits", mapping::limits_json(limits)}});
       });
-      mapping::RunStage& record = run.stages["surface"] = {};
-      record.pixels = patches.pixel_count();
+      mapping::RunStage& record = run.stages["surface"] = finished_stage(patches.pixel_count(), m, pr, seconds);
       record.neighbours = a->neighbours;
       record.error_before = b;
-      record.error_mapped = m;
-      record.error_printed = pr;
       record.limits = limits;
-      record.seconds = seconds;
-      record.finished = utc_timestamp();
       mapping::write_run_manifest(out, run);
       std::printf(
           "stage 3 (whole surface): %d x %d pixels, %d x %d vertices; error with real neighbours: tiled mean %.2f%% "
