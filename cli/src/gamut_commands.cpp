@@ -1,4 +1,5 @@
 // biscale gamut build | info | query | plot
+#include <cmath>
 #include <filesystem>
 
 #include "biscale/core/atomic_file.hpp"
@@ -33,6 +34,7 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
   struct Args {
     std::string measurements, out;
     gamut::GamutOptions options;
+    std::string ink_space = gamut::to_string(gamut::GamutOptions().interpolation.space);
     bool overwrite = false;
   };
   auto a = std::make_shared<Args>();
@@ -44,12 +46,17 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
   cmd->add_option("--restarts", a->options.basis.restarts, "random ACLS starts")->check(CLI::Range(0, 100));
   cmd->add_option("--neighbours", a->options.interpolation.neighbours, "K of the ink interpolation")
       ->check(CLI::Range(1, 64));
+  cmd->add_option("--ink-space", a->ink_space,
+                  "coordinates of the interpolation's weights: tone (each ink channel through its tone curve, "
+                  "estimated from the measurements) or coverage (the ink values, as the paper)")
+      ->check(CLI::IsMember({"tone", "coverage"}));
   cmd->add_option("--lut-levels", a->options.lut_levels, "lookup-table samples per ink channel")
       ->check(CLI::Range(2, 256));
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing gamut file");
   cmd->callback([a, &g] {
     if (fs::exists(a->out) && !a->overwrite) throw Error(a->out + ": already exists; pass --overwrite to replace it");
     a->options.basis.seed = g.seed;
+    a->options.interpolation.space = gamut::ink_space_from_string(a->ink_space, "--ink-space");
     const gamut::GamutInput in = gamut::read_measurements(a->measurements, a->options);
     info(g, "read " + std::to_string(in.inks.size()) + " combinations (skipped " +
                 std::to_string(in.provenance.value("skipped_flagged", 0)) + " flagged, " +
@@ -88,8 +95,16 @@ void add_info(CLI::App& parent, const GlobalOptions&) {
       std::printf("%-4zu %.4f %.4f %.4f     %.4f %.4f %.4f     %8.4f %6.3f\n", m + 1, b.kd[0], b.kd[1], b.kd[2],
                   b.ks[0], b.ks[1], b.ks[2], b.alpha, b.f0);
     }
-    std::printf("interpolation: K = %d, regularization %g\n", d.options.interpolation.neighbours,
-                d.options.interpolation.regularization);
+    std::printf("interpolation: K = %d, regularization %g, in %s space\n", d.options.interpolation.neighbours,
+                d.options.interpolation.regularization, gamut::to_string(d.options.interpolation.space).c_str());
+    if (d.options.interpolation.space == gamut::InkSpace::tone)
+      for (std::size_t c = 0; c < d.channels.size(); ++c) {
+        const gamut::ToneCurve& t = gm.interpolation().tone_curves()[c];
+        std::printf("tone curve %s:", d.channels[c].c_str());
+        for (std::size_t k = 0; k < t.coverage().size(); ++k)
+          std::printf(" %d:%.3f", int(std::lround(255 * t.coverage()[k])), t.linearised()[k]);
+        std::printf("\n");
+      }
     std::printf("provenance: %s\n", d.provenance.dump().c_str());
   });
 }

@@ -24,7 +24,8 @@ namespace biscale::gamut {
 namespace {
 
 constexpr const char* kFormat = "biscale-gamut";
-constexpr int kVersion = 1;
+// 2: interpolation.space (version 1 files interpolate in coverage).
+constexpr int kVersion = 2;
 
 std::string crc32_hex(const std::string& text) {
   const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()), uInt(text.size()));
@@ -279,7 +280,8 @@ void write_gamut(const fs::path& path, const Gamut& gamut, bool overwrite) {
       {"measured", measured},
       {"interpolation",
        {{"neighbours", d.options.interpolation.neighbours},
-        {"regularization", d.options.interpolation.regularization}}},
+        {"regularization", d.options.interpolation.regularization},
+        {"space", to_string(d.options.interpolation.space)}}},
       {"lookup", {{"levels", d.options.lut_levels}, {"entries", gamut.lookup().size()}}},
       {"provenance", d.provenance}};
   const std::string text = content.dump();
@@ -362,6 +364,10 @@ Gamut read_gamut(const fs::path& path) {
   d.options.interpolation.neighbours = int(json_util::get_integer(interp, "neighbours", at + ".interpolation", 1, 64));
   d.options.interpolation.regularization =
       json_util::get_number(interp, "regularization", at + ".interpolation", 1e-12, 1.0);
+  d.options.interpolation.space =
+      file["version"].get<int>() >= 2
+          ? ink_space_from_string(json_util::get_string(interp, "space", at + ".interpolation"), at + ".interpolation")
+          : InkSpace::coverage;
   d.options.lut_levels =
       int(json_util::get_integer(json_util::require(content, "lookup", at), "levels", at + ".lookup", 2, 256));
   d.provenance = content.value("provenance", json::object());

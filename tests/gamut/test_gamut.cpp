@@ -67,27 +67,77 @@ TEST(Gamut, VirtualInkSetBasisInterpolationAndLookup) {
   EXPECT_LE(s.mean_error, 1.2 * s.acls_error);
   EXPECT_LE(s.mean_error, 0.08);
 
-  // Leave-one-out over the 8-level grid: each combination predicted from its
-  // 5 nearest others, as the paper interpolates BRDFs (sum w_k rho_k), and
-  // through the basis weights (what the lookup table stores).
+  // The interpolation, in both ink spaces: leave-one-out over the 8-level
+  // grid (each combination predicted from its 5 nearest others), and between
+  // the chart's levels, at random inks no tile holds, against the virtual
+  // ink set's ground truth there. Each predicted as the paper interpolates
+  // BRDFs (sum w_k rho_k) and through the basis weights (what the lookup
+  // table stores).
   const AngularDomain domain = basis_fit_domain(o.basis);
-  std::vector<double> direct(in.inks.size()), through_basis(in.inks.size());
-  tbb::parallel_for(std::size_t(0), in.inks.size(), [&](std::size_t c) {
-    Eigen::VectorXd ink(4);
-    for (int k = 0; k < 4; ++k) ink[k] = in.inks[c][std::size_t(k)] / 255.0;
-    const InterpolatedWeights r = g.interpolation().interpolate(ink, int(c));
-    EXPECT_EQ(r.neighbours.size(), 5u);
-    direct[c] = relative_brdf_error(in.samples[c], combine(in.samples, r), domain);
-    through_basis[c] = relative_brdf_error(in.samples[c], g.mixture(r.weights, domain), domain);
-  });
+  const capture::VirtualInkSet inks = capture::VirtualInkSet::read(test::samples_dir() / "inks" / "virtual_inks.json");
+  std::vector<InkValues> off_grid(256, InkValues(4));
+  std::mt19937_64 ink_rng(21);
+  for (InkValues& ink : off_grid)
+    for (std::uint8_t& v : ink) v = std::uint8_t(ink_rng() % 256);
+  std::vector<BrdfSamples> off_grid_truth(off_grid.size());
+  tbb::parallel_for(std::size_t(0), off_grid.size(),
+                    [&](std::size_t q) { off_grid_truth[q] = sample_brdf(inks.brdf(off_grid[q]), domain); });
+  const auto coordinates = [](const InkValues& ink) {
+    Eigen::VectorXd c(4);
+    for (int k = 0; k < 4; ++k) c[k] = ink[std::size_t(k)] / 255.0;
+    return c;
+  };
+  Eigen::MatrixXd measured(Eigen::Index(d.measured_inks.size()), 4);
+  for (std::size_t c = 0; c < d.measured_inks.size(); ++c)
+    measured.row(Eigen::Index(c)) = coordinates(d.measured_inks[c]).transpose();
+  struct Errors {
+    std::vector<double> loo, loo_basis, between, between_basis;
+  };
+  const auto errors_in = [&](const InkInterpolation& interpolation) {
+    Errors e{std::vector<double>(in.inks.size()), std::vector<double>(in.inks.size()),
+             std::vector<double>(off_grid.size()), std::vector<double>(off_grid.size())};
+    tbb::parallel_for(std::size_t(0), in.inks.size(), [&](std::size_t c) {
+      const InterpolatedWeights r = interpolation.interpolate(coordinates(in.inks[c]), int(c));
+      EXPECT_EQ(r.neighbours.size(), 5u);
+      e.loo[c] = relative_brdf_error(in.samples[c], combine(in.samples, r), domain);
+      e.loo_basis[c] = relative_brdf_error(in.samples[c], g.mixture(r.weights, domain), domain);
+    });
+    tbb::parallel_for(std::size_t(0), off_grid.size(), [&](std::size_t q) {
+      const InterpolatedWeights r = interpolation.interpolate(coordinates(off_grid[q]));
+      e.between[q] = relative_brdf_error(off_grid_truth[q], combine(in.samples, r), domain);
+      e.between_basis[q] = relative_brdf_error(off_grid_truth[q], g.mixture(r.weights, domain), domain);
+    });
+    return e;
+  };
   const auto mean = [](const std::vector<double>& v) {
     return std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
   };
-  std::printf("leave-one-out K=5: BRDF interpolation error mean %.2f%%, max %.2f%%; through the basis mean %.2f%%\n",
-              100 * mean(direct), 100 * *std::max_element(direct.begin(), direct.end()), 100 * mean(through_basis));
-  // Issue 7 asks for 3%; the virtual inks' dot gain and exponential
-  // absorption curve more than that between the chart's 8 levels.
-  EXPECT_LE(mean(direct), 0.05);
+  const auto max = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+  ASSERT_EQ(g.interpolation().options().space, InkSpace::tone);  // the default
+  InterpolationOptions paper = o.interpolation;
+  paper.space = InkSpace::coverage;
+  const Errors tone = errors_in(g.interpolation());
+  const Errors coverage = errors_in(InkInterpolation(measured, d.measured_weights, g.gram(), paper));
+  std::printf(
+      "K=5 interpolation  leave-one-out mean / max (through the basis)  between levels mean / max (through "
+      "the basis)\n");
+  const auto row = [&](const char* name, const Errors& e) {
+    std::printf("  %-8s         %5.2f%% / %5.2f%% (%5.2f%%)                   %5.2f%% / %5.2f%% (%5.2f%%)\n", name,
+                100 * mean(e.loo), 100 * max(e.loo), 100 * mean(e.loo_basis), 100 * mean(e.between),
+                100 * max(e.between), 100 * mean(e.between_basis));
+  };
+  row("coverage", coverage);
+  row("tone", tone);
+  for (std::size_t c = 0; c < 4; ++c) {
+    std::printf("  tone curve %s:", d.channels[c].c_str());
+    const ToneCurve& t = g.interpolation().tone_curves()[c];
+    for (std::size_t k = 0; k < t.coverage().size(); ++k) std::printf(" %.3f", t.linearised()[k]);
+    std::printf("\n");
+  }
+  // Issue 17 asks for a leave-one-out mean of 3% at K = 5.
+  EXPECT_LE(mean(tone.loo), 0.03);
+  EXPECT_LT(mean(tone.loo), mean(coverage.loo));
+  EXPECT_LT(mean(tone.between), mean(coverage.between));
 
   // Every printable combination's own weights look up to it.
   std::size_t hits = 0;
@@ -146,6 +196,24 @@ TEST(Gamut, AFitWithoutAclsStartsIsWrittenAndReadBack) {
   EXPECT_TRUE(std::isinf(back.data().fit.acls_error));
   EXPECT_EQ(back.data().basis[0].alpha, g.data().basis[0].alpha);
   EXPECT_EQ(back.data().options.basis.restarts, 0);
+  EXPECT_EQ(back.data().options.interpolation.space, InkSpace::tone);
+  EXPECT_EQ(back.interpolation().tone_curves()[1].linearised(), g.interpolation().tone_curves()[1].linearised());
+}
+
+TEST(Gamut, AVersion1FileInterpolatesInCoverageAsItWasBuilt) {
+  // The bundled gamut predates tone curves (format version 1, no
+  // interpolation.space): it is read, and queried the way it was built.
+  const Gamut g = read_gamut(test::samples_dir() / "gamut" / "virtual_inks.gamut");
+  EXPECT_EQ(g.data().options.interpolation.space, InkSpace::coverage);
+  for (const ToneCurve& t : g.interpolation().tone_curves()) EXPECT_EQ(t.linearised(), (std::vector<double>{0.0, 1.0}));
+  // A version 2 file must say which space it uses.
+  nlohmann::json file = nlohmann::json::parse(std::ifstream(test::samples_dir() / "gamut" / "virtual_inks.gamut"));
+  file["version"] = 2;
+  test::TempDir dir;
+  json_util::write_file(dir / "v2.gamut", file);
+  EXPECT_NE(test::error_of([&] { read_gamut(dir / "v2.gamut"); }).find("content.interpolation: missing field 'space'"),
+            std::string::npos)
+      << test::error_of([&] { read_gamut(dir / "v2.gamut"); });
 }
 
 TEST(Gamut, OptionsAreValidatedByField) {

@@ -70,6 +70,103 @@ TEST(InkInterpolation, ReproducesAnAffineResponseBetweenTheMeasuredCombinations)
   }
 }
 
+// Combinations on an n-level grid of 4 channels.
+Eigen::MatrixXd level_grid(int n) {
+  const int count = n * n * n * n;
+  Eigen::MatrixXd inks(count, 4);
+  for (int k = 0; k < count; ++k)
+    for (int c = 0, rest = k; c < 4; ++c, rest /= n) inks(k, c) = double(rest % n) / (n - 1);
+  return inks;
+}
+
+// A response affine in a bent coordinate of every channel, g(c) = 1 - (1 - c)^2
+// (as dot gain bends a printer's).
+double bent(double c) { return 1.0 - (1.0 - c) * (1.0 - c); }
+
+TEST(InkInterpolation, ToneCurvesStraightenAResponseBentPerChannel) {
+  const Eigen::MatrixXd inks = level_grid(5);
+  const AffineResponse response;
+  const auto bend = [](const Eigen::VectorXd& ink) { return ink.unaryExpr([](double c) { return bent(c); }).eval(); };
+  Eigen::MatrixXd table(inks.rows(), 3);
+  for (Eigen::Index k = 0; k < inks.rows(); ++k) table.row(k) = response.at(bend(inks.row(k).transpose())).transpose();
+  const Eigen::Matrix3d gram = Eigen::Vector3d(1.0, 2.0, 0.5).asDiagonal();
+  // Every step of a channel moves the weights by A_c (g(b) - g(a)), whatever
+  // the other channels: the curve is g at the levels (g(0) = 0, g(1) = 1),
+  // and its monotone cubic follows g between them.
+  const std::vector<ToneCurve> curves = estimate_tone_curves(inks, table, gram);
+  ASSERT_EQ(curves.size(), 4u);
+  for (const ToneCurve& t : curves) {
+    ASSERT_EQ(t.coverage().size(), 5u);
+    for (std::size_t k = 0; k < 5; ++k) {
+      EXPECT_DOUBLE_EQ(t.coverage()[k], 0.25 * double(k));
+      EXPECT_NEAR(t.linearised()[k], bent(t.coverage()[k]), 1e-12);
+      EXPECT_NEAR(t(t.coverage()[k]), t.linearised()[k], 1e-15);
+    }
+    for (double c = 0.0; c <= 1.0; c += 1.0 / 64) {
+      EXPECT_NEAR(t(c), bent(c), 0.01) << c;
+      EXPECT_LE(t(c), t(c + 1.0 / 64));
+    }
+  }
+  // In tone space the locally linear weights reproduce the response at the
+  // tone coordinates they reconstruct, and so follow the bend inside a
+  // level step, where coverage space takes its chord.
+  InterpolationOptions tone, coverage;
+  tone.regularization = coverage.regularization = 1e-12;
+  coverage.space = InkSpace::coverage;
+  const InkInterpolation by_tone(inks, table, gram, tone), by_coverage(inks, table, gram, coverage);
+  EXPECT_EQ(by_tone.tone_curves()[2].linearised(), curves[2].linearised());
+  EXPECT_EQ(by_coverage.tone_curves()[2].linearised(), (std::vector<double>{0.0, 1.0}));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> offset(0.005, 0.02);
+  double tone_error = 0.0, coverage_error = 0.0;
+  for (int q = 0; q < 40; ++q) {
+    // Just above a grid point in every channel: in both spaces the 5 nearest
+    // are that point and its next level in each channel, which span.
+    Eigen::VectorXd ink(4), t(4);
+    for (Eigen::Index c = 0; c < 4; ++c) {
+      ink[c] = 0.5 + offset(rng);
+      t[c] = curves[std::size_t(c)](ink[c]);
+    }
+    const Eigen::VectorXd by_t = by_tone.interpolate(ink).weights;
+    EXPECT_LT((by_t - response.at(t)).cwiseAbs().maxCoeff(), 1e-9) << "request " << q;
+    tone_error += (by_t - response.at(bend(ink))).norm();
+    coverage_error += (by_coverage.interpolate(ink).weights - response.at(bend(ink))).norm();
+  }
+  std::printf("bent response: mean error %.2e in tone space, %.2e in coverage space\n", tone_error / 40,
+              coverage_error / 40);
+  EXPECT_LT(tone_error, 0.5 * coverage_error);
+}
+
+TEST(InkInterpolation, ToneCurvesOfSparseChartsFallBackInsteadOfFailing) {
+  // Channel 0: levels 0, 0.5, 1 but no pair across 0.5..1 (that interval
+  // takes the mean slope); channel 1: one level (identity); channel 2: no
+  // effect at all (identity); channel 3: one interval without effect (its
+  // slope is the floor, so the curve still increases).
+  Eigen::MatrixXd inks(6, 4), table(6, 2);  // rows: combinations
+  inks << 0.0, 0.2, 0.0, 0.0,               //
+      0.5, 0.2, 0.0, 0.0,                   //
+      1.0, 0.2, 1.0, 0.5,                   //
+      0.0, 0.2, 1.0, 0.0,                   //
+      0.0, 0.2, 1.0, 0.5,                   //
+      0.0, 0.2, 1.0, 1.0;
+  table << 0.0, 0.0,  //
+      0.2, 0.0,       //
+      0.1, 0.1,       //
+      0.0, 0.0,       //
+      0.0, 0.0,       //
+      0.3, 0.0;
+  const std::vector<ToneCurve> curves = estimate_tone_curves(inks, table, Eigen::Matrix2d::Identity());
+  EXPECT_EQ(curves[0].coverage(), (std::vector<double>{0.0, 0.5, 1.0}));
+  EXPECT_NEAR(curves[0].linearised()[1], 0.5, 1e-12);  // the measured slope, continued
+  EXPECT_EQ(curves[1].linearised(), (std::vector<double>{0.0, 1.0}));
+  EXPECT_EQ(curves[2].linearised(), (std::vector<double>{0.0, 1.0}));
+  ASSERT_EQ(curves[3].coverage(), (std::vector<double>{0.0, 0.5, 1.0}));
+  // Slopes 0 -> floor (1e-3 of the mean 0.3 per unit) and 0.6 per unit.
+  EXPECT_NEAR(curves[3].linearised()[1], 1.5e-4 / (1.5e-4 + 0.3), 1e-12);
+  for (const ToneCurve& t : curves)
+    for (std::size_t k = 1; k < t.linearised().size(); ++k) EXPECT_GT(t.linearised()[k], t.linearised()[k - 1]);
+}
+
 TEST(InkInterpolation, AMeasuredCombinationIsItselfUnlessLeftOut) {
   const Eigen::MatrixXd inks = grid_inks();
   const AffineResponse response;
@@ -114,6 +211,13 @@ TEST(InkInterpolation, OptionsAndTablesAreChecked) {
             std::string::npos);
   const Eigen::MatrixXd inks = grid_inks();
   options = {};
+  EXPECT_EQ(test::error_of([&] {
+              InkInterpolation(inks * 2.0, Eigen::MatrixXd::Zero(81, 3), Eigen::MatrixXd::Identity(3, 3), options);
+            }),
+            "ink interpolation: ink values must lie in [0, 1]");
+  EXPECT_EQ(to_string(ink_space_from_string("coverage", "x")), "coverage");
+  EXPECT_EQ(test::error_of([] { ink_space_from_string("ink", "--ink-space"); }),
+            "--ink-space: ink space must be \"tone\" or \"coverage\", not \"ink\"");
   options.neighbours = 64;
   EXPECT_NE(test::error_of([&] {
               InkInterpolation(inks.topRows(10), Eigen::MatrixXd::Zero(10, 3), Eigen::MatrixXd::Identity(3, 3),
