@@ -15,7 +15,7 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
   struct Args {
     std::string session, chart, out;
     double f0 = -1.0, scale = 0.0;
-    int max_pixels = 8;
+    int max_pixels = 8, f0_tiles = reconstruct::ReconstructOptions().f0_tiles;
     bool overwrite = false, per_pixel = false;
   };
   auto a = std::make_shared<Args>();
@@ -24,8 +24,10 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
   cmd->add_option("--chart", a->chart, "chart.json of the captured chart")->required();
   cmd->add_option("--out", a->out, "output folder (measurements.json, contact_sheet.png)")->required();
   cmd->add_option("--f0", a->f0,
-                  "hold Schlick's f0 at this value (one view does not determine it; default: fitted per tile)")
+                  "hold Schlick's f0 at this value (default: one f0 for the whole chart, fitted jointly)")
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--f0-tiles", a->f0_tiles, "tiles the chart's f0 is fitted on (without --f0)")
+      ->check(CLI::Range(1, 100000));
   cmd->add_option("--radiometric-scale", a->scale,
                   "frame value per unit radiance and second (default for virtual sessions: the lab's sensitivity)")
       ->check(CLI::PositiveNumber);
@@ -39,6 +41,7 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
     reconstruct::ReconstructOptions options;
     options.fit.max_pixels = a->max_pixels;
     options.per_pixel = a->per_pixel;
+    options.f0_tiles = a->f0_tiles;
     if (a->f0 >= 0.0) options.fit.fixed_f0 = a->f0;
     if (a->scale > 0.0) {
       options.fit.radiometric_scale = a->scale;
@@ -58,12 +61,16 @@ void add_reconstruct_commands(CLI::App& app, const GlobalOptions& g) {
     std::vector<double> residuals;
     for (const auto& t : m.tiles) flagged += !t.fit.flags.empty(), residuals.push_back(t.fit.rms_residual);
     std::sort(residuals.begin(), residuals.end());
-    char line[384];
+    char line[512];
+    const std::string f0 =
+        m.shared_f0 ? "f0 " + std::to_string(m.shared_f0->f0).substr(0, 5) + " (fitted jointly on " +
+                          std::to_string(m.shared_f0->tiles) + " tiles)"
+                    : "f0 " + std::to_string(*options.fit.fixed_f0).substr(0, 5) + " (given)";
     std::snprintf(line, sizeof line,
-                  "wrote %s: %zu tiles, %zu flagged, median trace residual %.2f%%; registration rms %.2f px; "
-                  "%.1f s registering, %.1f s reading, %.1f s fitting",
-                  a->out.c_str(), m.tiles.size(), flagged, 100 * residuals[residuals.size() / 2],
-                  m.pose.reprojection_rms_px, m.times.registration, m.times.reading, m.times.fitting);
+                  "wrote %s: %zu tiles, %zu flagged, median trace residual %.2f%%; %s; registration rms %.2f px; "
+                  "%.1f s registering, %.1f s reading, %.1f s fitting f0, %.1f s fitting",
+                  a->out.c_str(), m.tiles.size(), flagged, 100 * residuals[residuals.size() / 2], f0.c_str(),
+                  m.pose.reprojection_rms_px, m.times.registration, m.times.reading, m.times.f0, m.times.fitting);
     info(g, line);
   });
 }

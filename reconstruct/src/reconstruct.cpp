@@ -22,7 +22,20 @@ namespace {
 
 constexpr const char* kFormat = "biscale-measurements";
 
+json f0_record(const std::optional<double>& given, const std::optional<SharedF0>& shared) {
+  if (given) return {{"value", *given}, {"source", "given"}};
+  json profile = json::array();
+  for (const auto& [f0, cost] : shared->profile) profile.push_back({f0, cost});
+  return {{"value", shared->f0}, {"source", "shared fit"}, {"tiles", shared->tiles}, {"profile", profile}};
+}
+
 }  // namespace
+
+void ReconstructOptions::validate() const {
+  fit.validate();
+  if (f0_tiles < 1 || f0_tiles > 100000)
+    throw Error("reconstruct options: f0_tiles must be 1 to 100000, not " + std::to_string(f0_tiles));
+}
 
 Measurements reconstruct_session(const fs::path& session_dir, const charts::InkChart& chart, const fs::path& chart_path,
                                  const ReconstructOptions& options) {
@@ -85,18 +98,37 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
   });
   m.times.reading = lap();
 
+  FitOptions fit = options.fit;
+  std::size_t done_units = 0, total_units = samples.size();
+  if (!fit.fixed_f0) {
+    std::vector<std::size_t> good;
+    for (std::size_t t = 0; t < samples.size(); ++t)
+      if (!poor[t] && !traces[t].pixels.empty()) good.push_back(t);
+    if (good.empty()) throw Error(where + ": no tile is registered well enough to fit the chart's f0; give --f0");
+    const std::size_t want = std::min<std::size_t>(good.size(), std::size_t(options.f0_tiles));
+    std::vector<TileTraces> subset;
+    for (std::size_t k = 0; k < want; ++k) subset.push_back(traces[good[std::size_t((k + 0.5) * good.size() / want)]]);
+    total_units += std::size_t(shared_f0_evaluations()) * want;
+    m.shared_f0 = fit_shared_f0(rig, subset, fit, [&](std::size_t done, std::size_t) {
+      if (options.progress) options.progress(done * want, total_units);
+    });
+    done_units = std::size_t(shared_f0_evaluations()) * want;
+    fit.fixed_f0 = m.shared_f0->f0;
+  }
+  m.times.f0 = lap();
+
   m.tiles.resize(samples.size());
   std::vector<std::vector<PixelFit>> pixel_fits(options.per_pixel ? samples.size() : 0);
   std::atomic<std::size_t> done{0};
   tbb::parallel_for(std::size_t(0), samples.size(), [&](std::size_t t) {
     TileMeasurement& tm = m.tiles[t];
     tm.tile = int(t);
-    tm.fit = fit_tile(rig, traces[t], options.fit);
+    tm.fit = fit_tile(rig, traces[t], fit);
     if (poor[t]) tm.fit.flags.push_back("poorly-registered");
     if (options.per_pixel)
       for (std::size_t p = 0; p < traces[t].pixels.size(); ++p) {
         const TileTraces one{{traces[t].pixels[p]}, {traces[t].values[p]}, {traces[t].valid[p]}};
-        PixelFit pf{traces[t].pixels[p].x, traces[t].pixels[p].y, int(t), fit_tile(rig, one, options.fit)};
+        PixelFit pf{traces[t].pixels[p].x, traces[t].pixels[p].y, int(t), fit_tile(rig, one, fit)};
         std::erase(pf.fit.flags, "few-pixels");  // one pixel is what was asked for
         pixel_fits[t].push_back(std::move(pf));
       }
@@ -112,7 +144,7 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
         ++n;
       }
     if (n) tm.captured_mean /= double(n), tm.fitted_mean /= double(n);
-    if (options.progress) options.progress(++done, samples.size());
+    if (options.progress) options.progress(done_units + ++done, total_units);
   });
   for (auto& fits : pixel_fits) m.pixels.insert(m.pixels.end(), fits.begin(), fits.end());
   m.times.fitting = lap();
@@ -121,7 +153,7 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
                   {"date", utc_timestamp()},
                   {"software", std::string("biscale ") + BISCALE_VERSION},
                   {"radiometric_scale", options.fit.radiometric_scale},
-                  {"fixed_f0", options.fit.fixed_f0 ? json(*options.fit.fixed_f0) : json(nullptr)},
+                  {"f0", f0_record(options.fit.fixed_f0, m.shared_f0)},
                   {"max_pixels", options.fit.max_pixels},
                   {"per_pixel", options.per_pixel}};
   return m;

@@ -1,6 +1,7 @@
 #include "biscale/reconstruct/tile_fit.hpp"
 
 #include <ceres/ceres.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -158,6 +159,7 @@ TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOpt
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     fit.converged = summary.termination_type == ceres::CONVERGENCE;
+    fit.cost = summary.final_cost;
     // Re-place the quadrature nodes for the fitted roughness when it moved.
     if (round == 0 && std::abs(v[6] - 0.2) > 0.02)
       obs = observations(rig, traces, used, v[6], options);
@@ -170,6 +172,74 @@ TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOpt
   fit.brdf = CookTorrance::from_values(std::span<const double>(v, 8));
   if (!fit.converged) fit.flags.push_back("not-converged");
   return fit;
+}
+
+}  // namespace biscale::reconstruct
+
+namespace biscale::reconstruct {
+
+namespace {
+
+// The scan: Schlick's f0 of dielectrics (about 0.04) to metals (near 1).
+constexpr double kF0Low = 0.02, kF0High = 1.0, kF0Tolerance = 1e-3;
+constexpr int kF0Scan = 13;
+const double kGolden = 0.5 * (std::sqrt(5.0) - 1.0);
+
+}  // namespace
+
+int shared_f0_evaluations() {
+  // Golden-section steps from an interior bracket (two scan intervals) to the
+  // tolerance, plus its first two points; a bracket at an end is narrower and
+  // takes no more.
+  int steps = 0;
+  for (double width = 2.0 * (kF0High - kF0Low) / (kF0Scan - 1); width > kF0Tolerance; width *= kGolden) ++steps;
+  return kF0Scan + 2 + steps;
+}
+
+SharedF0 fit_shared_f0(const capture::Rig& rig, std::span<const TileTraces> tiles, const FitOptions& options,
+                       const ProgressCallback& progress) {
+  options.validate();
+  SharedF0 out;
+  out.tiles = int(tiles.size());
+  std::vector<double> costs(tiles.size());
+  const auto total = [&](double f0) {
+    FitOptions o = options;
+    o.fixed_f0 = f0;
+    tbb::parallel_for(std::size_t(0), tiles.size(), [&](std::size_t t) { costs[t] = fit_tile(rig, tiles[t], o).cost; });
+    double sum = 0.0;
+    for (double c : costs) sum += c;  // in tile order, whatever the threads
+    out.profile.emplace_back(f0, sum);
+    if (progress) progress(std::min(out.profile.size(), std::size_t(shared_f0_evaluations())),
+                           std::size_t(shared_f0_evaluations()));
+    return sum;
+  };
+  std::vector<double> grid(kF0Scan), value(kF0Scan);
+  for (int k = 0; k < kF0Scan; ++k) {
+    grid[std::size_t(k)] = kF0Low + (kF0High - kF0Low) * k / (kF0Scan - 1);
+    value[std::size_t(k)] = total(grid[std::size_t(k)]);
+  }
+  const int best = int(std::min_element(value.begin(), value.end()) - value.begin());
+  double a = grid[std::size_t(std::max(best - 1, 0))], b = grid[std::size_t(std::min(best + 1, kF0Scan - 1))];
+  const double r = kGolden;
+  double x1 = b - r * (b - a), x2 = a + r * (b - a);
+  double f1 = total(x1), f2 = total(x2);
+  while (b - a > kF0Tolerance) {
+    if (f1 <= f2) {
+      b = x2, x2 = x1, f2 = f1;
+      x1 = b - r * (b - a);
+      f1 = total(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2;
+      x2 = a + r * (b - a);
+      f2 = total(x2);
+    }
+  }
+  std::sort(out.profile.begin(), out.profile.end());
+  const auto it = std::min_element(out.profile.begin(), out.profile.end(),
+                                   [](const auto& p, const auto& q) { return p.second < q.second; });
+  out.f0 = it->first;
+  out.cost = it->second;
+  return out;
 }
 
 }  // namespace biscale::reconstruct

@@ -53,30 +53,55 @@ fs::path* WholeChart::dir_ = nullptr;
 charts::InkChart WholeChart::chart_;
 
 TEST_F(WholeChart, RecoversEveryInkCombinationsBrdf) {
+  // As a lab calibrating new inks runs it: f0 unknown, one f0 for the chart
+  // fitted jointly; and beside it with the base coat's true f0 given.
   ReconstructOptions o;
   o.fit.radiometric_scale = 1250.0;  // the demo rig's sensitivity
-  o.fit.fixed_f0 = 0.661;            // the base coat's, as a lab would know it
   const Measurements m = reconstruct_session(session(), chart_, chart_path(), o);
+  o.fit.fixed_f0 = 0.661;  // the virtual base coat's
+  const Measurements given = reconstruct_session(session(), chart_, chart_path(), o);
   ASSERT_EQ(m.tiles.size(), chart_.tiles.size());
+  ASSERT_TRUE(m.shared_f0.has_value());
+  EXPECT_FALSE(given.shared_f0.has_value());
   const capture::VirtualInkSet inks = capture::VirtualInkSet::read(test::samples_dir() / "inks" / "virtual_inks.json");
   const AngularDomain domain = AngularDomain::paper();
-  std::vector<double> errors(m.tiles.size());
-  tbb::parallel_for(std::size_t(0), m.tiles.size(), [&](std::size_t k) {
-    std::vector<std::uint8_t> coverage;
-    for (int l : chart_.tiles[k].levels) coverage.push_back(chart_.options.inks.level_value(l));
-    errors[k] = relative_brdf_error(inks.brdf(coverage), Brdf(m.tiles[k].fit.brdf), domain);
-  });
-  std::size_t flagged = 0;
-  for (const auto& t : m.tiles) flagged += !t.fit.flags.empty();
-  std::sort(errors.begin(), errors.end());
-  const double median = errors[errors.size() / 2], p95 = errors[std::size_t(0.95 * double(errors.size()))];
-  std::printf(
-      "whole chart (%zu tiles, %zu flagged): relative BRDF error vs ground truth median %.2f%%, 95th %.2f%%, "
-      "max %.2f%%\n",
-      errors.size(), flagged, 100 * median, 100 * p95, 100 * errors.back());
-  EXPECT_LE(median, 0.02);
-  EXPECT_LE(p95, 0.05);
-  EXPECT_EQ(flagged, 0u);
+  struct Figures {
+    double median, p95, max;
+    std::size_t flagged;
+  };
+  const auto figures = [&](const Measurements& r) {
+    std::vector<double> errors(r.tiles.size());
+    tbb::parallel_for(std::size_t(0), r.tiles.size(), [&](std::size_t k) {
+      std::vector<std::uint8_t> coverage;
+      for (int l : chart_.tiles[k].levels) coverage.push_back(chart_.options.inks.level_value(l));
+      errors[k] = relative_brdf_error(inks.brdf(coverage), Brdf(r.tiles[k].fit.brdf), domain);
+    });
+    std::size_t flagged = 0;
+    for (const auto& t : r.tiles) flagged += !t.fit.flags.empty();
+    std::sort(errors.begin(), errors.end());
+    return Figures{errors[errors.size() / 2], errors[std::size_t(0.95 * double(errors.size()))], errors.back(),
+                   flagged};
+  };
+  const Figures shared = figures(m), known = figures(given);
+  std::printf("whole chart (%zu tiles), relative BRDF error vs ground truth:\n", m.tiles.size());
+  std::printf("  f0 %.4f given:               median %.2f%%, 95th %.2f%%, max %.2f%%, %zu flagged\n", 0.661,
+              100 * known.median, 100 * known.p95, 100 * known.max, known.flagged);
+  std::printf("  f0 %.4f shared fit (%d tiles): median %.2f%%, 95th %.2f%%, max %.2f%%, %zu flagged (%.1f s for f0)\n",
+              m.shared_f0->f0, m.shared_f0->tiles, 100 * shared.median, 100 * shared.p95, 100 * shared.max,
+              shared.flagged, m.times.f0);
+  std::printf("  profile (f0: sum of tile costs):");
+  for (const auto& [f0, cost] : m.shared_f0->profile) std::printf(" %.3f:%.6g", f0, cost);
+  std::printf("\n");
+  EXPECT_LE(known.median, 0.02);
+  EXPECT_LE(known.p95, 0.05);
+  EXPECT_EQ(known.flagged, 0u);
+  // Issue 17: the joint f0 within 0.02 of the base coat's, and the tiles
+  // within 0.3 points of the fits that were given it.
+  EXPECT_NEAR(m.shared_f0->f0, 0.661, 0.02);
+  EXPECT_LE(shared.median, known.median + 0.003);
+  EXPECT_LE(shared.p95, known.p95 + 0.003);
+  EXPECT_EQ(shared.flagged, 0u);
+  for (const auto& t : m.tiles) ASSERT_EQ(t.fit.brdf.f0, m.shared_f0->f0);
 
   test::TempDir out;
   write_measurements(out / "m", m, chart_, false);
@@ -84,6 +109,9 @@ TEST_F(WholeChart, RecoversEveryInkCombinationsBrdf) {
   EXPECT_EQ(j["format"], "biscale-measurements");
   EXPECT_EQ(j["tiles"].size(), chart_.tiles.size());
   EXPECT_EQ(j["tiles"][5]["brdf"]["model"], "cook-torrance");
+  EXPECT_EQ(j["provenance"]["f0"]["source"], "shared fit");
+  EXPECT_EQ(j["provenance"]["f0"]["value"], m.shared_f0->f0);
+  EXPECT_EQ(j["provenance"]["f0"]["profile"].size(), m.shared_f0->profile.size());
   // Each tile's BRDF is a spec the core reads.
   EXPECT_NO_THROW(brdf_from_json(j["tiles"][5]["brdf"], ".", "measurements"));
   EXPECT_TRUE(fs::exists(out / "m" / "contact_sheet.png"));

@@ -65,6 +65,57 @@ TEST(TileFit, RecoversKnownCookTorranceBrdfsFromNoisyTraces) {
   }
 }
 
+// Tiles of one f0 and different kd, ks and roughness, rendered with the
+// fitter's own forward model and no noise: the profile of the summed costs
+// has its minimum (zero) at their f0, and the search lands there.
+TEST(TileFit, FindsTheF0TilesShare) {
+  const capture::Rig rig = capture::read_rig(test::samples_dir() / "rig" / "virtual_rig.json");
+  const std::vector<Vec3> rays = capture::pixel_rays(rig.camera, rig.pose);
+  const Vec3 centre = rig.pose.centre();
+  FitOptions o;
+  o.radiometric_scale = 1250.0;
+  const CookTorrance looks[] = {{Rgb(0.05, 0.06, 0.04), Rgb(0.8, 0.7, 0.5), 0.2, 0.55},
+                                {Rgb(0.5, 0.2, 0.1), Rgb(0.3, 0.3, 0.3), 0.35, 0.55},
+                                {Rgb(0.02, 0.1, 0.3), Rgb(0.6, 0.6, 0.6), 0.12, 0.55},
+                                {Rgb(0.3, 0.3, 0.3), Rgb(0.9, 0.9, 0.9), 0.25, 0.55}};
+  std::vector<TileTraces> tiles;
+  int row = 300;
+  for (const CookTorrance& truth : looks) {
+    TileTraces t;
+    for (int dx = 0; dx < 4; ++dx) {
+      const int x = 200 + 150 * dx, y = row;
+      const Vec3 d = rays[std::size_t(y) * rig.camera.width + x];
+      const Vec3 p = centre + (-centre.z() / d.z()) * d;
+      PixelSample s{x, y, p.head<2>(), p, (centre - p).normalized(), 1.0};
+      std::vector<Rgb> values;
+      for (const Vec3& light : rig.positions)
+        values.push_back(capture::linear_light_radiance(truth, truth.alpha, p, s.view, rig.light, light,
+                                                        o.nodes_per_side) *
+                         o.radiometric_scale);
+      t.pixels.push_back(s);
+      t.values.push_back(values);
+      t.valid.push_back(std::vector<bool>(values.size(), true));
+    }
+    tiles.push_back(std::move(t));
+    row += 150;
+  }
+  std::size_t reported = 0;
+  const SharedF0 f = fit_shared_f0(rig, tiles, o, [&](std::size_t done, std::size_t total) {
+    EXPECT_EQ(total, std::size_t(shared_f0_evaluations()));
+    EXPECT_GE(done, reported);
+    reported = done;
+  });
+  std::printf("shared f0 of 4 exact tiles: %.4f (truth 0.55), %zu evaluations:", f.f0, f.profile.size());
+  for (const auto& [f0, cost] : f.profile) std::printf(" %.3f:%.3g", f0, cost);
+  std::printf("\n");
+  EXPECT_EQ(f.tiles, 4);
+  EXPECT_NEAR(f.f0, 0.55, 0.005);
+  EXPECT_LE(f.profile.size(), std::size_t(shared_f0_evaluations()));
+  EXPECT_EQ(reported, f.profile.size());
+  EXPECT_TRUE(std::is_sorted(f.profile.begin(), f.profile.end()));
+  for (const auto& [f0, cost] : f.profile) EXPECT_GE(cost, f.cost);
+}
+
 TEST(TileFit, FlagsTilesWithoutUsableData) {
   const capture::Rig rig = capture::read_rig(test::samples_dir() / "rig" / "virtual_rig.json");
   TileTraces t;

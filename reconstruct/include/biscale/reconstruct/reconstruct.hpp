@@ -3,6 +3,7 @@
 // fit per tile (in parallel), and the measurements file with a contact sheet.
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "biscale/core/progress.hpp"
 #include "biscale/reconstruct/registration.hpp"
@@ -26,7 +27,7 @@ struct PixelFit {
 
 /// Wall-clock seconds per stage, for progress reports and benchmarks.
 struct StageTimes {
-  double registration = 0.0, reading = 0.0, fitting = 0.0;
+  double registration = 0.0, reading = 0.0, f0 = 0.0, fitting = 0.0;
 };
 
 struct Measurements {
@@ -34,6 +35,8 @@ struct Measurements {
   std::vector<TileMeasurement> tiles;  ///< chart order
   std::vector<PixelFit> pixels;        ///< per-pixel fits, when asked for
   int camera_width = 0, camera_height = 0;
+  /// Without fit.fixed_f0: the chart's one f0 and how it was found.
+  std::optional<SharedF0> shared_f0;
   nlohmann::json provenance;
   StageTimes times;
 };
@@ -43,9 +46,14 @@ struct ReconstructOptions {
   /// Also fits every used pixel on its own, as the paper did before averaging
   /// per tile; write_measurements then writes the parameter maps.
   bool per_pixel = false;
+  /// Without fit.fixed_f0, the chart's one f0 (the base coat's) is fitted
+  /// jointly (fit_shared_f0) on this many well-registered tiles, evenly
+  /// spread over the chart, and then held in every tile's fit.
+  int f0_tiles = 128;
+  /// Over the f0 fit (each evaluation counting f0_tiles) and then the tiles.
   ProgressCallback progress;
   /// Throws biscale::Error naming the field that is out of range (fit's).
-  void validate() const { fit.validate(); }
+  void validate() const;
 };
 
 /// Throws biscale::Error for a session that is incomplete, has other frames

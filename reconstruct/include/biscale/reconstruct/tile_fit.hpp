@@ -5,10 +5,12 @@
 // light (the same quadrature the virtual lab renders with).
 #include <optional>
 #include <span>
+#include <utility>
 #include <string>
 #include <vector>
 
 #include "biscale/core/brdf_models.hpp"
+#include "biscale/core/progress.hpp"
 #include "biscale/reconstruct/tile_samples.hpp"
 
 namespace biscale::reconstruct {
@@ -29,11 +31,10 @@ struct FitOptions {
   int nodes_per_side = 8;  ///< quadrature of the forward model
   double noise = 0.01;     ///< relative noise of a value, for the residual scale
   int max_iterations = 60;
-  /// Holds Schlick's f0 at this value. One camera view sees every tile's
-  /// highlight at nearly one half-angle (the chart subtends a few degrees),
-  /// so the traces fix ks * F there but not the Fresnel curve's shape: f0 is
-  /// identifiable neither per tile nor shared over the chart from one view;
-  /// hold it at the base coat's known value.
+  /// Holds Schlick's f0 at this value (fit_shared_f0 finds one for a whole
+  /// chart). One camera view sees every tile's highlight at nearly one
+  /// half-angle (the chart subtends a few degrees), so one tile's traces fix
+  /// ks * F there but hardly the Fresnel curve's shape.
   std::optional<double> fixed_f0;
   /// Throws biscale::Error naming the field that is out of range.
   void validate() const;
@@ -41,6 +42,7 @@ struct FitOptions {
 
 struct TileFit {
   CookTorrance brdf;
+  double cost = 0.0;          ///< the solver's final (robust) cost
   double rms_residual = 0.0;  ///< relative to the values, over the used observations
   int pixels_used = 0;
   int observations = 0;  ///< trusted (pixel, frame) pairs used
@@ -53,5 +55,21 @@ struct TileFit {
 /// problem; the quadrature follows the fitted roughness (a second solve when
 /// it moved).
 TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOptions& options);
+
+/// One Schlick f0 for many tiles (a chart's common base coat): the value in
+/// [0.02, 1] that minimizes the sum of the tiles' fit costs with f0 held
+/// there, every tile keeping its own kd, ks and roughness (a profile
+/// likelihood). A scan, then golden-section search in the best bracket to
+/// 0.001: shared_f0_evaluations() sums of costs, each reported to
+/// `progress`; deterministic for any thread count.
+struct SharedF0 {
+  double f0 = 0.0;
+  double cost = 0.0;                              ///< the sum at f0
+  std::vector<std::pair<double, double>> profile;  ///< every (f0, sum of costs) evaluated, by f0
+  int tiles = 0;
+};
+SharedF0 fit_shared_f0(const capture::Rig& rig, std::span<const TileTraces> tiles, const FitOptions& options,
+                       const ProgressCallback& progress = {});
+int shared_f0_evaluations();
 
 }  // namespace biscale::reconstruct
