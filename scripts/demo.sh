@@ -24,7 +24,8 @@ done
 "$B" --seed 1 chart ink --randomize --control base:0,0,0,0:4 --control white:0,0,0,7:4 --out "$OUT/chart"
 "$B" chart vernier --out "$OUT/vernier"
 "$B" --seed 1 capture --rig samples/rig/demo_rig.json --chart "$OUT/chart/chart.json" --out "$OUT/session"
-# f0 of the virtual inks' metallic base coat (one view cannot determine it).
+# f0 of the virtual inks' metallic base coat: this rig's one view cannot
+# determine it (--f0 shared reports how wide a range of f0 fits as well).
 "$B" reconstruct --session "$OUT/session" --chart "$OUT/chart/chart.json" --f0 0.661 --out "$OUT/measurements"
 "$B" gamut build --measurements "$OUT/measurements" --out "$OUT/inks.gamut"
 "$B" gamut info "$OUT/inks.gamut"

@@ -72,6 +72,8 @@ double ToneCurve::operator()(double c) const {
   const std::size_t j =
       std::size_t(std::upper_bound(coverage_.begin() + 1, coverage_.end() - 1, c) - coverage_.begin());
   const double h = coverage_[j] - coverage_[j - 1], t = (c - coverage_[j - 1]) / h;
+  if (coverage_.size() == 2)
+    return linearised_[0] + t * (linearised_[1] - linearised_[0]);  // exactly c for the identity
   const double t2 = t * t, t3 = t2 * t;
   return (2 * t3 - 3 * t2 + 1) * linearised_[j - 1] + (t3 - 2 * t2 + t) * h * slopes_[j - 1] +
          (-2 * t3 + 3 * t2) * linearised_[j] + (t3 - t2) * h * slopes_[j];

@@ -24,9 +24,14 @@ constexpr const char* kFormat = "biscale-measurements";
 
 json f0_record(const std::optional<double>& given, const std::optional<SharedF0>& shared) {
   if (given) return {{"value", *given}, {"source", "given"}};
+  if (!shared) return {{"value", nullptr}, {"source", "per tile"}};
   json profile = json::array();
   for (const auto& [f0, cost] : shared->profile) profile.push_back({f0, cost});
-  return {{"value", shared->f0}, {"source", "shared fit"}, {"tiles", shared->tiles}, {"profile", profile}};
+  return {{"value", shared->f0},
+          {"source", "shared fit"},
+          {"tiles", shared->tiles},
+          {"within_1_percent", {shared->low, shared->high}},
+          {"profile", profile}};
 }
 
 }  // namespace
@@ -100,7 +105,7 @@ Measurements reconstruct_session(const fs::path& session_dir, const charts::InkC
 
   FitOptions fit = options.fit;
   std::size_t done_units = 0, total_units = samples.size();
-  if (!fit.fixed_f0) {
+  if (!fit.fixed_f0 && options.shared_f0) {
     std::vector<std::size_t> good;
     for (std::size_t t = 0; t < samples.size(); ++t)
       if (!poor[t] && !traces[t].pixels.empty()) good.push_back(t);

@@ -209,8 +209,9 @@ SharedF0 fit_shared_f0(const capture::Rig& rig, std::span<const TileTraces> tile
     double sum = 0.0;
     for (double c : costs) sum += c;  // in tile order, whatever the threads
     out.profile.emplace_back(f0, sum);
-    if (progress) progress(std::min(out.profile.size(), std::size_t(shared_f0_evaluations())),
-                           std::size_t(shared_f0_evaluations()));
+    if (progress)
+      progress(std::min(out.profile.size(), std::size_t(shared_f0_evaluations())),
+               std::size_t(shared_f0_evaluations()));
     return sum;
   };
   std::vector<double> grid(kF0Scan), value(kF0Scan);
@@ -239,6 +240,9 @@ SharedF0 fit_shared_f0(const capture::Rig& rig, std::span<const TileTraces> tile
                                    [](const auto& p, const auto& q) { return p.second < q.second; });
   out.f0 = it->first;
   out.cost = it->second;
+  out.low = out.high = out.f0;
+  for (const auto& [f0, cost] : out.profile)
+    if (cost <= 1.01 * out.cost) out.low = std::min(out.low, f0), out.high = std::max(out.high, f0);
   return out;
 }
 

@@ -250,6 +250,14 @@ expect 1 "reconstruct refuses an existing output" -- "$BISCALE" reconstruct --se
 check "existing output: explained" stderr_has "overwrite"
 expect 1 "reconstruct another chart's session" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart/chart.json" --out "$WORK/m17" --f0 0.661
 check "another chart: explained" stderr_has "the session was captured of"
+expect 0 "reconstruct with one f0 for the chart" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart16/chart.json" --out "$WORK/m16_f0" --f0 shared --f0-tiles 8
+check "shared f0: said" stdout_has "(fitted jointly on 8 tiles; every f0 from "
+check "shared f0: recorded" bash -c "grep -q '\"source\": \"shared fit\"' '$WORK/m16_f0/measurements.json'"
+expect 2 "reconstruct --f0-tiles 0" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart16/chart.json" --out "$WORK/m16_x" --f0 shared --f0-tiles 0
+expect 2 "reconstruct --f0 out of range" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart16/chart.json" --out "$WORK/m16_x" --f0 1.5
+check "bad --f0: explained" stderr_has "must be a value 0..1, 'shared' or 'per-tile', not 1.5"
+expect 2 "reconstruct --f0 neither" -- "$BISCALE" reconstruct --session "$WORK/session16" --chart "$WORK/chart16/chart.json" --out "$WORK/m16_x" --f0 glossy
+check "no output after refusals" test ! -e "$WORK/m16_x"
 
 # Light stages in front of the virtual one: a command per position (a
 # failing one leaves a resumable session), and the operator's Enter key.
@@ -299,6 +307,12 @@ expect 1 "gamut build refuses an existing file" -- "$BISCALE" gamut build --meas
 check "existing gamut: explained" stderr_has "pass --overwrite"
 expect 0 "gamut info" -- "$BISCALE" gamut info "$WORK/inks.gamut"
 check "gamut info lists the basis" stdout_has "inks R,G,B,W, 16 measured combinations"
+check "gamut info: the tone curves" stdout_has "^tone curve W: 0:0.000 255:1.000"
+check "gamut info: the interpolation's space" stdout_has "in tone space"
+expect 2 "gamut build: unknown ink space" -- "$BISCALE" gamut build --measurements "$WORK/m16" --out "$WORK/x.gamut" --ink-space cmyk
+expect 0 "gamut build in coverage space" -- "$BISCALE" --quiet gamut build --measurements "$WORK/m16" --out "$WORK/inks_cov.gamut" --terms 3 --restarts 1 --lut-levels 4 --ink-space coverage
+expect 0 "gamut info: coverage" -- "$BISCALE" gamut info "$WORK/inks_cov.gamut"
+check "gamut info: coverage space, no curves" bash -c "grep -q 'in coverage space' '$WORK/out' && ! grep -q '^tone curve' '$WORK/out'"
 expect 0 "gamut query by ink" -- "$BISCALE" gamut query "$WORK/inks.gamut" --ink 255,0,0,0
 check "query by ink: a measured combination" stdout_has "from measured 255,0,0,0 (1.000)"
 expect 0 "gamut query by weights" -- "$BISCALE" gamut query "$WORK/inks.gamut" --weights 0.2,0.2,0.2

@@ -89,9 +89,9 @@ TEST(TileFit, FindsTheF0TilesShare) {
       PixelSample s{x, y, p.head<2>(), p, (centre - p).normalized(), 1.0};
       std::vector<Rgb> values;
       for (const Vec3& light : rig.positions)
-        values.push_back(capture::linear_light_radiance(truth, truth.alpha, p, s.view, rig.light, light,
-                                                        o.nodes_per_side) *
-                         o.radiometric_scale);
+        values.push_back(
+            capture::linear_light_radiance(truth, truth.alpha, p, s.view, rig.light, light, o.nodes_per_side) *
+            o.radiometric_scale);
       t.pixels.push_back(s);
       t.values.push_back(values);
       t.valid.push_back(std::vector<bool>(values.size(), true));
@@ -110,6 +110,9 @@ TEST(TileFit, FindsTheF0TilesShare) {
   std::printf("\n");
   EXPECT_EQ(f.tiles, 4);
   EXPECT_NEAR(f.f0, 0.55, 0.005);
+  // Exact traces determine it sharply: only f0 near the truth fit within 1%.
+  EXPECT_NEAR(f.low, 0.55, 0.005);
+  EXPECT_NEAR(f.high, 0.55, 0.005);
   EXPECT_LE(f.profile.size(), std::size_t(shared_f0_evaluations()));
   EXPECT_EQ(reported, f.profile.size());
   EXPECT_TRUE(std::is_sorted(f.profile.begin(), f.profile.end()));

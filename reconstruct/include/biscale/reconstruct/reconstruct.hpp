@@ -46,9 +46,11 @@ struct ReconstructOptions {
   /// Also fits every used pixel on its own, as the paper did before averaging
   /// per tile; write_measurements then writes the parameter maps.
   bool per_pixel = false;
-  /// Without fit.fixed_f0, the chart's one f0 (the base coat's) is fitted
-  /// jointly (fit_shared_f0) on this many well-registered tiles, evenly
-  /// spread over the chart, and then held in every tile's fit.
+  /// Without fit.fixed_f0: false, every tile fits its own f0; true, the
+  /// chart's one f0 (the base coat's) is fitted jointly (fit_shared_f0) on
+  /// f0_tiles well-registered tiles, evenly spread over the chart, and then
+  /// held in every tile's fit.
+  bool shared_f0 = false;
   int f0_tiles = 128;
   /// Over the f0 fit (each evaluation counting f0_tiles) and then the tiles.
   ProgressCallback progress;

@@ -5,8 +5,8 @@
 // light (the same quadrature the virtual lab renders with).
 #include <optional>
 #include <span>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "biscale/core/brdf_models.hpp"
@@ -64,7 +64,11 @@ TileFit fit_tile(const capture::Rig& rig, const TileTraces& traces, const FitOpt
 /// `progress`; deterministic for any thread count.
 struct SharedF0 {
   double f0 = 0.0;
-  double cost = 0.0;                              ///< the sum at f0
+  double cost = 0.0;  ///< the sum at f0
+  /// The f0 evaluated whose sums lie within 1% of the best: how sharply the
+  /// traces determine it (one view far from grazing sees a nearly constant
+  /// Fresnel term, and the range is wide).
+  double low = 0.0, high = 0.0;
   std::vector<std::pair<double, double>> profile;  ///< every (f0, sum of costs) evaluated, by f0
   int tiles = 0;
 };
