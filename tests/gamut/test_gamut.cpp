@@ -256,7 +256,7 @@ TEST(Gamut, RefusesDamagedFilesAndBadInput) {
   EXPECT_NE(test::error_of([&] { read_gamut(write("edited.gamut", j.dump())); }).find("corrupted"), std::string::npos);
   // A newer version, and something else entirely.
   j = nlohmann::json::parse(text);
-  j["version"] = 2;
+  j["version"] = 3;
   EXPECT_NE(test::error_of([&] { read_gamut(write("new.gamut", j.dump())); }).find("newer"), std::string::npos);
   j["format"] = "biscale-rig";
   EXPECT_NE(test::error_of([&] { read_gamut(write("rig.gamut", j.dump())); }).find("biscale-gamut"), std::string::npos);
