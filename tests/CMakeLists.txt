@@ -71,7 +71,7 @@ add_executable(reconstruct_tests reconstruct/test_registration.cpp reconstruct/t
 target_link_libraries(reconstruct_tests PRIVATE biscale_reconstruct GTest::gtest_main TBB::tbb)
 target_compile_definitions(reconstruct_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(reconstruct_tests ACCURACY WholeChart.PerPixelFitsMakeParameterMaps
-  WholeChart.RecoversEveryInkCombinationsBrdf HEAVY WholeChart.RefusesIncompleteSessionsAndOtherCharts
+  WholeChart.RecoversEveryInkCombinationsBrdf HEAVY WholeChart.RefusesIncompleteSessionsAndOtherCharts TileFit.FindsTheF0TilesShare
   Registration.RecoversTheHiddenChartPlacement)
 
 add_test(NAME cli.commands
