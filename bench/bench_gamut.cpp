@@ -1,11 +1,12 @@
 // Speed of building a gamut and of its lookup, printed as a table.
-// Usage: bench_gamut MEASUREMENTS.json [queries]
+// Usage: bench_gamut MEASUREMENTS.json [queries] [terms: N or auto, default 6]
 // e.g. the demo's out/demo/measurements (4096 combinations).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <string>
 
 #include "bench_util.hpp"
 #include "biscale/core/error.hpp"
@@ -17,12 +18,17 @@ using bench::seconds_since;
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s MEASUREMENTS.json [queries]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s MEASUREMENTS.json [queries] [terms: N or auto]\n", argv[0]);
     return 2;
   }
   const int queries = argc > 2 ? std::atoi(argv[2]) : 200000;
   try {
     gamut::GamutOptions o;
+    const std::string terms = argc > 3 ? argv[3] : "6";
+    if (terms == "auto")
+      o.basis.size_rule = gamut::BasisSizeRule{};
+    else
+      o.basis.terms = std::atoi(terms.c_str());
     auto t0 = std::chrono::steady_clock::now();
     const gamut::GamutInput in = gamut::read_measurements(argv[1], o);
     const double read = seconds_since(t0);
@@ -61,6 +67,13 @@ int main(int argc, char** argv) {
     std::printf("%-36s %11.2f%%\n", "basis fit error, mean", 100 * s.mean_error);
     std::printf("%-36s %11.2f%%\n", "basis fit error, max", 100 * s.max_error);
     std::printf("%-36s %12.4f\n", "(mean query error)", sink / queries);
+    if (!s.size_curve.empty()) {
+      std::printf("\n%-6s %9s %9s %9s %7s\n", "N_m", "mean", "95th", "max", "rounds");
+      for (const gamut::BasisSizePoint& p : s.size_curve)
+        std::printf("%-6d %8.2f%% %8.2f%% %8.2f%% %7d\n", p.terms, 100 * p.mean_error, 100 * p.p95_error,
+                    100 * p.max_error, p.refine_rounds);
+      std::printf("choice: %s\n", s.size_choice.c_str());
+    }
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_gamut: error: %s\n", e.what());
     return 1;

@@ -81,11 +81,13 @@ set_tests_properties(cli.commands PROPERTIES LABELS cli COST 500)
 
 add_executable(gamut_tests gamut/test_basis_fit.cpp gamut/test_gamut.cpp gamut/test_gamut_plot.cpp
   gamut/test_ink_interpolation.cpp gamut/test_ink_lookup.cpp)
-target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture biscale_reconstruct GTest::gtest_main TBB::tbb)
+target_link_libraries(gamut_tests PRIVATE biscale_gamut biscale_capture biscale_reconstruct GTest::gtest_main TBB::tbb
+  ZLIB::ZLIB)
 target_compile_definitions(gamut_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(gamut_tests ACCURACY Gamut.VirtualInkSetBasisInterpolationAndLookup
-  BasisFit.RecoversCombinationsOfAKnownBasis HEAVY Gamut.RefusesDamagedFilesAndBadInput
-  Gamut.AFitWithoutAclsStartsIsWrittenAndReadBack)
+  Gamut.VirtualInkSetBasisSizeFromTheData BasisFit.RecoversCombinationsOfAKnownBasis
+  HEAVY Gamut.RefusesDamagedFilesAndBadInput Gamut.AFitWithoutAclsStartsIsWrittenAndReadBack
+  Gamut.ABasisSizeCurveIsWrittenAndReadBack)
 
 add_executable(mapping_tests mapping/test_height_field.cpp mapping/test_visibility.cpp
   mapping/test_facet_weights.cpp mapping/test_effective_brdf.cpp mapping/test_height_step.cpp mapping/test_brdf_mapping.cpp
@@ -95,13 +97,20 @@ target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTes
 # The height step's gradient test reaches the mapping module's private header.
 target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/mapping/src)
 target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
-biscale_gtests(mapping_tests ACCURACY BrdfMapping.KnownBiscaleMaterialsAreMappedBack BrdfMapping.BundledMeasuredBrdfs
-  BrdfMapping.AnInksOwnBrdfIsPrintedAsWellAsMapped EffectiveBrdf.MatchesAnIndependentMonteCarloRayTracer
+set(mapping_accuracy BrdfMapping.KnownBiscaleMaterialsAreMappedBack BrdfMapping.BundledMeasuredBrdfs
+  BrdfMapping.AnInksOwnBrdfIsPrintedAsWellAsMapped EffectiveBrdf.MatchesAnIndependentMonteCarloRayTracer)
+biscale_gtests(mapping_tests ACCURACY ${mapping_accuracy}
   HEAVY WholeSurface.BoundaryRefitIsTheSameOnAnyThreads SvbrdfMapping.ShadingFramesMapTheTurnedPixelsAndKeepTheRest
   SharedWeightDesign.PaperGridMemberRefit SvbrdfMapping.SameResultOnAnyThreadsAndAfterAResume
   HeightStep.AnalyticGradientMatchesDifferences BrdfClusters.MembersStartFromTheirRepresentative
   PrintingGamut.AreasCountTheTargetsBelowTheBoundOnAnyThreads BrdfMapping.SameResultWithAnyThreadCount
   Render.TheSameOnAnyThreadsAndBadOptionsAreRefused BrdfMapping.InitializationFindsAPyramidsSlopes)
+# The mapping tests again on a 12-term gamut (no code path may assume the
+# paper's N_m = 6): all but the accuracy protocols, whose figures are the
+# bundled 6-term gamut's; in the Release configuration only (label heavy).
+list(JOIN mapping_accuracy ":" mapping_accuracy_filter)
+gtest_discover_tests(mapping_tests TEST_FILTER "-${mapping_accuracy_filter}" TEST_PREFIX "terms12." DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS heavy ENVIRONMENT "BISCALE_TEST_GAMUT=${PROJECT_SOURCE_DIR}/samples/gamut/virtual_inks_12.gamut")
 
 add_test(NAME capture.gige_loopback
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/capture/gige_loopback.sh $<TARGET_FILE:biscale> ${PROJECT_SOURCE_DIR}/samples)

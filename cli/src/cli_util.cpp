@@ -36,6 +36,15 @@ std::vector<double> parse_numbers(const std::string& text, std::size_t count, co
   return values;
 }
 
+std::pair<int, int> parse_int_range(const std::string& text, int lo, int hi, const std::string& option) {
+  int a = 0, b = 0, used = 0;
+  if (std::sscanf(text.c_str(), "%d..%d%n", &a, &b, &used) != 2 || used != int(text.size()) || a < lo || b > hi ||
+      a > b)
+    throw UsageError(option + ": expected MIN..MAX with " + std::to_string(lo) +
+                     " <= MIN <= MAX <= " + std::to_string(hi) + ", got '" + text + "'");
+  return {a, b};
+}
+
 Vec3 direction_from_angles(double theta, double phi, bool degrees, const std::string& option) {
   const double scale = degrees ? kPi / 180.0 : 1.0;
   if (theta * scale < 0.0 || theta * scale > 0.5 * kPi + 1e-12)

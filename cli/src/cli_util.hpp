@@ -76,6 +76,8 @@ Vec3 parse_direction(const std::string& text, bool degrees, const std::string& o
 /// infinite values (a usage error): range checks alone let NaN through.
 void require_finite_numbers(CLI::App& app);
 
+/// Parses "MIN..MAX", lo <= MIN <= MAX <= hi (a usage error otherwise).
+std::pair<int, int> parse_int_range(const std::string& text, int lo, int hi, const std::string& option);
 /// Parses "WxH", each side 1 to max_side (a usage error otherwise).
 std::pair<int, int> parse_size(const std::string& text, const std::string& option, int max_side = 65536);
 

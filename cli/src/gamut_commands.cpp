@@ -35,6 +35,8 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
     std::string measurements, out;
     gamut::GamutOptions options;
     std::string ink_space = gamut::to_string(gamut::GamutOptions().interpolation.space);
+    std::string terms = "auto";
+    std::string terms_range = "4..16";
     bool overwrite = false;
   };
   auto a = std::make_shared<Args>();
@@ -42,7 +44,13 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
   cmd->add_option("--measurements", a->measurements, "measurements.json (or its folder) from 'biscale reconstruct'")
       ->required();
   cmd->add_option("--out", a->out, "gamut file to write (e.g. inks.gamut)")->required();
-  cmd->add_option("--terms", a->options.basis.terms, "basis BRDFs N_m")->check(CLI::Range(1, 16));
+  cmd->add_option("--terms", a->terms,
+                  "basis BRDFs N_m: 1 to 16 (6 is the paper's), or auto: sizes from the smallest of --terms-range up, "
+                  "each grown from the last, until one fits with a mean error of at most 2% (if none does, the "
+                  "smallest within 0.5 points of the largest)")
+      ->check(CLI::IsMember({"auto"}) | CLI::Range(1, 16))
+      ->capture_default_str();
+  cmd->add_option("--terms-range", a->terms_range, "MIN..MAX: the sizes --terms auto may fit")->capture_default_str();
   cmd->add_option("--restarts", a->options.basis.restarts, "random ACLS starts")->check(CLI::Range(0, 100));
   cmd->add_option("--neighbours", a->options.interpolation.neighbours, "K of the ink interpolation")
       ->check(CLI::Range(1, 64));
@@ -57,6 +65,11 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
     if (fs::exists(a->out) && !a->overwrite) throw Error(a->out + ": already exists; pass --overwrite to replace it");
     a->options.basis.seed = g.seed;
     a->options.interpolation.space = gamut::ink_space_from_string(a->ink_space, "--ink-space");
+    const auto [lo, hi] = parse_int_range(a->terms_range, 1, 16, "--terms-range");
+    if (a->terms == "auto")
+      a->options.basis.size_rule = gamut::BasisSizeRule{.min_terms = lo, .max_terms = hi};
+    else
+      a->options.basis.terms = std::stoi(a->terms);  // checked by the option's validator
     const gamut::GamutInput in = gamut::read_measurements(a->measurements, a->options);
     info(g, "read " + std::to_string(in.inks.size()) + " combinations (skipped " +
                 std::to_string(in.provenance.value("skipped_flagged", 0)) + " flagged, " +
@@ -67,6 +80,7 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
     bar.finish();
     gamut::write_gamut(a->out, gm, a->overwrite);
     const auto& s = gm.data().fit;
+    if (!s.size_choice.empty()) info(g, "basis size: " + s.size_choice);
     char line[320];
     std::snprintf(line, sizeof line,
                   "wrote %s: %zu basis BRDFs; fit error mean %.2f%%, 95th %.2f%%, max %.2f%% (%s); %zu lookup entries",
@@ -89,6 +103,16 @@ void add_info(CLI::App& parent, const GlobalOptions&) {
                 file->c_str(), inks.c_str(), d.measured_inks.size(), gm.lookup().size(), d.options.lut_levels);
     std::printf("basis fit: error mean %.2f%%, 95th %.2f%%, max %.2f%%; %s after %d rounds\n", 100 * d.fit.mean_error,
                 100 * d.fit.p95_error, 100 * d.fit.max_error, d.fit.termination.c_str(), d.fit.refine_rounds);
+    if (const auto& rule = d.options.basis.size_rule) {
+      std::printf("basis size: %s (rule: sizes %d to %d, mean at most %.2f%% or within %.2f points of the largest)\n",
+                  d.fit.size_choice.c_str(), rule->min_terms, rule->max_terms, 100 * rule->enough, 100 * rule->within);
+      std::printf("%-6s %9s %9s %9s %7s\n", "N_m", "mean", "95th", "max", "rounds");
+      for (const gamut::BasisSizePoint& p : d.fit.size_curve)
+        std::printf("%-6d %8.2f%% %8.2f%% %8.2f%% %7d%s\n", p.terms, 100 * p.mean_error, 100 * p.p95_error,
+                    100 * p.max_error, p.refine_rounds, p.terms == int(d.basis.size()) ? "  <- chosen" : "");
+    } else {
+      std::printf("basis size: N_m = %zu, fixed (gamut build --terms)\n", d.basis.size());
+    }
     std::printf("%-4s %-26s %-26s %8s %6s\n", "term", "kd (R,G,B)", "ks (R,G,B)", "alpha", "f0");
     for (std::size_t m = 0; m < d.basis.size(); ++m) {
       const CookTorrance& b = d.basis[m];
@@ -153,7 +177,9 @@ void add_plot(CLI::App& parent, const GlobalOptions& g) {
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd =
-      parent.add_subcommand("plot", "pictures of a gamut: gamut.png (isotropic gamut), basis.png (basis slices)");
+      parent.add_subcommand("plot",
+                            "pictures of a gamut: gamut.png (isotropic gamut), basis.png (basis slices) and, when N_m "
+                            "was chosen from the data, basis_sizes.png (fit error against N_m)");
   cmd->add_option("gamut", a->file, "gamut file")->required();
   cmd->add_option("--out", a->out, "output folder")->required();
   cmd->add_flag("--overwrite", a->overwrite, "replace an existing output folder");
@@ -162,8 +188,10 @@ void add_plot(CLI::App& parent, const GlobalOptions& g) {
     write_directory_atomically(a->out, a->overwrite, [&](const fs::path& tmp) {
       write_png(tmp / "gamut.png", gamut::plot_isotropic_gamut(gm));
       write_png(tmp / "basis.png", gamut::plot_basis(gm));
+      if (!gm.data().fit.size_curve.empty()) write_png(tmp / "basis_sizes.png", gamut::plot_basis_sizes(gm));
     });
-    info(g, "wrote " + a->out + "/gamut.png and basis.png");
+    info(g, "wrote " + a->out + "/gamut.png, basis.png" +
+                (gm.data().fit.size_curve.empty() ? " (N_m was fixed: no basis_sizes.png)" : " and basis_sizes.png"));
   });
 }
 

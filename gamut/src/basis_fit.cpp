@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <random>
 
@@ -47,19 +48,28 @@ Tabulation tabulate(const std::vector<BrdfSamples>& measured, const AngularDomai
 }
 
 // The weights step: every combination's bounded weights for basis b; returns
-// sum_c E_c^2 (from the normal equations, without forming b w).
+// sum_c E_c^2 (from the normal equations, without forming b w). The
+// right-hand sides come a block of combinations at a time, one matrix
+// product each.
 double solve_weights(const Tabulation& t, const Eigen::MatrixXd& b, const std::vector<Eigen::Index>& cols,
                      Eigen::MatrixXd& w) {
   const Eigen::MatrixXd bd = b.transpose() * t.d.asDiagonal();
   const Eigen::MatrixXd gram = bd * b;
+  constexpr std::size_t kBlock = 64;
   std::vector<double> err(cols.size());
-  tbb::parallel_for(std::size_t(0), cols.size(), [&](std::size_t k) {
-    const auto y = t.y.col(cols[k]);
-    const Eigen::VectorXd rhs = bd * y;
-    const Eigen::VectorXd x = bounded_weights(gram, rhs);
-    w.col(Eigen::Index(k)) = x;
-    const double r2 = y.cwiseAbs2().dot(t.d) - 2.0 * x.dot(rhs) + x.dot(gram * x);
-    err[k] = std::max(r2, 0.0) * t.inv_norm2[cols[k]];
+  tbb::parallel_for(std::size_t(0), (cols.size() + kBlock - 1) / kBlock, [&](std::size_t block) {
+    const std::size_t first = block * kBlock, n = std::min(kBlock, cols.size() - first);
+    Eigen::MatrixXd y(t.y.rows(), Eigen::Index(n));
+    for (std::size_t k = 0; k < n; ++k) y.col(Eigen::Index(k)) = t.y.col(cols[first + k]);
+    const Eigen::MatrixXd rhs = bd * y;
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Index c = cols[first + k];
+      const Eigen::VectorXd x = bounded_weights(gram, rhs.col(Eigen::Index(k)));
+      w.col(Eigen::Index(first + k)) = x;
+      // ||y||^2 - 2 x' B'Dy + x' G x, relative to ||y||^2.
+      const double r2 = 1.0 / t.inv_norm2[c] - 2.0 * x.dot(rhs.col(Eigen::Index(k))) + x.dot(gram * x);
+      err[first + k] = std::max(r2 * t.inv_norm2[c], 0.0);
+    }
   });
   return std::accumulate(err.begin(), err.end(), 0.0);
 }
@@ -199,85 +209,252 @@ CookTorrance fit_column(const Eigen::VectorXd& column, const AngularDomain& doma
   return CookTorrance::from_values(best);
 }
 
-// The joint basis step with weights fixed: sum_c E_c^2 is, per tabulated row
-// r, the quadratic b_r' G b_r - 2 b_r' h_r (G = sum_c s_c w_c w_c', h_r =
-// sum_c s_c y_rc w_c) times the row's quadrature weight, i.e. the squared
-// norm of sqrt(d_r) (L' b_r - L^-1 h_r) with G = L L'. One residual block per
-// pair (3 channels x N terms) replaces one per combination and pair, with
-// the same Gauss-Newton matrix. Each basis' values and their derivatives
-// come from one dual-number evaluation; L' mixes them.
-class JointCost : public ceres::CostFunction {
+// The joint basis step with weights fixed: sum_c E_c^2 is, up to a constant,
+// F = sum over tabulated rows r of d_r (b_r' G b_r - 2 b_r' h_r), where b_r
+// holds the N basis values at the row's pair and channel, G = sum_c s_c w_c
+// w_c' and h_r = sum_c s_c y_rc w_c. Term m's value depends on its own 8
+// parameters only, so F's gradient and Gauss-Newton matrix come per pair
+// from 8 x 8 blocks, G_mm' sum_ch d_r db_m db_m'^T: the structure that a
+// generic least-squares solver's dense Jacobian (3N x 8N per pair, after a
+// factorization of G) cannot see. Levenberg-Marquardt on it; parameters at a
+// bound that the gradient pushes outward are held, and each step is
+// projected into the bounds.
+class JointBasisObjective {
  public:
-  JointCost(const Vec3& wi, const Vec3& wo, const Eigen::MatrixXd& lt, Eigen::MatrixXd u, double sqrt_d)
-      : wi_(wi), wo_(wo), lt_(lt), u_(std::move(u)), sqrt_d_(sqrt_d) {
-    for (Eigen::Index m = 0; m < lt.rows(); ++m) mutable_parameter_block_sizes()->push_back(kParams);
-    set_num_residuals(int(3 * lt.rows()));
+  JointBasisObjective(const Tabulation& t, const Eigen::MatrixXd& w, const AngularDomain& domain) : terms_(w.rows()) {
+    const Eigen::MatrixXd ws = w * t.inv_norm2.asDiagonal();
+    gram_ = ws * w.transpose();
+    h_ = (t.y * ws.transpose()).transpose();  // N x rows
+    const std::size_t ni = domain.incident.size();
+    for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
+      for (std::size_t i = 0; i < ni; ++i)
+        pairs_.push_back({domain.incident.directions[i], domain.outgoing.directions[o],
+                          Eigen::Index(domain.pair_index(i, o)), domain.pair_weight(i, o)});
   }
-  bool Evaluate(double const* const* v, double* r, double** jac) const override {
-    using Jet = ceres::Jet<double, kParams>;
-    const Eigen::Index n = lt_.rows();
-    Eigen::MatrixXd f(3, n);                                                         // values
-    std::vector<Eigen::Matrix<double, 3, kParams>> df(static_cast<std::size_t>(n));  // their derivatives
-    for (Eigen::Index m = 0; m < n; ++m) {
-      Jet x[kParams];
-      for (int k = 0; k < kParams; ++k) x[k] = Jet(v[m][k], k);
-      const Eigen::Array<Jet, 3, 1> y = CookTorrance::cook_torrance(x, wi_, wo_);
-      for (int c = 0; c < 3; ++c) {
-        f(c, m) = y[c].a * wi_.z();
-        df[std::size_t(m)].row(c) = y[c].v.transpose() * wi_.z();
+
+  Eigen::Index size() const { return kParams * terms_; }
+
+  // F at parameters v (terms x 8, row-major), with its gradient and
+  // Gauss-Newton matrix when asked. Pairs are summed in fixed chunks, in
+  // order, so the result does not depend on the thread count.
+  double evaluate(const Eigen::VectorXd& v, Eigen::VectorXd* gradient, Eigen::MatrixXd* hessian) const {
+    constexpr std::size_t kChunk = 64;
+    const std::size_t chunks = (pairs_.size() + kChunk - 1) / kChunk;
+    const Eigen::Index n = terms_, np = size();
+    struct Part {
+      double f = 0.0;
+      Eigen::VectorXd g;
+      Eigen::MatrixXd h;
+    };
+    std::vector<Part> parts(chunks);
+    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
+      using Jet = ceres::Jet<double, kParams>;
+      Part& part = parts[k];
+      if (gradient) part.g = Eigen::VectorXd::Zero(np);
+      if (hessian) part.h = Eigen::MatrixXd::Zero(np, np);
+      Eigen::MatrixXd f(n, 3);
+      std::vector<Eigen::Matrix<double, kParams, 3>> df(static_cast<std::size_t>(n));
+      for (std::size_t q = k * kChunk; q < std::min(pairs_.size(), (k + 1) * kChunk); ++q) {
+        const Pair& p = pairs_[q];
+        for (Eigen::Index m = 0; m < n; ++m) {
+          if (gradient || hessian) {
+            Jet x[kParams];
+            for (int j = 0; j < kParams; ++j) x[j] = Jet(v[m * kParams + j], j);
+            const Eigen::Array<Jet, 3, 1> y = CookTorrance::cook_torrance(x, p.wi, p.wo);
+            for (int c = 0; c < 3; ++c) {
+              f(m, c) = y[c].a * p.wi.z();
+              df[std::size_t(m)].col(c) = y[c].v * p.wi.z();
+            }
+          } else {
+            f.row(m) =
+                (CookTorrance::cook_torrance(v.data() + m * kParams, p.wi, p.wo) * p.wi.z()).matrix().transpose();
+          }
+        }
+        const Eigen::MatrixXd hp = h_.middleCols(3 * p.index, 3);  // N x 3
+        const Eigen::MatrixXd gf = gram_ * f;
+        part.f += p.weight * (f.cwiseProduct(gf - 2.0 * hp)).sum();
+        if (gradient) {
+          const Eigen::MatrixXd q2 = 2.0 * p.weight * (gf - hp);  // dF/db per term and channel
+          for (Eigen::Index m = 0; m < n; ++m)
+            part.g.segment<kParams>(m * kParams) += df[std::size_t(m)] * q2.row(m).transpose();
+        }
+        if (hessian)
+          for (Eigen::Index m = 0; m < n; ++m)
+            for (Eigen::Index l = m; l < n; ++l)
+              part.h.block<kParams, kParams>(m * kParams, l * kParams) +=
+                  (2.0 * p.weight * gram_(m, l)) * df[std::size_t(m)] * df[std::size_t(l)].transpose();
       }
+    });
+    double total = 0.0;
+    if (gradient) *gradient = Eigen::VectorXd::Zero(np);
+    if (hessian) *hessian = Eigen::MatrixXd::Zero(np, np);
+    for (const Part& part : parts) {
+      total += part.f;
+      if (gradient) *gradient += part.g;
+      if (hessian) *hessian += part.h;
     }
-    for (int c = 0; c < 3; ++c)
-      for (Eigen::Index a = 0; a < n; ++a) {
-        double sum = -u_(a, c);
-        for (Eigen::Index m = a; m < n; ++m) sum += lt_(a, m) * f(c, m);
-        r[c * n + a] = sum * sqrt_d_;
-      }
-    if (jac)
-      for (Eigen::Index m = 0; m < n; ++m) {
-        if (!jac[m]) continue;
-        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kParams, Eigen::RowMajor>> j(jac[m], 3 * n, kParams);
-        for (int c = 0; c < 3; ++c)
-          for (Eigen::Index a = 0; a < n; ++a)
-            j.row(c * n + a) = (a <= m ? lt_(a, m) * sqrt_d_ : 0.0) * df[std::size_t(m)].row(c);
-      }
-    return true;
+    if (hessian) {
+      Eigen::MatrixXd full = hessian->selfadjointView<Eigen::Upper>();
+      *hessian = std::move(full);
+    }
+    return total;
   }
 
  private:
-  Vec3 wi_, wo_;
-  const Eigen::MatrixXd& lt_;  // shared by every pair's block
-  Eigen::MatrixXd u_;          // L^-1 h for the pair's three rows (N x 3)
-  double sqrt_d_;
+  struct Pair {
+    Vec3 wi, wo;
+    Eigen::Index index;
+    double weight;
+  };
+  Eigen::Index terms_;
+  Eigen::MatrixXd gram_, h_;
+  std::vector<Pair> pairs_;
 };
 
 void refine_basis_jointly(const Tabulation& t, const Eigen::MatrixXd& w, const AngularDomain& domain,
                           std::vector<CookTorrance>& basis, int iterations) {
-  const Eigen::MatrixXd ws = w * t.inv_norm2.asDiagonal();
-  Eigen::MatrixXd gram = ws * w.transpose();
-  gram.diagonal().array() += 1e-12 * gram.diagonal().maxCoeff();  // unused terms leave G singular
-  const Eigen::LLT<Eigen::MatrixXd> llt(gram);
-  const Eigen::MatrixXd u = llt.matrixL().solve((t.y * ws.transpose()).transpose());  // N x rows
-  const Eigen::MatrixXd lt = llt.matrixU();
-  std::vector<std::array<double, kParams>> v(basis.size());
-  for (std::size_t m = 0; m < basis.size(); ++m) basis[m].to_values(v[m]);
-  ceres::Problem problem;
-  const std::size_t ni = domain.incident.size();
-  std::vector<double*> blocks;
-  for (auto& b : v) blocks.push_back(b.data());
-  for (std::size_t o = 0; o < domain.outgoing.size(); ++o)
-    for (std::size_t i = 0; i < ni; ++i) {
-      const Eigen::Index p = Eigen::Index(domain.pair_index(i, o));
-      problem.AddResidualBlock(new JointCost(domain.incident.directions[i], domain.outgoing.directions[o], lt,
-                                             u.middleCols(3 * p, 3), std::sqrt(domain.pair_weight(i, o))),
-                               nullptr, blocks);
+  const JointBasisObjective objective(t, w, domain);
+  const Eigen::Index np = objective.size();
+  Eigen::VectorXd v(np), lo(np), hi(np);
+  const auto& info = CookTorrance::info().params;
+  for (std::size_t m = 0; m < basis.size(); ++m) {
+    basis[m].to_values(std::span<double>(&v[Eigen::Index(m) * kParams], kParams));
+    for (int k = 0; k < kParams; ++k) {
+      const ParamInfo& p = k < 3 ? info[0] : k < 6 ? info[1] : k == 6 ? info[2] : info[3];
+      lo[Eigen::Index(m) * kParams + k] = p.min;
+      hi[Eigen::Index(m) * kParams + k] = p.max;
     }
-  for (double* b : blocks) set_bounds(problem, b);
-  ceres::Solver::Options so = solver_options(iterations);
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 8 N unknowns, many residuals
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  for (std::size_t m = 0; m < basis.size(); ++m) basis[m] = CookTorrance::from_values(v[m]);
+  }
+  Eigen::VectorXd g;
+  Eigen::MatrixXd h;
+  double f = objective.evaluate(v, &g, &h);
+  double lambda = 1e-4;
+  for (int it = 0; it < iterations; ++it) {
+    // Held: at a bound, pushed outward.
+    Eigen::MatrixXd a = h;
+    Eigen::VectorXd rhs = -g;
+    for (Eigen::Index k = 0; k < np; ++k) {
+      const double scale = std::max(h(k, k), 1e-12 * h.diagonal().maxCoeff() + 1e-300);
+      a(k, k) += lambda * scale;
+      if ((v[k] <= lo[k] && g[k] > 0.0) || (v[k] >= hi[k] && g[k] < 0.0)) {
+        a.row(k).setZero();
+        a.col(k).setZero();
+        a(k, k) = 1.0;
+        rhs[k] = 0.0;
+      }
+    }
+    const Eigen::VectorXd trial = (v + a.ldlt().solve(rhs)).cwiseMax(lo).cwiseMin(hi);
+    const double trial_f = objective.evaluate(trial, nullptr, nullptr);
+    if (trial_f < f) {
+      v = trial;
+      f = objective.evaluate(v, &g, &h);
+      lambda = std::max(lambda / 3.0, 1e-12);
+    } else {
+      lambda *= 8.0;
+    }
+  }
+  for (std::size_t m = 0; m < basis.size(); ++m)
+    basis[m] = CookTorrance::from_values(std::span<const double>(&v[Eigen::Index(m) * kParams], kParams));
+}
+
+// A fit in progress: the basis, its weights (terms x combinations) and the
+// objective sum_c E_c^2 of the weights step.
+struct FitState {
+  std::vector<CookTorrance> basis;
+  Eigen::MatrixXd w;
+  double objective = std::numeric_limits<double>::infinity();
+  int refine_rounds = 0;
+  std::string termination;
+  int best_restart = 0;
+  double acls_error = std::numeric_limits<double>::infinity();
+};
+
+// A start from scratch for `terms` basis BRDFs: the hull's vertices
+// (successive projection), and ACLS from several random starts on an evenly
+// spread subset (it only has to find the basin; the refinement sees every
+// combination). Each start is converted to Cook-Torrance and the best kept.
+template <typename Step>
+FitState start_from_scratch(const Tabulation& t, const AngularDomain& domain, const std::vector<Eigen::Index>& all,
+                            const BasisFitOptions& options, int terms, Step&& step) {
+  // A seeded random subset: regular strides alias with the chart's grid.
+  std::vector<Eigen::Index> subset = all;
+  std::shuffle(subset.begin(), subset.end(), std::mt19937_64(options.seed));
+  subset.resize(std::min(subset.size(), std::size_t(512)));
+  std::sort(subset.begin(), subset.end());
+  std::vector<Eigen::MatrixXd> starts = {successive_projection(t, terms)};
+  FitState s;
+  for (int r = 0; r < options.restarts; ++r) {
+    AclsResult a = acls(t, subset, terms, options.acls_iterations, options.seed * 1000003u + std::uint64_t(r));
+    s.acls_error = std::min(s.acls_error, std::sqrt(a.objective / double(subset.size())));
+    starts.push_back(std::move(a.basis));
+  }
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    std::vector<CookTorrance> basis(static_cast<std::size_t>(terms));
+    tbb::parallel_for(0, terms, [&](int m) { basis[std::size_t(m)] = fit_column(starts[k].col(m), domain); });
+    Eigen::MatrixXd wk(terms, Eigen::Index(all.size()));
+    const double e = solve_weights(t, tabulate_basis(basis, domain), all, wk);
+    if (e < s.objective) {
+      s.objective = e;
+      s.basis = std::move(basis);
+      s.w = std::move(wk);
+      s.best_restart = int(k);
+    }
+    step();
+  }
+  return s;
+}
+
+// Alternately the joint basis step and the weights step, keeping a round
+// only when it lowers the error, until a round lowers it by under 0.1%.
+template <typename Step>
+void refine(const Tabulation& t, const AngularDomain& domain, const std::vector<Eigen::Index>& all, int rounds,
+            FitState& s, Step&& step) {
+  s.refine_rounds = 0;
+  s.termination = "round limit";
+  for (int round = 0; round < rounds; ++round) {
+    std::vector<CookTorrance> trial = s.basis;
+    refine_basis_jointly(t, s.w, domain, trial, 4);
+    Eigen::MatrixXd trial_w(s.w.rows(), s.w.cols());
+    const double next = solve_weights(t, tabulate_basis(trial, domain), all, trial_w);
+    s.refine_rounds = round + 1;
+    step();
+    const double before = s.objective;
+    if (next < s.objective) {
+      s.basis = std::move(trial);
+      s.w = std::move(trial_w);
+      s.objective = next;
+    }
+    if (before - next < 1e-3 * before) {
+      s.termination = "converged (error change below 0.1% in a round)";
+      break;
+    }
+  }
+}
+
+// The fit's weights, every combination's error under the core metric and
+// their summary.
+BasisFit finished_fit(const std::vector<BrdfSamples>& measured, const AngularDomain& domain, const FitState& s) {
+  BasisFit fit;
+  fit.basis = s.basis;
+  fit.weights = s.w.transpose();
+  const Eigen::MatrixXd b = tabulate_basis(fit.basis, domain);
+  const Eigen::Index count = s.w.cols();
+  fit.errors.resize(std::size_t(count));
+  tbb::parallel_for(Eigen::Index(0), count, [&](Eigen::Index c) {
+    const Eigen::VectorXd mix = b * s.w.col(c);
+    const BrdfSamples approx = Eigen::Map<const BrdfSamples>(mix.data(), mix.size() / 3, 3);
+    fit.errors[std::size_t(c)] = relative_brdf_error(measured[std::size_t(c)], approx, domain);
+  });
+  std::vector<double> sorted = fit.errors;
+  std::sort(sorted.begin(), sorted.end());
+  BasisFitSummary& summary = fit.summary;
+  summary.combinations = int(count);
+  summary.refine_rounds = s.refine_rounds;
+  summary.termination = s.termination;
+  summary.mean_error = std::accumulate(sorted.begin(), sorted.end(), 0.0) / double(sorted.size());
+  summary.p95_error = sorted[std::min(sorted.size() - 1, std::size_t(0.95 * double(sorted.size())))];
+  summary.max_error = sorted.back();
+  return fit;
 }
 
 }  // namespace
@@ -328,91 +505,106 @@ void BasisFitOptions::validate() const {
   check("restarts", restarts, 0, 1000);
   check("acls_iterations", acls_iterations, 1, 100000);
   check("refine_rounds", refine_rounds, 0, 100000);
+  if (size_rule) {
+    check("size_rule.min_terms", size_rule->min_terms, 1, 16);
+    check("size_rule.max_terms", size_rule->max_terms, size_rule->min_terms, 16);
+    const auto check_fraction = [](const char* field, double value) {
+      if (!(value >= 0.0 && value <= 1.0))
+        throw Error(std::string("basis fit options: size_rule.") + field + " must be a relative error 0 to 1, not " +
+                    std::to_string(value));
+    };
+    check_fraction("within", size_rule->within);
+    check_fraction("enough", size_rule->enough);
+  }
   grid.validate("basis fit options: grid");
 }
 
 BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFitOptions& options) {
   options.validate();
-  if (int(measured.size()) < options.terms)
-    throw Error("basis fit: " + std::to_string(measured.size()) + " combinations cannot determine " +
+  const int count = int(measured.size());
+  std::optional<BasisSizeRule> rule = options.size_rule;
+  std::string narrowed;
+  if (rule) {
+    if (count < 1) throw Error("basis fit: no combinations to fit");
+    if (count < rule->max_terms) {
+      rule->max_terms = count;
+      rule->min_terms = std::min(rule->min_terms, count);
+      narrowed = "range narrowed to " + std::to_string(rule->min_terms) + " to " + std::to_string(rule->max_terms) +
+                 " terms (" + std::to_string(count) + " combinations); ";
+    }
+  } else if (count < options.terms) {
+    throw Error("basis fit: " + std::to_string(count) + " combinations cannot determine " +
                 std::to_string(options.terms) + " basis BRDFs");
+  }
   const AngularDomain domain = basis_fit_domain(options);
   const Tabulation t = tabulate(measured, domain);
-  const Eigen::Index count = t.y.cols();
-  const int restarts = options.restarts, total_steps = 1 + restarts + options.refine_rounds;
-  int step = 0;
-
-  // Starting bases: the hull's vertices (successive projection), and ACLS
-  // from several random starts on an evenly spread subset (it only has to
-  // find the basin; the refinement below sees every combination). Each start
-  // is converted to Cook-Torrance and the best one refined.
   std::vector<Eigen::Index> all(static_cast<std::size_t>(count));
   std::iota(all.begin(), all.end(), Eigen::Index(0));
-  std::vector<Eigen::Index> subset;
-  // A seeded random subset: regular strides alias with the chart's grid.
-  subset = all;
-  std::shuffle(subset.begin(), subset.end(), std::mt19937_64(options.seed));
-  subset.resize(std::size_t(std::min<Eigen::Index>(count, 512)));
-  std::sort(subset.begin(), subset.end());
-  std::vector<Eigen::MatrixXd> starts = {successive_projection(t, options.terms)};
-  BasisFit fit;
-  fit.summary.acls_error = std::numeric_limits<double>::infinity();
-  for (int r = 0; r < restarts; ++r) {
-    AclsResult a = acls(t, subset, options.terms, options.acls_iterations, options.seed * 1000003u + std::uint64_t(r));
-    fit.summary.acls_error = std::min(fit.summary.acls_error, std::sqrt(a.objective / double(subset.size())));
-    starts.push_back(std::move(a.basis));
-  }
-  Eigen::MatrixXd w(options.terms, count);
-  double objective = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 0; k < starts.size(); ++k) {
-    std::vector<CookTorrance> basis(std::size_t(options.terms));
-    tbb::parallel_for(0, options.terms, [&](int m) { basis[std::size_t(m)] = fit_column(starts[k].col(m), domain); });
-    Eigen::MatrixXd wk(options.terms, count);
-    const double e = solve_weights(t, tabulate_basis(basis, domain), all, wk);
-    if (e < objective) {
-      objective = e;
-      fit.basis = std::move(basis);
-      w = std::move(wk);
-      fit.summary.best_restart = int(k);
-    }
-    if (options.progress) options.progress(std::size_t(++step), std::size_t(total_steps));
-  }
-  fit.summary.termination = "round limit";
-  for (int round = 0; round < options.refine_rounds; ++round) {
-    std::vector<CookTorrance> trial = fit.basis;
-    refine_basis_jointly(t, w, domain, trial, 4);
-    Eigen::MatrixXd trial_w(options.terms, count);
-    const double next = solve_weights(t, tabulate_basis(trial, domain), all, trial_w);
-    fit.summary.refine_rounds = round + 1;
-    if (options.progress) options.progress(std::size_t(++step), std::size_t(total_steps));
-    if (next < objective) {
-      fit.basis = std::move(trial);
-      w = std::move(trial_w);
-    }
-    if (objective - next < 1e-3 * objective) {
-      fit.summary.termination = "converged (error change below 0.1% in a round)";
-      objective = std::min(objective, next);
-      break;
-    }
-    objective = next;
-  }
-  if (options.progress) options.progress(std::size_t(total_steps), std::size_t(total_steps));
 
-  fit.weights = w.transpose();
-  const Eigen::MatrixXd b = tabulate_basis(fit.basis, domain);
-  fit.errors.resize(std::size_t(count));
-  tbb::parallel_for(Eigen::Index(0), count, [&](Eigen::Index c) {
-    const Eigen::VectorXd mix = b * w.col(c);
-    const BrdfSamples approx = Eigen::Map<const BrdfSamples>(mix.data(), mix.size() / 3, 3);
-    fit.errors[std::size_t(c)] = relative_brdf_error(measured[std::size_t(c)], approx, domain);
-  });
-  std::vector<double> sorted = fit.errors;
-  std::sort(sorted.begin(), sorted.end());
-  fit.summary.combinations = int(count);
-  fit.summary.mean_error = std::accumulate(sorted.begin(), sorted.end(), 0.0) / double(sorted.size());
-  fit.summary.p95_error = sorted[std::min(sorted.size() - 1, std::size_t(0.95 * double(sorted.size())))];
-  fit.summary.max_error = sorted.back();
-  return fit;
+  // Progress in steps: the first size's starts and rounds, then each later
+  // size's rounds; a size that converges early jumps to its end.
+  const int sizes = rule ? rule->max_terms - rule->min_terms + 1 : 1;
+  const std::size_t first_steps = std::size_t(1 + options.restarts + options.refine_rounds),
+                    later_steps = std::size_t(options.refine_rounds),
+                    total = first_steps + std::size_t(sizes - 1) * later_steps;
+  std::size_t done = 0;
+  const auto step = [&] {
+    if (options.progress) options.progress(++done, total);
+  };
+  const auto jump = [&](std::size_t to) {
+    done = to;
+    if (options.progress) options.progress(done, total);
+  };
+
+  FitState s = start_from_scratch(t, domain, all, options, rule ? rule->min_terms : options.terms, step);
+  refine(t, domain, all, options.refine_rounds, s, step);
+  jump(first_steps);
+  BasisFit fit = finished_fit(measured, domain, s);
+  fit.summary.best_restart = s.best_restart;
+  fit.summary.acls_error = s.acls_error;
+  if (!rule) return fit;
+
+  // Grow one term at a time; keep every size, choose once growth stops.
+  std::vector<BasisFit> fits = {fit};
+  while (int(s.basis.size()) < rule->max_terms && fits.back().summary.mean_error > rule->enough) {
+    const std::vector<double>& errors = fits.back().errors;
+    const auto worst = Eigen::Index(std::max_element(errors.begin(), errors.end()) - errors.begin());
+    s.basis.push_back(fit_column(t.y.col(worst), domain));
+    s.w.conservativeResize(Eigen::Index(s.basis.size()), Eigen::NoChange);
+    s.objective = solve_weights(t, tabulate_basis(s.basis, domain), all, s.w);
+    refine(t, domain, all, options.refine_rounds, s, step);
+    jump(first_steps + std::size_t(fits.size()) * later_steps);
+    fits.push_back(finished_fit(measured, domain, s));
+  }
+  std::vector<BasisSizePoint> curve;
+  for (const BasisFit& f : fits)
+    curve.push_back({int(f.basis.size()), f.summary.mean_error, f.summary.p95_error, f.summary.max_error,
+                     std::sqrt(std::inner_product(f.errors.begin(), f.errors.end(), f.errors.begin(), 0.0) /
+                               double(f.errors.size())),
+                     f.summary.refine_rounds});
+  // The first size within `enough` is the choice: a smaller one would have
+  // to be within `within` of the range's largest, which growth stopped
+  // short of. Without one, the range's largest is known.
+  const BasisSizePoint& largest = curve.back();
+  std::size_t chosen = curve.size() - 1;
+  char why[256];
+  if (largest.mean_error <= rule->enough) {
+    std::snprintf(why, sizeof why, "N_m = %d, the first size with a mean error of at most %.2f%%", largest.terms,
+                  100 * rule->enough);
+  } else {
+    chosen = 0;
+    while (curve[chosen].mean_error > largest.mean_error + rule->within) ++chosen;
+    std::snprintf(why, sizeof why,
+                  "no size up to %d reached a mean error of %.2f%%; N_m = %d, the smallest within %.2f points of "
+                  "the largest (mean %.2f%%)",
+                  largest.terms, 100 * rule->enough, curve[chosen].terms, 100 * rule->within, 100 * largest.mean_error);
+  }
+  BasisFit result = std::move(fits[chosen]);
+  result.summary.best_restart = s.best_restart;
+  result.summary.acls_error = s.acls_error;
+  result.summary.size_curve = std::move(curve);
+  result.summary.size_choice = narrowed + why;
+  return result;
 }
 
 }  // namespace biscale::gamut

@@ -25,7 +25,9 @@ namespace {
 
 constexpr const char* kFormat = "biscale-gamut";
 // 2: interpolation.space (version 1 files interpolate in coverage).
-constexpr int kVersion = 2;
+// 3: basis_fit.size_rule, summary.size_curve and size_choice (N_m chosen
+//    from the data; null and absent for a fixed N_m).
+constexpr int kVersion = 3;
 
 std::string crc32_hex(const std::string& text) {
   const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()), uInt(text.size()));
@@ -127,6 +129,45 @@ void validate(const GamutData& d, const std::string& where) {
     if (w.minCoeff() < 0.0 || w.sum() > 1.0 + 1e-9)
       throw Error(where + ": measured combination " + std::to_string(c) + " has weights outside w >= 0, sum <= 1");
   }
+}
+
+// Version 3's record of how N_m was chosen: the rule (null for a fixed N_m)
+// and, with a rule, the fitted sizes and the choice, which must be among them.
+void read_size_choice(const json& fit, const json& summary, const std::string& at, GamutData& d) {
+  const json& rule = json_util::require(fit, "size_rule", at);
+  if (rule.is_null()) return;
+  if (!rule.is_object()) throw Error(at + ": field 'size_rule' must be null or an object");
+  const std::string rw = at + ".size_rule";
+  BasisSizeRule r;
+  r.min_terms = int(json_util::get_integer(rule, "min_terms", rw, 1, 16));
+  r.max_terms = int(json_util::get_integer(rule, "max_terms", rw, r.min_terms, 16));
+  r.within = json_util::get_number(rule, "within", rw, 0, 1);
+  r.enough = json_util::get_number(rule, "enough", rw, 0, 1);
+  d.options.basis.size_rule = r;
+  const std::string sw = at + ".summary";
+  const json& curve = json_util::require(summary, "size_curve", sw);
+  if (!curve.is_array() || curve.empty() || curve.size() > 16)
+    throw Error(sw + ": field 'size_curve' must list the 1 to 16 fitted sizes");
+  bool has_choice = false;
+  for (std::size_t k = 0; k < curve.size(); ++k) {
+    const std::string pw = sw + ".size_curve[" + std::to_string(k) + "]";
+    BasisSizePoint p;
+    p.terms = int(json_util::get_integer(curve[k], "terms", pw, 1, 16));
+    if (k > 0 && p.terms != d.fit.size_curve.back().terms + 1)
+      throw Error(pw + ": sizes must follow one another (" + std::to_string(d.fit.size_curve.back().terms) + " then " +
+                  std::to_string(p.terms) + ")");
+    p.mean_error = json_util::get_number(curve[k], "mean_error", pw, 0, 1e9);
+    p.p95_error = json_util::get_number(curve[k], "p95_error", pw, 0, 1e9);
+    p.max_error = json_util::get_number(curve[k], "max_error", pw, 0, 1e9);
+    p.rms_error = json_util::get_number(curve[k], "rms_error", pw, 0, 1e9);
+    p.refine_rounds = int(json_util::get_integer(curve[k], "refine_rounds", pw, 0, 1 << 20));
+    has_choice = has_choice || p.terms == d.options.basis.terms;
+    d.fit.size_curve.push_back(p);
+  }
+  if (!has_choice)
+    throw Error(sw + ": the chosen size (basis_fit.terms " + std::to_string(d.options.basis.terms) +
+                ") is not among the fitted sizes");
+  d.fit.size_choice = json_util::get_string(summary, "size_choice", sw);
 }
 
 }  // namespace
@@ -234,6 +275,7 @@ Gamut build_gamut(const GamutInput& in, const GamutOptions& options) {
   d.options = options;
   d.options.basis.progress = nullptr;
   const BasisFit fit = fit_brdf_basis(in.samples, options.basis);
+  d.options.basis.terms = int(fit.basis.size());
   d.basis = fit.basis;
   d.fit = fit.summary;
   d.measured_inks = in.inks;
@@ -259,10 +301,22 @@ void write_gamut(const fs::path& path, const Gamut& gamut, bool overwrite) {
                         {"brdf", d.measured_brdfs[c] ? analytic_to_json(Brdf(*d.measured_brdfs[c])) : json(nullptr)}});
   }
   const BasisFitSummary& s = d.fit;
+  json size_rule = nullptr, size_curve = json::array();
+  if (const auto& r = d.options.basis.size_rule)
+    size_rule = {
+        {"min_terms", r->min_terms}, {"max_terms", r->max_terms}, {"within", r->within}, {"enough", r->enough}};
+  for (const BasisSizePoint& p : s.size_curve)
+    size_curve.push_back({{"terms", p.terms},
+                          {"mean_error", p.mean_error},
+                          {"p95_error", p.p95_error},
+                          {"max_error", p.max_error},
+                          {"rms_error", p.rms_error},
+                          {"refine_rounds", p.refine_rounds}});
   const json content = {
       {"inks", {{"channels", d.channels}}},
       {"basis_fit",
        {{"terms", d.options.basis.terms},
+        {"size_rule", size_rule},
         {"restarts", d.options.basis.restarts},
         {"seed", d.options.basis.seed},
         {"grid", {d.options.basis.grid.n_theta, d.options.basis.grid.n_phi}},
@@ -275,7 +329,9 @@ void write_gamut(const fs::path& path, const Gamut& gamut, bool overwrite) {
           {"termination", s.termination},
           {"mean_error", s.mean_error},
           {"p95_error", s.p95_error},
-          {"max_error", s.max_error}}}}},
+          {"max_error", s.max_error},
+          {"size_curve", size_curve},
+          {"size_choice", s.size_choice}}}}},
       {"basis", basis},
       {"measured", measured},
       {"interpolation",
@@ -334,6 +390,7 @@ Gamut read_gamut(const fs::path& path) {
   d.fit.mean_error = json_util::get_number(sj, "mean_error", sw, 0, 1e9);
   d.fit.p95_error = json_util::get_number(sj, "p95_error", sw, 0, 1e9);
   d.fit.max_error = json_util::get_number(sj, "max_error", sw, 0, 1e9);
+  if (file["version"].get<int>() >= 3) read_size_choice(fit, sj, at + ".basis_fit", d);
   const auto cook_torrance = [&](const json& spec, const std::string& w) {
     const Brdf b = brdf_from_json(spec, path.parent_path(), w);
     const auto* ct = std::get_if<CookTorrance>(&b.model());

@@ -6,6 +6,7 @@
 
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/brdf_slice.hpp"
+#include "biscale/core/error.hpp"
 
 namespace biscale::gamut {
 namespace {
@@ -96,6 +97,60 @@ ImageF plot_isotropic_gamut(const Gamut& gamut, int width, int height) {
   int baseline = 0;
   const cv::Size title_size = cv::getTextSize(title, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, &baseline);
   text(img, title, cv::Point(width - right - title_size.width, 24), 0.5);
+  return to_linear(img);
+}
+
+ImageF plot_basis_sizes(const Gamut& gamut, int width, int height) {
+  const GamutData& d = gamut.data();
+  const auto& curve = d.fit.size_curve;
+  if (curve.empty() || !d.options.basis.size_rule)
+    throw Error("gamut: N_m was fixed when this gamut was built (gamut build --terms N); it has no basis-size curve");
+  const BasisSizeRule& rule = *d.options.basis.size_rule;
+  double top_error = rule.enough;
+  for (const BasisSizePoint& p : curve) top_error = std::max(top_error, p.max_error);
+  top_error *= 1.1;
+  const int lo = curve.front().terms, hi = std::max(curve.back().terms, lo + 1);
+  cv::Mat img(height, width, CV_8UC3, cv::Scalar(245, 245, 245));
+  const int left = 70, right = 140, top = 40, bottom = 55;
+  const auto to_px = [&](double terms, double error) {
+    return cv::Point(left + int(std::lround((width - left - right) * (terms - lo) / (hi - lo))),
+                     height - bottom - int(std::lround((height - top - bottom) * error / top_error)));
+  };
+  cv::rectangle(img, to_px(lo, 0), to_px(hi, top_error), cv::Scalar(255, 255, 255), cv::FILLED);
+  for (int t = 0; t <= 5; ++t) {
+    const double e = top_error * t / 5;
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f%%", 100 * e);
+    cv::line(img, to_px(lo, e), to_px(hi, e), cv::Scalar(225, 225, 225));
+    text(img, buf, to_px(lo, e) + cv::Point(-58, 5));
+  }
+  for (int n = lo; n <= hi; ++n) text(img, std::to_string(n), to_px(n, 0) + cv::Point(-6, 20));
+  cv::rectangle(img, to_px(lo, 0), to_px(hi, top_error), cv::Scalar(80, 80, 80));
+  cv::line(img, to_px(lo, rule.enough), to_px(hi, rule.enough), cv::Scalar(60, 60, 200), 1, cv::LINE_AA);
+  text(img, "threshold", to_px(hi, rule.enough) + cv::Point(6, 5));
+  const struct {
+    double BasisSizePoint::*field;
+    cv::Scalar colour;
+    const char* name;
+  } series[] = {{&BasisSizePoint::mean_error, cv::Scalar(160, 90, 20), "mean"},
+                {&BasisSizePoint::p95_error, cv::Scalar(40, 150, 40), "95th percentile"},
+                {&BasisSizePoint::max_error, cv::Scalar(30, 30, 30), "max"}};
+  for (std::size_t s = 0; s < std::size(series); ++s) {
+    for (std::size_t k = 0; k < curve.size(); ++k) {
+      const cv::Point p = to_px(curve[k].terms, curve[k].*series[s].field);
+      if (k > 0)
+        cv::line(img, to_px(curve[k - 1].terms, curve[k - 1].*series[s].field), p, series[s].colour, 2, cv::LINE_AA);
+      cv::circle(img, p, 3, series[s].colour, cv::FILLED, cv::LINE_AA);
+    }
+    const cv::Point key(width - right + 12, top + 20 + 22 * int(s));
+    cv::line(img, key, key + cv::Point(24, 0), series[s].colour, 2, cv::LINE_AA);
+    text(img, series[s].name, key + cv::Point(30, 5));
+  }
+  const int chosen = int(d.basis.size());
+  cv::line(img, to_px(chosen, 0), to_px(chosen, top_error), cv::Scalar(60, 60, 200), 1, cv::LINE_AA);
+  text(img, "chosen", to_px(chosen, top_error) + cv::Point(4, 14));
+  text(img, "basis BRDFs N_m", cv::Point(left + (width - left - right) / 2 - 60, height - 12), 0.5);
+  text(img, "fit error (relative, per measured combination)", cv::Point(8, 24), 0.5);
   return to_linear(img);
 }
 

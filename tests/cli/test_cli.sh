@@ -321,6 +321,16 @@ expect 2 "gamut query: wrong count" -- "$BISCALE" gamut query "$WORK/inks.gamut"
 expect 2 "gamut query: needs one" -- "$BISCALE" gamut query "$WORK/inks.gamut"
 expect 0 "gamut plot" -- "$BISCALE" gamut plot "$WORK/inks.gamut" --out "$WORK/gplot"
 check "gamut pictures" test -s "$WORK/gplot/gamut.png" -a -s "$WORK/gplot/basis.png"
+check "a fixed N_m has no size curve to draw" bash -c "test ! -e '$WORK/gplot/basis_sizes.png' && grep -q 'N_m was fixed' '$WORK/out'"
+expect 0 "gamut build, N_m from the data" -- "$BISCALE" gamut build --measurements "$WORK/m16" --out "$WORK/inks_auto.gamut" --terms auto --terms-range 1..3 --restarts 1 --lut-levels 4
+check "the size choice is reported" stdout_has "^basis size: .*N_m = [123]"
+expect 0 "gamut info: the size curve" -- "$BISCALE" gamut info "$WORK/inks_auto.gamut"
+check "gamut info: every fitted size" bash -c "grep -q '^1 ' '$WORK/out' && grep -q '<- chosen' '$WORK/out'"
+expect 0 "gamut plot: the size curve" -- "$BISCALE" gamut plot "$WORK/inks_auto.gamut" --out "$WORK/gplot_auto"
+check "gamut plot: basis_sizes.png" test -s "$WORK/gplot_auto/basis_sizes.png"
+expect 2 "gamut build: a reversed size range" -- "$BISCALE" gamut build --measurements "$WORK/m16" --out "$WORK/x.gamut" --terms-range 5..3
+check "reversed range: explained" stderr_has "MIN <= MAX"
+expect 2 "gamut build: a size out of range" -- "$BISCALE" gamut build --measurements "$WORK/m16" --out "$WORK/x.gamut" --terms 17
 head -c 300 "$WORK/inks.gamut" >"$WORK/cut.gamut"
 expect 1 "gamut info on a truncated file" -- "$BISCALE" gamut info "$WORK/cut.gamut"
 check "truncated: explained" stderr_has "truncated or damaged"

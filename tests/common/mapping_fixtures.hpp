@@ -1,6 +1,7 @@
 #pragma once
 // What the mapping tests share: the bundled virtual gamut, known bi-scale
 // materials (paper Fig. 9 protocol) and small domains for quick tests.
+#include <cstdlib>
 #include <random>
 #include <vector>
 
@@ -9,8 +10,14 @@
 
 namespace biscale::mapping::test {
 
+// The gamut the tests map onto: the bundled 6-term virtual gamut, or the one
+// that BISCALE_TEST_GAMUT names (ctest runs the mapping tests a second time
+// on a 12-term gamut, so that no code path assumes the paper's N_m).
 inline const gamut::Gamut& sample_gamut() {
-  static const gamut::Gamut g = gamut::read_gamut(BISCALE_SAMPLES_DIR "/gamut/virtual_inks.gamut");
+  static const gamut::Gamut g = [] {
+    const char* path = std::getenv("BISCALE_TEST_GAMUT");
+    return gamut::read_gamut(path && *path ? path : BISCALE_SAMPLES_DIR "/gamut/virtual_inks.gamut");
+  }();
   return g;
 }
 inline std::span<const CookTorrance> basis() { return sample_gamut().data().basis; }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
+#include <zlib.h>
 
 #include <chrono>
 #include <cmath>
@@ -37,6 +38,14 @@ GamutInput virtual_ink_input(const GamutOptions& o, int levels) {
                     [&](std::size_t k) { in.samples[k] = sample_brdf(inks.brdf(in.inks[k]), domain); });
   in.provenance = {{"source", "virtual ink set ground truth"}};
   return in;
+}
+
+// The gamut file's checksum of an edited content (docs/formats.md).
+std::string crc32_hex(const std::string& text) {
+  const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()), uInt(text.size()));
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%08lx", static_cast<unsigned long>(crc));
+  return buf;
 }
 
 BrdfSamples combine(const std::vector<BrdfSamples>& s, const InterpolatedWeights& r) {
@@ -182,6 +191,69 @@ TEST(Gamut, VirtualInkSetBasisInterpolationAndLookup) {
   EXPECT_EQ(back.data().basis[2].alpha, d.basis[2].alpha);
 }
 
+// Issue 17's basis size from the data, on the virtual ink set's 8-level
+// chart: the chosen size must fit it at a mean of 3% and a worst of 12%.
+TEST(Gamut, VirtualInkSetBasisSizeFromTheData) {
+  GamutOptions o;
+  o.basis.size_rule = BasisSizeRule{};
+  const GamutInput in = virtual_ink_input(o, 8);
+  const auto t0 = std::chrono::steady_clock::now();
+  const BasisFit fit = fit_brdf_basis(in.samples, o.basis);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const BasisFitSummary& s = fit.summary;
+  std::printf("virtual inks, basis size from the data (%.1f s):\n  N_m   mean    95th     max  rounds\n", seconds);
+  for (const BasisSizePoint& p : s.size_curve)
+    std::printf("  %3d %6.2f%% %6.2f%% %6.2f%% %6d\n", p.terms, 100 * p.mean_error, 100 * p.p95_error,
+                100 * p.max_error, p.refine_rounds);
+  std::printf("  choice: %s\n", s.size_choice.c_str());
+  EXPECT_LE(s.mean_error, 0.03);
+  EXPECT_LE(s.max_error, 0.12);
+  for (std::size_t k = 1; k < s.size_curve.size(); ++k)
+    EXPECT_LE(s.size_curve[k].rms_error, s.size_curve[k - 1].rms_error * (1 + 1e-9));
+}
+
+// The curve of a size chosen from the data is in the file, and a file whose
+// choice is not on its curve is refused.
+TEST(Gamut, ABasisSizeCurveIsWrittenAndReadBack) {
+  GamutOptions o;
+  o.basis.restarts = 1;
+  o.basis.size_rule = BasisSizeRule{.min_terms = 2, .max_terms = 4, .enough = 0.0};
+  o.lut_levels = 4;
+  const Gamut g = build_gamut(virtual_ink_input(o, 3), o);
+  const BasisFitSummary& s = g.data().fit;
+  ASSERT_EQ(s.size_curve.size(), 3u);  // a threshold of 0 is never reached: every size is fitted
+  EXPECT_EQ(g.data().options.basis.terms, int(g.data().basis.size()));
+  test::TempDir dir;
+  write_gamut(dir / "inks.gamut", g, false);
+  const Gamut back = read_gamut(dir / "inks.gamut");
+  const BasisFitSummary& r = back.data().fit;
+  ASSERT_EQ(r.size_curve.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(r.size_curve[k].terms, s.size_curve[k].terms);
+    EXPECT_EQ(r.size_curve[k].mean_error, s.size_curve[k].mean_error);
+    EXPECT_EQ(r.size_curve[k].rms_error, s.size_curve[k].rms_error);
+  }
+  EXPECT_EQ(r.size_choice, s.size_choice);
+  ASSERT_TRUE(back.data().options.basis.size_rule);
+  EXPECT_EQ(back.data().options.basis.size_rule->max_terms, 4);
+
+  nlohmann::json file = nlohmann::json::parse(std::ifstream(dir / "inks.gamut"));
+  nlohmann::json& curve = file["content"]["basis_fit"]["summary"]["size_curve"];
+  for (nlohmann::json& p : curve) p["terms"] = p["terms"].get<int>() + 5;
+  file["checksum"] = "crc32:" + crc32_hex(file["content"].dump());
+  std::ofstream(dir / "moved.gamut") << file.dump();
+  EXPECT_NE(test::error_of([&] { read_gamut(dir / "moved.gamut"); }).find("is not among the fitted sizes"),
+            std::string::npos);
+  // A version 2 reader knew no size rule: such a file is read with its N_m given.
+  file = nlohmann::json::parse(std::ifstream(dir / "inks.gamut"));
+  file["version"] = 2;
+  std::ofstream(dir / "v2.gamut") << file.dump();
+  const Gamut v2 = read_gamut(dir / "v2.gamut");
+  EXPECT_FALSE(v2.data().options.basis.size_rule);
+  EXPECT_TRUE(v2.data().fit.size_curve.empty());
+  EXPECT_EQ(v2.data().basis.size(), g.data().basis.size());
+}
+
 TEST(Gamut, AFitWithoutAclsStartsIsWrittenAndReadBack) {
   // No ACLS start leaves no bound to record (null in the file), not a file
   // that no reader takes.
@@ -256,7 +328,7 @@ TEST(Gamut, RefusesDamagedFilesAndBadInput) {
   EXPECT_NE(test::error_of([&] { read_gamut(write("edited.gamut", j.dump())); }).find("corrupted"), std::string::npos);
   // A newer version, and something else entirely.
   j = nlohmann::json::parse(text);
-  j["version"] = 3;
+  j["version"] = 4;
   EXPECT_NE(test::error_of([&] { read_gamut(write("new.gamut", j.dump())); }).find("newer"), std::string::npos);
   j["format"] = "biscale-rig";
   EXPECT_NE(test::error_of([&] { read_gamut(write("rig.gamut", j.dump())); }).find("biscale-gamut"), std::string::npos);

@@ -2,6 +2,7 @@
 
 #include <functional>
 
+#include "biscale/core/error.hpp"
 #include "biscale/gamut/gamut_plot.hpp"
 
 namespace biscale::gamut {
@@ -74,6 +75,25 @@ TEST(GamutPlot, DrawsEachBasisTermInItsOwnCell) {
       for (int c = 0; c < 3; ++c) cell[x / 100][c] += basis.at(x, y, c);
   EXPECT_GT(cell[0][1], 1.2 * cell[0][0]);
   EXPECT_GT(cell[1][0], 1.2 * cell[1][1]);
+}
+
+// The basis-size curve: the mean (blue) falls from left to right, the chosen
+// size is marked, and a gamut of a fixed N_m has no curve to draw.
+TEST(GamutPlot, DrawsTheBasisSizeCurve) {
+  EXPECT_THROW(plot_basis_sizes(two_lobe_gamut()), Error);
+  GamutData d = two_lobe_gamut().data();
+  d.options.basis.size_rule = BasisSizeRule{.min_terms = 1, .max_terms = 4};
+  d.fit.size_curve = {{1, 0.08, 0.15, 0.30, 0.10, 3}, {2, 0.015, 0.03, 0.05, 0.02, 5}};
+  const ImageF plot = plot_basis_sizes(Gamut(d), 640, 420);
+  EXPECT_EQ(plot.width, 640);
+  EXPECT_EQ(plot.height, 420);
+  const Eigen::Vector2d mean_points =
+      centroid(plot, [](float r, float g, float b) { return b > 0.2f && r < 0.15f && g < 0.2f && b > 2 * g; });
+  // The mean's line runs from high on the left to low on the right: its
+  // pixels' centroid lies between, below the plot's middle height.
+  EXPECT_GT(mean_points.x(), 150);
+  EXPECT_LT(mean_points.x(), 500);
+  EXPECT_GT(mean_points.y(), 420 / 2);
 }
 
 }  // namespace

@@ -181,7 +181,7 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   EXPECT_THROW(o.validate(), Error);
   o = quick_options();
   const MappingDomains domains(o);
-  BiscalePatch wrong{HeightField::flat({3, 0.14}), Eigen::MatrixXd::Zero(18, 6)};
+  BiscalePatch wrong{HeightField::flat({3, 0.14}), Eigen::MatrixXd::Zero(18, Eigen::Index(basis().size()))};
   const MappingTarget target = target_of(random_material(3), domains);
   EXPECT_THROW(refine_patch(wrong, target, basis(), o, domains), Error);
   // Domains built for other options.

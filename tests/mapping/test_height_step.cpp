@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "biscale/gamut/gamut.hpp"
+#include "../common/mapping_fixtures.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
 #include "height_step.hpp"
 
@@ -13,7 +13,7 @@ namespace {
 // its own objective, on a shadowing patch, with and without the limit
 // penalty active, and on a patch tilted by a ramp (shading-frame mapping).
 TEST(HeightStep, AnalyticGradientMatchesDifferences) {
-  const gamut::Gamut g = gamut::read_gamut(BISCALE_SAMPLES_DIR "/gamut/virtual_inks.gamut");
+  const gamut::Gamut& g = test::sample_gamut();
   const std::span<const CookTorrance> basis = g.data().basis;
   const PatchGeometry geometry{5, 0.14};
   const AngularDomain domain = AngularDomain::from_grid({5, 12});

@@ -9,11 +9,17 @@
 // (bounded NNLS) and all basis parameters jointly (Ceres) until the error
 // stops falling.
 //
+// N_m may be chosen from the data (BasisSizeRule): the smallest size is
+// fitted so, then each next size starts from the one before plus one term
+// (the Cook-Torrance fit of the combination that size fits worst) and is
+// refined the same way, so that every size's error is at most the last's.
+//
 // The tabulation domain is AngularDomain::isotropic_reduction(grid): for
 // these isotropic BRDFs its relative errors equal those of the full grid
 // (the paper's 10 x 40 x 10 x 40 by default) exactly.
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,8 +30,22 @@
 
 namespace biscale::gamut {
 
+/// How --terms auto chooses N_m: sizes min_terms, min_terms + 1, ... are
+/// fitted until one's mean error is at most `enough`, which is the choice;
+/// when none up to max_terms is, the choice is the smallest size whose mean
+/// error is within `within` of max_terms' (a smaller size than the first
+/// within `enough` would have to be within `within` of the range's largest,
+/// which growth stops short of).
+struct BasisSizeRule {
+  int min_terms = 4;
+  int max_terms = 16;
+  double within = 0.005;  ///< relative error, i.e. 0.5 points
+  double enough = 0.02;
+};
+
 struct BasisFitOptions {
-  int terms = 6;  ///< N_m
+  int terms = 6;                           ///< N_m, unless size_rule chooses it
+  std::optional<BasisSizeRule> size_rule;  ///< N_m from the data
   int restarts = 4;
   int acls_iterations = 300;
   int refine_rounds = 100;
@@ -37,6 +57,14 @@ struct BasisFitOptions {
   void validate() const;
 };
 
+/// One fitted size of a size_rule fit.
+struct BasisSizePoint {
+  int terms = 0;
+  double mean_error = 0.0, p95_error = 0.0, max_error = 0.0;
+  double rms_error = 0.0;  ///< what the fit minimizes; never above the size before's
+  int refine_rounds = 0;
+};
+
 struct BasisFitSummary {
   int combinations = 0;
   int best_restart = 0;     ///< the ACLS start that was refined
@@ -46,6 +74,8 @@ struct BasisFitSummary {
   double mean_error = 0.0;  ///< over combinations, core relative error
   double p95_error = 0.0;
   double max_error = 0.0;
+  std::vector<BasisSizePoint> size_curve;  ///< every size fitted, smallest first (size_rule only)
+  std::string size_choice;                 ///< why this N_m (size_rule only)
 };
 
 struct BasisFit {
@@ -58,8 +88,9 @@ struct BasisFit {
 /// The domain the measured BRDFs must be sampled on.
 AngularDomain basis_fit_domain(const BasisFitOptions& options);
 
-/// Throws biscale::Error for fewer combinations than terms, or samples not
-/// on basis_fit_domain(options).
+/// Throws biscale::Error for fewer combinations than terms (with a size
+/// rule: than one; a range beyond the combinations is narrowed and the
+/// choice says so), or samples not on basis_fit_domain(options).
 BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFitOptions& options);
 
 /// The basis tabulated on `domain` (one column per term and channel block):

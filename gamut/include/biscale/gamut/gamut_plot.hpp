@@ -12,6 +12,12 @@ namespace biscale::gamut {
 /// Linear RGB, for write_png.
 ImageF plot_isotropic_gamut(const Gamut& gamut, int width = 900, int height = 640);
 
+/// The basis-size curve of a gamut whose N_m was chosen from the data: mean,
+/// 95th percentile and maximum fit error against N_m, the rule's threshold
+/// and the chosen size marked. Throws biscale::Error for a fixed N_m (no
+/// curve).
+ImageF plot_basis_sizes(const Gamut& gamut, int width = 640, int height = 420);
+
 /// The basis BRDFs' slices (view at 30 degrees), side by side, each exposed
 /// on its own.
 ImageF plot_basis(const Gamut& gamut, int cell = 160);
