@@ -27,6 +27,8 @@ done
 # f0 of the virtual inks' metallic base coat: this rig's one view cannot
 # determine it (--f0 shared reports how wide a range of f0 fits as well).
 "$B" reconstruct --session "$OUT/session" --chart "$OUT/chart/chart.json" --f0 0.661 --out "$OUT/measurements"
+# The basis size N_m from the data (--terms auto, the default; --terms 6 is
+# the paper's fixed size).
 "$B" gamut build --measurements "$OUT/measurements" --out "$OUT/inks.gamut"
 "$B" gamut info "$OUT/inks.gamut"
 "$B" gamut plot "$OUT/inks.gamut" --out "$OUT/gamut_plots"
@@ -47,4 +49,4 @@ done
 "$B" report "$OUT/map" --print "$OUT/print" --light point:30,0 --light point:60,210 \
   --light env:samples/env/courtyard.exr --degrees --out "$OUT/report"
 echo "demo: open $OUT/report/report.html in a browser (the whole run on one page)"
-echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, patch/slices.png, map/stage3/error_printed.png, print/preview.png; chart/chart.tif, print/print.stl and print/inks.tif are printer files); open them with any image viewer"
+echo "demo: pictures in $OUT (slice.png, sheet.png, chart/preview.png, session/preview.png, measurements/contact_sheet.png, gamut_plots/gamut.png, gamut_plots/basis.png, gamut_plots/basis_sizes.png, patch/slices.png, map/stage3/error_printed.png, print/preview.png; chart/chart.tif, print/print.stl and print/inks.tif are printer files); open them with any image viewer"

@@ -260,6 +260,10 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
            << figure("images/gamut.png",
                      "printable gamut: specular roughness against specular albedo, coloured by diffuse albedo")
            << figure("images/basis.png", "the basis BRDFs' slices");
+      if (!gamut.data().fit.size_curve.empty()) {
+        write_png(tmp / "images" / "basis_sizes.png", gamut::plot_basis_sizes(gamut));
+        html << figure("images/basis_sizes.png", "the basis fit's error against N_m: " + gamut.data().fit.size_choice);
+      }
 
       // Print.
       html << "<h2>Print</h2>\n";
