@@ -104,8 +104,10 @@ void add_info(CLI::App& parent, const GlobalOptions&) {
     std::printf("basis fit: error mean %.2f%%, 95th %.2f%%, max %.2f%%; %s after %d rounds\n", 100 * d.fit.mean_error,
                 100 * d.fit.p95_error, 100 * d.fit.max_error, d.fit.termination.c_str(), d.fit.refine_rounds);
     if (const auto& rule = d.options.basis.size_rule) {
-      std::printf("basis size: %s (rule: sizes %d to %d, mean at most %.2f%% or within %.2f points of the largest)\n",
-                  d.fit.size_choice.c_str(), rule->min_terms, rule->max_terms, 100 * rule->enough, 100 * rule->within);
+      std::printf(
+          "basis size: %s (rule: sizes %d to %d, growing until a mean of at most %.2f%%; without one, the smallest "
+          "within %.2f points of the largest)\n",
+          d.fit.size_choice.c_str(), rule->min_terms, rule->max_terms, 100 * rule->enough, 100 * rule->within);
       std::printf("%-6s %9s %9s %9s %7s\n", "N_m", "mean", "95th", "max", "rounds");
       for (const gamut::BasisSizePoint& p : d.fit.size_curve)
         std::printf("%-6d %8.2f%% %8.2f%% %8.2f%% %7d%s\n", p.terms, 100 * p.mean_error, 100 * p.p95_error,

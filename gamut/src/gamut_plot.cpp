@@ -111,7 +111,7 @@ ImageF plot_basis_sizes(const Gamut& gamut, int width, int height) {
   top_error *= 1.1;
   const int lo = curve.front().terms, hi = std::max(curve.back().terms, lo + 1);
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(245, 245, 245));
-  const int left = 70, right = 140, top = 40, bottom = 55;
+  const int left = 70, right = 170, top = 40, bottom = 55;
   const auto to_px = [&](double terms, double error) {
     return cv::Point(left + int(std::lround((width - left - right) * (terms - lo) / (hi - lo))),
                      height - bottom - int(std::lround((height - top - bottom) * error / top_error)));
@@ -142,13 +142,13 @@ ImageF plot_basis_sizes(const Gamut& gamut, int width, int height) {
         cv::line(img, to_px(curve[k - 1].terms, curve[k - 1].*series[s].field), p, series[s].colour, 2, cv::LINE_AA);
       cv::circle(img, p, 3, series[s].colour, cv::FILLED, cv::LINE_AA);
     }
-    const cv::Point key(width - right + 12, top + 20 + 22 * int(s));
+    const cv::Point key(width - right + 16, top + 40 + 22 * int(s));
     cv::line(img, key, key + cv::Point(24, 0), series[s].colour, 2, cv::LINE_AA);
     text(img, series[s].name, key + cv::Point(30, 5));
   }
   const int chosen = int(d.basis.size());
   cv::line(img, to_px(chosen, 0), to_px(chosen, top_error), cv::Scalar(60, 60, 200), 1, cv::LINE_AA);
-  text(img, "chosen", to_px(chosen, top_error) + cv::Point(4, 14));
+  text(img, "chosen", to_px(chosen, top_error) + cv::Point(-58, 16));  // left of its line, inside the plot
   text(img, "basis BRDFs N_m", cv::Point(left + (width - left - right) / 2 - 60, height - 12), 0.5);
   text(img, "fit error (relative, per measured combination)", cv::Point(8, 24), 0.5);
   return to_linear(img);
