@@ -5,8 +5,9 @@
 //
 // Fitted in the manner of Lawrence et al. 2006: alternating constrained least
 // squares (ACLS) on the tabulated BRDFs, from several random starts; a
-// Cook-Torrance fit of each tabulated basis; then alternately the weights
-// (bounded NNLS) and all basis parameters jointly (Ceres) until the error
+// Cook-Torrance fit of each tabulated basis (Ceres); then alternately the
+// weights (bounded NNLS) and all basis parameters jointly (Levenberg-Marquardt
+// on normal equations assembled from the per-term structure) until the error
 // stops falling.
 //
 // N_m may be chosen from the data (BasisSizeRule): the smallest size is
