@@ -48,7 +48,12 @@ void add_build(CLI::App& parent, const GlobalOptions& g) {
                   "basis BRDFs N_m: 1 to 16 (6 is the paper's), or auto: sizes from the smallest of --terms-range up, "
                   "each grown from the last, until one fits with a mean error of at most 2% (if none does, the "
                   "smallest within 0.5 points of the largest)")
-      ->check(CLI::IsMember({"auto"}) | CLI::Range(1, 16))
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            return v == "auto" || CLI::Range(1, 16)(v).empty() ? std::string()
+                                                               : "must be auto or a size 1 to 16, not '" + v + "'";
+          },
+          "auto|1..16"))
       ->capture_default_str();
   cmd->add_option("--terms-range", a->terms_range, "MIN..MAX: the sizes --terms auto may fit")->capture_default_str();
   cmd->add_option("--restarts", a->options.basis.restarts, "random ACLS starts")->check(CLI::Range(0, 100));

@@ -102,6 +102,8 @@ while IFS='|' read -r base opt bad; do
     check "$base $opt $v: nothing written" test ! -e "$WORK/walk_out"
   done
 done <<WALK
+gamut build --measurements $WORK/none --out $WORK/walk_out|--terms|0 17 1.5 nan autox
+gamut build --measurements $WORK/none --out $WORK/walk_out|--terms-range|0..3 3..17 5..3 4-16 abc
 chart ink --out $WORK/walk_out|--levels|0 1 257
 chart ink --out $WORK/walk_out|--tile-px|0 1 4097
 chart ink --out $WORK/walk_out|--inset-px|-1 10
