@@ -145,12 +145,16 @@ struct ColumnResidual {
   }
 };
 
-void set_bounds(ceres::Problem& problem, double* v) {
+// The range of value k of a term (CookTorrance::info() names kd, ks, alpha, f0).
+const ParamInfo& param_info(int k) {
   const auto& p = CookTorrance::info().params;
+  return k < 3 ? p[0] : k < 6 ? p[1] : k == 6 ? p[2] : p[3];
+}
+
+void set_bounds(ceres::Problem& problem, double* v) {
   for (int k = 0; k < kParams; ++k) {
-    const ParamInfo& info = k < 3 ? p[0] : k < 6 ? p[1] : k == 6 ? p[2] : p[3];
-    problem.SetParameterLowerBound(v, k, info.min);
-    problem.SetParameterUpperBound(v, k, info.max);
+    problem.SetParameterLowerBound(v, k, param_info(k).min);
+    problem.SetParameterUpperBound(v, k, param_info(k).max);
   }
 }
 
@@ -316,13 +320,11 @@ void refine_basis_jointly(const Tabulation& t, const Eigen::MatrixXd& w, const A
   const JointBasisObjective objective(t, w, domain);
   const Eigen::Index np = objective.size();
   Eigen::VectorXd v(np), lo(np), hi(np);
-  const auto& info = CookTorrance::info().params;
   for (std::size_t m = 0; m < basis.size(); ++m) {
     basis[m].to_values(std::span<double>(&v[Eigen::Index(m) * kParams], kParams));
     for (int k = 0; k < kParams; ++k) {
-      const ParamInfo& p = k < 3 ? info[0] : k < 6 ? info[1] : k == 6 ? info[2] : info[3];
-      lo[Eigen::Index(m) * kParams + k] = p.min;
-      hi[Eigen::Index(m) * kParams + k] = p.max;
+      lo[Eigen::Index(m) * kParams + k] = param_info(k).min;
+      hi[Eigen::Index(m) * kParams + k] = param_info(k).max;
     }
   }
   Eigen::VectorXd g;
@@ -333,8 +335,9 @@ void refine_basis_jointly(const Tabulation& t, const Eigen::MatrixXd& w, const A
     // Held: at a bound, pushed outward.
     Eigen::MatrixXd a = h;
     Eigen::VectorXd rhs = -g;
+    const double min_scale = 1e-12 * h.diagonal().maxCoeff() + 1e-300;  // parameters no combination uses
     for (Eigen::Index k = 0; k < np; ++k) {
-      const double scale = std::max(h(k, k), 1e-12 * h.diagonal().maxCoeff() + 1e-300);
+      const double scale = std::max(h(k, k), min_scale);
       a(k, k) += lambda * scale;
       if ((v[k] <= lo[k] && g[k] > 0.0) || (v[k] >= hi[k] && g[k] < 0.0)) {
         a.row(k).setZero();
