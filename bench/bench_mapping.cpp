@@ -115,7 +115,8 @@ int main(int argc, char** argv) {
 
     if (stages >= 2) {
       // Stage 2 (shading frames) from stage 1's result, then stage 3 (the
-      // whole surface: tiling and the boundary weights against real neighbours).
+      // whole surface: tiling, the 2 x 2 sweeps, the boundary weights against
+      // real neighbours).
       mapping::SvbrdfMappingTimes t2;
       t0 = std::chrono::steady_clock::now();
       const mapping::SvbrdfMappingResult framed = mapping::map_shading_frames(svbrdf, g, r, options, progress, &t2);
@@ -142,20 +143,21 @@ int main(int argc, char** argv) {
       mapping::Surface surface =
           mapping::tile_patches(framed, svbrdf.width, svbrdf.height, int(g.data().channels.size()));
       mapping::WholeSurfaceOptions whole;
-      whole.error_subdivisions = options.brdf.error_subdivisions;
-      const mapping::SurfaceErrors e = mapping::refit_boundaries(surface, svbrdf, g, domains.error, whole);
+      whole.brdf = options.brdf;
+      const mapping::SurfaceErrors e = mapping::map_whole_surface(surface, svbrdf, g, domains.error, whole);
       const double stage3 = seconds_since(t0);
       const mapping::SurfaceLimitsReport limits = mapping::check_limits(surface, options.brdf.limits);
       std::printf(
           "Whole surface (stage 3): %d x %d vertices, %.1f pixels/s, **%.2f s**; steepest facet %.1f deg (%zu "
-          "beyond the limit), widest patch relief %.3f mm (%zu beyond); peak memory %.2f GiB\n\n",
+          "beyond the limit), widest patch relief %.3f mm (%zu beyond); %zu sweeps kept; peak memory %.2f GiB\n\n",
           surface.columns(), surface.rows(), double(pixels) / stage3, stage3, limits.steepest_rad * 180 / kPi,
-          limits.steep_facets, limits.widest_relief_mm, limits.wide_patches, peak_rss_gib());
+          limits.steep_facets, limits.widest_relief_mm, limits.wide_patches, e.sweeps.empty() ? 0 : e.sweeps.size() - 1,
+          peak_rss_gib());
       std::printf("| error (10x40x10x40) | mean | median | p95 | max |\n|---|---|---|---|---|\n");
       row("stage 2 mapped (periodic patches)", mapping::error_distribution(m2));
       row("stage 2 printed (periodic patches)", mapping::error_distribution(p2));
       row("stage 3 tiled, real neighbours", mapping::error_distribution(e.before));
-      row("stage 3 boundary weights refit", mapping::error_distribution(e.mapped));
+      row("stage 3 sweeps and boundary weights", mapping::error_distribution(e.mapped));
       row("stage 3 printed", mapping::error_distribution(e.printed));
       std::printf("\n");
     }

@@ -232,7 +232,7 @@ std::size_t physical_memory() {
 }
 
 // Every option that changes the result; a resumed run must have the same.
-json options_json(const mapping::SvbrdfMappingOptions& options, int neighbours) {
+json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::WholeSurfaceOptions& surface) {
   const auto& b = options.brdf;
   return {{"n_h", b.geometry.n_h},
           {"pitch_mm", b.geometry.pitch_mm},
@@ -256,7 +256,18 @@ json options_json(const mapping::SvbrdfMappingOptions& options, int neighbours) 
           {"ink_candidates", options.printable.candidates},
           {"ink_sweeps", options.printable.max_sweeps},
           {"block_pixels", options.block_pixels},
-          {"neighbours", neighbours}};
+          {"neighbours", surface.neighbours},
+          {"sweeps", surface.max_sweeps},
+          {"sweep_threshold", surface.sweep_threshold}};
+}
+
+// What the sweeps did, for the summary line.
+std::string sweeps_text(const std::vector<double>& sweeps) {
+  if (sweeps.empty()) return "no sweeps";
+  char text[160];
+  std::snprintf(text, sizeof text, "%zu sweep%s kept (their directions: mean %.2f%% to %.2f%%)", sweeps.size() - 1,
+                sweeps.size() == 2 ? "" : "s", 100 * sweeps.front(), 100 * sweeps.back());
+  return text;
 }
 
 // A heat-map scale that reads well: the 99th percentile rounded up to 1, 2 or 5 in its decade.
@@ -334,7 +345,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     mapping::SvbrdfMappingOptions options;
     double max_slope_deg = 70.0, memory_limit_gib = 0.0;
     int stages = 3;
-    int neighbours = 1;
+    mapping::WholeSurfaceOptions surface;  // neighbours and sweeps; the rest from `options`
     bool resume = false, overwrite = false;
   };
   auto a = std::make_shared<Args>();
@@ -343,7 +354,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   map.add_option("--out", a->out, "the run folder (run.json, stage1/ to stage3/, checkpoints while it runs)");
   map.add_option("--stages", a->stages,
                  "run the first N stages: 1 BRDF mapping (Sec. 4.1), 2 shading-frame mapping (Sec. 4.2), 3 the "
-                 "whole surface (Sec. 4.3: patches tiled, boundary weights refit against real neighbours); a "
+                 "whole surface (Sec. 4.3: patches tiled, sweeps over 2 x 2 blocks move their shared boundaries, "
+                 "boundary weights refit against real neighbours); a "
                  "resumed run continues with the later ones")
       ->check(CLI::Range(1, 3))
       ->capture_default_str();
@@ -386,9 +398,17 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                  "a weights-only refit stops when an iteration lowers its objective by less than this fraction")
       ->check(CLI::Range(1e-15, 1e-3))
       ->capture_default_str();
-  map.add_option("--neighbours", a->neighbours,
+  map.add_option("--neighbours", a->surface.neighbours,
                  "stage 3: pixels on each side whose relief a pixel's visibility is cast against")
       ->check(CLI::Range(0, 8))
+      ->capture_default_str();
+  map.add_option("--sweeps", a->surface.max_sweeps,
+                 "stage 3: most sweeps over the 2 x 2 blocks that move the patches' shared boundaries (0: none)")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
+  map.add_option("--sweep-threshold", a->surface.sweep_threshold,
+                 "stage 3: a sweep that lowers the mean error by less than this (0.001 = 0.1 points) is the last")
+      ->check(CLI::Range(0.0, 0.999))
       ->capture_default_str();
   map.add_option("--block-pixels", o.block_pixels, "members (stage 3: pixels) per checkpointed block")
       ->check(CLI::Range(1, 1 << 20))
@@ -411,7 +431,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     // Absolute paths, so that 'render' and 'report' find the inputs from anywhere.
     const mapping::RunInput svbrdf_input{fs::absolute(a->svbrdf).lexically_normal().string(), fingerprint(a->svbrdf)},
         gamut_input{fs::absolute(a->gamut).lexically_normal().string(), fingerprint(a->gamut)};
-    const json settings = options_json(options, a->neighbours);
+    const json settings = options_json(options, a->surface);
 
     // The run folder: new, resumed (same inputs and options), or replaced.
     mapping::RunManifest run{svbrdf_input, gamut_input, settings, {}, utc_timestamp(), "biscale " BISCALE_VERSION};
@@ -511,9 +531,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
     if (a->stages == 3 && !stage_done(run, out, 3)) {
       // Stage 3: the whole surface, from stage 2's file.
       const fs::path stage_dir = out / "stage3";
-      mapping::WholeSurfaceOptions wo;
-      wo.neighbours = a->neighbours;
-      wo.error_subdivisions = options.brdf.error_subdivisions;
+      mapping::WholeSurfaceOptions wo = a->surface;
+      wo.brdf = options.brdf;
       wo.printable = options.printable;
       wo.block_pixels = options.block_pixels;
       wo.checkpoint_dir = out / "checkpoint" / "stage3";
@@ -521,12 +540,35 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       const mapping::SvbrdfMappingResult framed = mapping::mapping_from(*previous, svbrdf);
       mapping::Surface surface =
           mapping::tile_patches(framed, svbrdf.width, svbrdf.height, int(gamut.data().channels.size()));
-      const mapping::SurfaceLimitsReport limits = mapping::check_limits(surface, options.brdf.limits);
-      std::optional<ProgressBar> bar(std::in_place, g, "stage 3: pixels among their neighbours");
+      // A bar per phase (and per sweep).
+      std::optional<ProgressBar> bar;
+      std::pair<mapping::SurfacePhase, int> at{mapping::SurfacePhase::tiled, -1};
+      const auto phase_label = [&](mapping::SurfacePhase phase, int sweep) {
+        switch (phase) {
+          case mapping::SurfacePhase::tiled:
+            return std::string("stage 3: the tiled surface's errors");
+          case mapping::SurfacePhase::sweep:
+            return "stage 3: sweep " + std::to_string(sweep) + " (at most " + std::to_string(wo.max_sweeps) +
+                   ") over 2 x 2 blocks";
+          case mapping::SurfacePhase::measure:
+            return "stage 3: the error after sweep " + std::to_string(sweep);
+          case mapping::SurfacePhase::refit:
+            break;
+        }
+        return std::string("stage 3: boundary weights and inks");
+      };
       const mapping::SurfaceErrors errors =
-          mapping::refit_boundaries(surface, svbrdf, gamut, mapping::MappingDomains(options.brdf).error, wo,
-                                    [&](std::size_t done, std::size_t total) { bar->update(done, total); });
-      bar->finish();
+          mapping::map_whole_surface(surface, svbrdf, gamut, mapping::MappingDomains(options.brdf).error, wo,
+                                     [&](mapping::SurfacePhase phase, int sweep, std::size_t done, std::size_t total) {
+                                       if (std::pair{phase, sweep} != at) {
+                                         if (bar) bar->finish();
+                                         bar.emplace(g, phase_label(phase, sweep));
+                                         at = {phase, sweep};
+                                       }
+                                       bar->update(done, total);
+                                     });
+      if (bar) bar->finish();
+      const mapping::SurfaceLimitsReport limits = mapping::check_limits(surface, options.brdf.limits);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       json stage_provenance = provenance;
       stage_provenance["stage"] = "surface";
@@ -539,22 +581,23 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
             {{"error_before", mapping::error_distribution_json(b)},
              {"error_mapped", mapping::error_distribution_json(mapping::error_distribution(errors.mapped))},
              {"error_printed", mapping::error_distribution_json(mapping::error_distribution(errors.printed))},
+             {"sweeps", errors.sweeps},
              {"limits", mapping::limits_json(limits)}});
       });
       mapping::RunStage& record = run.stages["surface"] = finished_stage(patches.pixel_count(), m, pr, seconds);
-      record.neighbours = a->neighbours;
+      record.neighbours = wo.neighbours;
       record.error_before = b;
       record.limits = limits;
       mapping::write_run_manifest(out, run);
       std::printf(
           "stage 3 (whole surface): %d x %d pixels, %d x %d vertices; error with real neighbours: tiled mean %.2f%% "
-          "(p95 %.2f%%), boundary weights refit mean %.2f%% (p95 %.2f%%, max %.2f%%), printed mean %.2f%% (p95 "
+          "(p95 %.2f%%), %s, mapped mean %.2f%% (p95 %.2f%%, max %.2f%%), printed mean %.2f%% (p95 "
           "%.2f%%, max %.2f%%); steepest facet %.1f degrees (%zu beyond the limit), widest patch relief %.3f mm (%zu "
           "beyond); %.1f s, %.1f pixels/s\n",
-          svbrdf.width, svbrdf.height, surface.columns(), surface.rows(), 100 * b.mean, 100 * b.p95, 100 * m.mean,
-          100 * m.p95, 100 * m.max, 100 * pr.mean, 100 * pr.p95, 100 * pr.max, limits.steepest_rad * 180.0 / kPi,
-          limits.steep_facets, limits.widest_relief_mm, limits.wide_patches, seconds,
-          double(patches.pixel_count()) / seconds);
+          svbrdf.width, svbrdf.height, surface.columns(), surface.rows(), 100 * b.mean, 100 * b.p95,
+          sweeps_text(errors.sweeps).c_str(), 100 * m.mean, 100 * m.p95, 100 * m.max, 100 * pr.mean, 100 * pr.p95,
+          100 * pr.max, limits.steepest_rad * 180.0 / kPi, limits.steep_facets, limits.widest_relief_mm,
+          limits.wide_patches, seconds, double(patches.pixel_count()) / seconds);
       info(g, "wrote " + stage_dir.string() +
                   " (surface.json, heights.exr, patches.bin, errors.exr, error_before.png, error_mapped.png, "
                   "error_printed.png)");

@@ -246,7 +246,8 @@ void add_report_commands(CLI::App& app, const GlobalOptions& g) {
           const std::string file = "stage" + std::to_string(s + 1) + "-error_" + m + ".png";
           fs::copy_file(dir / ("error_" + m + ".png"), tmp / "images" / file);
           html << figure("images/" + file,
-                         "per-pixel error, " + (m == "before" ? std::string("tiled, before the boundary refit") : m),
+                         "per-pixel error, " +
+                             (m == "before" ? std::string("tiled, before the sweeps and the boundary refit") : m),
                          "map");
         }
         const ImageF printed = read_exr_float(dir / "errors.exr", {"printed"});

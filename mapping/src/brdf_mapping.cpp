@@ -24,27 +24,6 @@ RowMatrix weights_matrix(const Eigen::VectorXd& stacked, Eigen::Index terms) {
   return Eigen::Map<const RowMatrix>(stacked.data(), stacked.size() / terms, terms);
 }
 
-// L-BFGS (Nocedal 1980) on a smooth objective of few variables, as Ceres
-// runs it, silently, with Ceres's default tolerances.
-ceres::GradientProblemSolver::Options lbfgs_options(int iterations) {
-  ceres::GradientProblemSolver::Options options;
-  options.line_search_direction_type = ceres::LBFGS;
-  options.max_num_iterations = iterations;
-  options.logging_type = ceres::SILENT;
-  return options;
-}
-
-// The height step's minimizer: Ceres's L-BFGS with tighter tolerances than
-// its defaults, as the relative error changes little per step near a fit.
-void minimize(ceres::FirstOrderFunction* objective, std::vector<double>& x, int iterations) {
-  ceres::GradientProblem problem(objective);
-  ceres::GradientProblemSolver::Options options = lbfgs_options(iterations);
-  options.function_tolerance = 1e-7;
-  options.gradient_tolerance = 1e-12;
-  ceres::GradientProblemSolver::Summary summary;
-  ceres::Solve(options, problem, x.data(), &summary);
-}
-
 // ---- Initialization: planar quads on a symmetric pyramid. Column i of the
 // grid rises with slope tangent sigma_i, row j with sigma_j; sigma is
 // (t_0, ..., t_{K-1}, [0,] -t_{K-1}, ..., -t_0), K = floor(N_h / 2), so
@@ -137,38 +116,6 @@ void convex_starts(int k, std::span<const double> levels, std::vector<double>& p
     }
 }
 
-// One round's step domain: per theta row of the error grid, `per_row` of
-// its phi columns, one drawn in each of `per_row` equal phi strata,
-// incident and outgoing drawn independently; with the target's samples there.
-struct StepDomain {
-  AngularDomain domain;
-  BrdfSamples target;
-};
-
-StepDomain draw_step_domain(const ThetaPhiGrid& grid, const AngularDomain& error, const BrdfSamples& target,
-                            int per_row, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  const auto draw = [&](const DirectionSet& all, DirectionSet& set) {
-    std::vector<std::size_t> picked;
-    for (int it = 0; it < grid.n_theta; ++it)
-      for (int k = 0; k < per_row; ++k) {
-        const int ip = std::min(grid.n_phi - 1, int((k + u(rng)) * grid.n_phi / per_row));
-        picked.push_back(std::size_t(grid.index(it, ip)));
-        set.directions.push_back(all.directions[picked.back()]);
-        set.weights.push_back(all.weights[picked.back()]);
-      }
-    return picked;
-  };
-  StepDomain s;
-  const std::vector<std::size_t> in = draw(error.incident, s.domain.incident);
-  const std::vector<std::size_t> out = draw(error.outgoing, s.domain.outgoing);
-  s.target.resize(Eigen::Index(in.size() * out.size()), 3);
-  for (std::size_t o = 0; o < out.size(); ++o)
-    for (std::size_t i = 0; i < in.size(); ++i)
-      s.target.row(Eigen::Index(o * in.size() + i)) = target.row(Eigen::Index(out[o] * error.incident.size() + in[i]));
-  return s;
-}
-
 // Rounds in a row without a reduction of min_reduction before the alternation stops.
 constexpr int kPatience = 3;
 
@@ -248,7 +195,7 @@ BiscalePatch initial_patch(const MappingTarget& target, std::span<const CookTorr
         best = s;
       }
     ceres::GradientProblemSolver::Summary summary;
-    ceres::Solve(lbfgs_options(30), problem, best.data(), &summary);
+    ceres::Solve(detail::lbfgs_options(30), problem, best.data(), &summary);
     // Without shadowing only the slopes' magnitudes matter; order them into
     // a convex pyramid.
     for (double& a : best) a = std::abs(a);
@@ -326,12 +273,13 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
     weights = weights_matrix(fw.weights, terms);
     keep_if_best(fw.error);
 
-    const StepDomain step = draw_step_domain(options.error_grid, domains.error, target.error, options.step_phi, rng);
+    const detail::StepDomain step =
+        detail::draw_step_domain(options.error_grid, domains.error, target.error, options.step_phi, rng);
     const FacetVisibility vis(field, step.domain, vis_options);
     const double step_start =
         relative_brdf_error(step.target, effective_brdf(field, vis, step.domain, basis, weights), step.domain);
     std::vector<double> x = detail::free_heights_of(field);
-    minimize(
+    detail::minimize_heights(
         new detail::HeightStep(options.geometry, ramp, options.limits, vis, step.domain, basis, weights, step.target),
         x, options.height_iterations);
     HeightField candidate = detail::within_limits(detail::field_from(options.geometry, x, ramp), options.limits);

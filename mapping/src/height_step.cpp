@@ -166,28 +166,63 @@ HeightStep::HeightStep(const PatchGeometry& geometry, const Ramp& ramp, const Ma
 bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const {
   const int n = geometry_.n_h;
   const HeightField field = field_from(geometry_, std::span<const double>(x, std::size_t(NumParameters())), ramp_);
+  if (gradient == nullptr) {
+    *cost = evaluate(field);
+    return true;
+  }
+  std::vector<double> d_heights(field.heights().size(), 0.0);
+  *cost = evaluate(field, d_heights);
+  std::fill(gradient, gradient + NumParameters(), 0.0);
+  for (int b = 0; b <= n; ++b)
+    for (int a = 0; a <= n; ++a)
+      if (const int u = (b % n) * n + (a % n); u > 0) gradient[u - 1] += d_heights[std::size_t(b * (n + 1) + a)];
+  return true;
+}
+
+void HeightStep::hold_facets(const HeightField& field, std::span<const std::size_t> moving) {
   const int facets = field.facet_count();
-  std::vector<FacetLobes> lobes(static_cast<std::size_t>(facets));
-  tbb::parallel_for(0, facets, [&](int f) { lobes[std::size_t(f)] = facet_lobes(field, f); });
-  BrdfSamples sum = BrdfSamples::Zero(target_.rows(), 3);
-  std::vector<double> area(domain_.outgoing.size(), 0.0);
+  held_.assign(std::size_t(facets), 1);
+  for (int f = 0; f < facets; ++f)
+    for (const auto& [a, b] : field.facet_vertex_indices(f))
+      if (std::find(moving.begin(), moving.end(), std::size_t(b * (field.n() + 1) + a)) != moving.end())
+        held_[std::size_t(f)] = 0;
+  held_sum_ = BrdfSamples::Zero(target_.rows(), 3);
+  held_area_.assign(domain_.outgoing.size(), 0.0);
   for (int f = 0; f < facets; ++f) {
+    if (!held_[std::size_t(f)]) continue;
+    const FacetLobes t = facet_lobes(field, f);
+    const double af = field.facet_area(f);
+    for (std::size_t k = 0; k < t.pair.size(); ++k)
+      held_sum_.row(Eigen::Index(t.pair[k])) += af * t.fraction[k] * t.value.row(Eigen::Index(k));
+    for (std::size_t o = 0; o < held_area_.size(); ++o) held_area_[o] += t.area[o];
+  }
+}
+
+double HeightStep::evaluate(const HeightField& field, std::span<double> d_heights) const {
+  const int facets = field.facet_count();
+  const auto held = [&](int f) { return !held_.empty() && held_[std::size_t(f)]; };
+  std::vector<FacetLobes> lobes(static_cast<std::size_t>(facets));
+  tbb::parallel_for(0, facets, [&](int f) {
+    if (!held(f)) lobes[std::size_t(f)] = facet_lobes(field, f);
+  });
+  BrdfSamples sum = held_.empty() ? BrdfSamples::Zero(target_.rows(), 3) : held_sum_;
+  std::vector<double> area = held_.empty() ? std::vector<double>(domain_.outgoing.size(), 0.0) : held_area_;
+  for (int f = 0; f < facets; ++f) {
+    if (held(f)) continue;
     const FacetLobes& t = lobes[std::size_t(f)];
     const double af = field.facet_area(f);
     for (std::size_t k = 0; k < t.pair.size(); ++k)
       sum.row(Eigen::Index(t.pair[k])) += af * t.fraction[k] * t.value.row(Eigen::Index(k));
     for (std::size_t o = 0; o < area.size(); ++o) area[o] += t.area[o];
   }
-  if (gradient == nullptr) {
-    *cost = loss(sum, area) + limit_penalty(field, limits_);
-    return true;
-  }
+  if (d_heights.empty()) return loss(sum, area) + limit_penalty(field, limits_);
   BrdfSamples d_sum = BrdfSamples::Zero(sum.rows(), 3);
-  std::vector<double> d_area(area.size(), 0.0), d_heights(field.heights().size(), 0.0);
-  *cost = loss(sum, area, &d_sum, &d_area) + limit_penalty(field, limits_, d_heights);
+  std::vector<double> d_area(area.size(), 0.0);
+  const double cost = loss(sum, area, &d_sum, &d_area) + limit_penalty(field, limits_, d_heights);
   std::vector<Vec3> d_normal(static_cast<std::size_t>(facets));
   const std::size_t ni = domain_.incident.size();
   tbb::parallel_for(0, facets, [&](int f) {
+    if (held(f)) return;
     const FacetLobes& t = lobes[std::size_t(f)];
     const Vec3 nf = field.facet_normal(f);
     const double af = field.facet_area(f);
@@ -228,12 +263,9 @@ bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const
     // n = N / |N| and A = |N| / 2.
     d_normal[std::size_t(f)] = (d_n - nf * nf.dot(d_n)) / (2.0 * af) + 0.5 * d_a * nf;
   });
-  for (int f = 0; f < facets; ++f) add_facet_normal_gradient(field, f, d_normal[std::size_t(f)], d_heights);
-  std::fill(gradient, gradient + NumParameters(), 0.0);
-  for (int b = 0; b <= n; ++b)
-    for (int a = 0; a <= n; ++a)
-      if (const int u = (b % n) * n + (a % n); u > 0) gradient[u - 1] += d_heights[std::size_t(b * (n + 1) + a)];
-  return true;
+  for (int f = 0; f < facets; ++f)
+    if (!held(f)) add_facet_normal_gradient(field, f, d_normal[std::size_t(f)], d_heights);
+  return cost;
 }
 
 Eigen::MatrixX3d HeightStep::specular_weights(int f) const { return weights_.row(f).transpose().asDiagonal() * ks_; }
@@ -287,6 +319,54 @@ double HeightStep::loss(const BrdfSamples& sum, const std::vector<double>& area,
     d_sum->row(p) += g.transpose();
   }
   return e / norm2_;
+}
+
+StepDirections draw_step_directions(const ThetaPhiGrid& grid, const AngularDomain& error, int per_row,
+                                    std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const auto draw = [&](const DirectionSet& all, DirectionSet& set) {
+    std::vector<std::size_t> picked;
+    for (int it = 0; it < grid.n_theta; ++it)
+      for (int k = 0; k < per_row; ++k) {
+        const int ip = std::min(grid.n_phi - 1, int((k + u(rng)) * grid.n_phi / per_row));
+        picked.push_back(std::size_t(grid.index(it, ip)));
+        set.directions.push_back(all.directions[picked.back()]);
+        set.weights.push_back(all.weights[picked.back()]);
+      }
+    return picked;
+  };
+  StepDirections d;
+  d.incident = draw(error.incident, d.domain.incident);
+  d.outgoing = draw(error.outgoing, d.domain.outgoing);
+  return d;
+}
+
+StepDomain draw_step_domain(const ThetaPhiGrid& grid, const AngularDomain& error, const BrdfSamples& target,
+                            int per_row, std::mt19937_64& rng) {
+  StepDirections d = draw_step_directions(grid, error, per_row, rng);
+  StepDomain s{std::move(d.domain), BrdfSamples(Eigen::Index(d.incident.size() * d.outgoing.size()), 3)};
+  for (std::size_t o = 0; o < d.outgoing.size(); ++o)
+    for (std::size_t i = 0; i < d.incident.size(); ++i)
+      s.target.row(Eigen::Index(o * d.incident.size() + i)) =
+          target.row(Eigen::Index(d.outgoing[o] * error.incident.size() + d.incident[i]));
+  return s;
+}
+
+ceres::GradientProblemSolver::Options lbfgs_options(int iterations) {
+  ceres::GradientProblemSolver::Options options;
+  options.line_search_direction_type = ceres::LBFGS;
+  options.max_num_iterations = iterations;
+  options.logging_type = ceres::SILENT;
+  return options;
+}
+
+void minimize_heights(ceres::FirstOrderFunction* objective, std::vector<double>& x, int iterations) {
+  ceres::GradientProblem problem(objective);
+  ceres::GradientProblemSolver::Options options = lbfgs_options(iterations);
+  options.function_tolerance = 1e-7;
+  options.gradient_tolerance = 1e-12;
+  ceres::GradientProblemSolver::Summary summary;
+  ceres::Solve(options, problem, x.data(), &summary);
 }
 
 }  // namespace biscale::mapping::detail

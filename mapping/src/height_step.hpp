@@ -4,6 +4,7 @@
 // L-BFGS minimizes over the heights with the BFVF and weights held fixed.
 #include <ceres/ceres.h>
 
+#include <random>
 #include <span>
 #include <vector>
 
@@ -45,6 +46,18 @@ class HeightStep final : public ceres::FirstOrderFunction {
   int NumParameters() const override { return geometry_.n_h * geometry_.n_h - 1; }
   bool Evaluate(const double* x, double* cost, double* gradient) const override;
 
+  /// The objective at `field` (any heights of the geometry's grid, periodic
+  /// or not: whole-surface mapping moves a patch's edges); with `d_heights`
+  /// (zeros, one per vertex height, as HeightField::heights()), its gradient
+  /// is added there.
+  double evaluate(const HeightField& field, std::span<double> d_heights = {}) const;
+
+  /// Holds every facet that touches none of `moving` (vertex indices, as
+  /// HeightField::heights()) at its terms in `field`: evaluate() then
+  /// recomputes only the others, for fields that differ from `field` at
+  /// `moving` alone, and its gradient is exact at those vertices only.
+  void hold_facets(const HeightField& field, std::span<const std::size_t> moving);
+
  private:
   // One facet's visible pairs with both cosines positive, their BFVF
   // fractions gamma / A_f, each basis term's (n.wi)(n.wo) sigma_m (pairs x
@@ -77,8 +90,39 @@ class HeightStep final : public ceres::FirstOrderFunction {
   Eigen::VectorXd pair_weight_;
   double norm2_ = 1.0;
   Eigen::MatrixX3d ks_, kd_over_pi_;  // terms x RGB
-  Eigen::VectorXd two_over_a2_;       // 2 / alpha_m^2
-  std::vector<Vec3> halfway_;         // of each pair
+  std::vector<char> held_;            // per facet, when hold_facets was called
+  BrdfSamples held_sum_;              // the held facets' sums S_p and areas A(wo)
+  std::vector<double> held_area_;
+  Eigen::VectorXd two_over_a2_;  // 2 / alpha_m^2
+  std::vector<Vec3> halfway_;    // of each pair
 };
+
+/// A height step's directions: per theta row of the error grid, `per_row` of
+/// its phi columns, one drawn in each of `per_row` equal phi strata,
+/// incident and outgoing drawn independently; `incident` and `outgoing`
+/// index the error grid's.
+struct StepDirections {
+  AngularDomain domain;
+  std::vector<std::size_t> incident, outgoing;
+};
+StepDirections draw_step_directions(const ThetaPhiGrid& grid, const AngularDomain& error, int per_row,
+                                    std::mt19937_64& rng);
+
+/// The same, with the target's samples there.
+struct StepDomain {
+  AngularDomain domain;
+  BrdfSamples target;
+};
+StepDomain draw_step_domain(const ThetaPhiGrid& grid, const AngularDomain& error, const BrdfSamples& target,
+                            int per_row, std::mt19937_64& rng);
+
+/// L-BFGS (Nocedal 1980) on a smooth objective of few variables, as Ceres
+/// runs it, silently, with Ceres's default tolerances.
+ceres::GradientProblemSolver::Options lbfgs_options(int iterations);
+
+/// The height step's minimizer: Ceres's L-BFGS (Nocedal 1980), silent, with
+/// tighter tolerances than its defaults, as the relative error changes little
+/// per step near a fit. Takes ownership of `objective`.
+void minimize_heights(ceres::FirstOrderFunction* objective, std::vector<double>& x, int iterations);
 
 }  // namespace biscale::mapping::detail

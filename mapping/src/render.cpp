@@ -143,7 +143,7 @@ ImageF render_surface(const Surface& s, const gamut::Gamut& gamut, const Lightin
                 " ink channels are not the gamut's " + std::to_string(basis.size()) + " and " +
                 std::to_string(gamut.data().channels.size()));
   const AngularDomain domain = lighting_domain(lighting, options.view);
-  const int facets = 2 * s.geometry.n_h * s.geometry.n_h, terms = s.terms;
+  const int facets = s.geometry.facet_count(), terms = s.terms;
   const std::size_t nc = std::size_t(s.channels);
   // Each ink combination's basis weights, interpolated once: prints use few.
   std::map<gamut::InkValues, Eigen::VectorXd> ink_weights;

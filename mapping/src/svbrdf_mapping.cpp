@@ -217,7 +217,7 @@ ErrorDistribution error_distribution(std::vector<double> errors) {
 
 std::size_t estimate_svbrdf_mapping_bytes(const Svbrdf& svbrdf, const gamut::Gamut& gamut,
                                           const SvbrdfMappingOptions& options) {
-  const int n_h = options.brdf.geometry.n_h, facets = 2 * n_h * n_h, terms = int(gamut.data().basis.size());
+  const int facets = options.brdf.geometry.facet_count(), terms = int(gamut.data().basis.size());
   const std::size_t pairs = std::size_t(options.brdf.error_grid.size()) * std::size_t(options.brdf.error_grid.size());
   // One design at a time, its classes all the pairs when any pixel is
   // anisotropic; its visibility (masks and visible pairs); per pixel its

@@ -5,18 +5,24 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
+#include <memory>
 #include <mutex>
+#include <random>
 #include <string>
 
 #include "biscale/core/atomic_file.hpp"
+#include "biscale/core/brdf_error.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/image_io.hpp"
 #include "biscale/core/json_util.hpp"
+#include "biscale/mapping/effective_brdf.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/visibility.hpp"
 #include "byte_io.hpp"
+#include "height_step.hpp"
 
 namespace biscale::mapping {
 namespace {
@@ -106,7 +112,7 @@ Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, 
       const HeightField& f = patches[pixel(x, y)].field;
       for (int j = 0; j <= n; ++j)
         for (int i = 0; i <= n; ++i) {
-          const std::size_t v = std::size_t(y * n + j) * std::size_t(s.columns()) + std::size_t(x * n + i);
+          const std::size_t v = s.vertex_index(x * n + i, y * n + j);
           sum[v] += f.height(i, j) + offset[Eigen::Index(pixel(x, y))];
           count[v] += 1.0;
         }
@@ -119,39 +125,55 @@ Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, 
       for (Eigen::Index m = 0; m < w.cols(); ++m) s.weights.push_back(w(f, m));
     s.inks.insert(s.inks.end(), mapping.pixels[p].inks.begin(), mapping.pixels[p].inks.end());
   }
-  if (s.inks.size() != n_pixels * std::size_t(2 * n * n * channels))
+  if (s.inks.size() != n_pixels * std::size_t(s.geometry.facet_count() * channels))
     throw Error("whole-surface mapping: the mapping's pixels do not all have " + std::to_string(channels) +
                 " ink channels per facet");
   return s;
 }
 
+namespace {
+
+// A patch's steepest facet and its relief's range: its heights above the
+// plane that its edges' mean slopes tilt.
+struct PatchLimits {
+  double steepest_rad = 0.0, relief_mm = 0.0;
+};
+
+PatchLimits patch_limits(const HeightField& f) {
+  const int n = f.n();
+  double rx = 0.0, ry = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    rx += (f.height(n, k) - f.height(0, k)) / (n + 1);
+    ry += (f.height(k, n) - f.height(k, 0)) / (n + 1);
+  }
+  double lo = 1e300, hi = -1e300;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const double relief = f.height(i, j) - (i * rx + j * ry) / n;
+      lo = std::min(lo, relief);
+      hi = std::max(hi, relief);
+    }
+  PatchLimits l{0.0, hi - lo};
+  for (int facet = 0; facet < f.facet_count(); ++facet)
+    l.steepest_rad = std::max(l.steepest_rad, std::acos(std::clamp(f.facet_normal(facet).z(), -1.0, 1.0)));
+  return l;
+}
+
+}  // namespace
+
 SurfaceLimitsReport check_limits(const Surface& s, const ManufacturingLimits& limits) {
   SurfaceLimitsReport r;
-  const int n = s.geometry.n_h;
   for (int y = 0; y < s.height; ++y)
     for (int x = 0; x < s.width; ++x) {
       const HeightField f = s.patch_field(x, y);
-      // Relief above the plane through the corners' mean, tilted by the
-      // patch's mean ramps (its edges' mean slopes).
-      double rx = 0.0, ry = 0.0;
-      for (int k = 0; k <= n; ++k) {
-        rx += (f.height(n, k) - f.height(0, k)) / (n + 1);
-        ry += (f.height(k, n) - f.height(k, 0)) / (n + 1);
-      }
-      double lo = 1e300, hi = -1e300;
-      for (int j = 0; j <= n; ++j)
-        for (int i = 0; i <= n; ++i) {
-          const double relief = f.height(i, j) - (i * rx + j * ry) / n;
-          lo = std::min(lo, relief);
-          hi = std::max(hi, relief);
-        }
-      r.widest_relief_mm = std::max(r.widest_relief_mm, hi - lo);
-      r.wide_patches += hi - lo > limits.max_height_range_mm + 1e-9 ? 1 : 0;
+      const PatchLimits l = patch_limits(f);
+      r.widest_relief_mm = std::max(r.widest_relief_mm, l.relief_mm);
+      r.wide_patches += l.relief_mm > limits.max_height_range_mm + 1e-9 ? 1 : 0;
       for (int facet = 0; facet < f.facet_count(); ++facet) {
         const double slope = std::acos(std::clamp(f.facet_normal(facet).z(), -1.0, 1.0));
-        r.steepest_rad = std::max(r.steepest_rad, slope);
         r.steep_facets += slope > limits.max_slope_rad + 1e-9 ? 1 : 0;
       }
+      r.steepest_rad = std::max(r.steepest_rad, l.steepest_rad);
     }
   return r;
 }
@@ -159,13 +181,440 @@ SurfaceLimitsReport check_limits(const Surface& s, const ManufacturingLimits& li
 void WholeSurfaceOptions::validate() const {
   if (neighbours < 0 || neighbours > 8)
     throw Error("whole-surface mapping: neighbours must be 0 to 8, not " + std::to_string(neighbours));
-  if (error_subdivisions < 1 || error_subdivisions > 64)
-    throw Error("whole-surface mapping: error subdivisions must be 1 to 64, not " + std::to_string(error_subdivisions));
+  if (max_sweeps < 0 || max_sweeps > 100)
+    throw Error("whole-surface mapping: sweeps must be 0 to 100, not " + std::to_string(max_sweeps));
+  if (!(sweep_threshold >= 0.0 && sweep_threshold < 1.0))
+    throw Error("whole-surface mapping: the sweep threshold must be at least 0 and below 1, not " +
+                number_text(sweep_threshold));
+  if (block_pixels < 1) throw Error("whole-surface mapping: blocks must hold at least one pixel");
+  brdf.validate();
   printable.validate();
 }
 
-SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Gamut& gamut, const AngularDomain& domain,
-                               const WholeSurfaceOptions& options, const SurfaceProgress& progress) {
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// What every pass over a surface shares: the basis, the boundary facets'
+// variables, the sweeps' directions (drawn once from the seed), the progress
+// report.
+class SurfaceMapping {
+ public:
+  SurfaceMapping(Surface& s, const Svbrdf& svbrdf, const gamut::Gamut& gamut, const AngularDomain& domain,
+                 const WholeSurfaceOptions& options, const SurfaceProgress& progress)
+      : s_(s),
+        svbrdf_(svbrdf),
+        gamut_(gamut),
+        basis_(gamut.data().basis),
+        domain_(domain),
+        options_(options),
+        progress_(progress),
+        n_pixels_(std::size_t(s.width) * std::size_t(s.height)),
+        per_weights_(std::size_t(s.geometry.facet_count() * s.terms)),
+        per_inks_(std::size_t(s.geometry.facet_count() * s.channels)) {
+    // A facet is on the boundary when one of its vertices is on the patch's edge.
+    const HeightField flat = HeightField::flat(s.geometry);
+    const int n = s.geometry.n_h;
+    for (int f = 0; f < flat.facet_count(); ++f) {
+      bool boundary = false;
+      for (const auto& [i, j] : flat.facet_vertex_indices(f))
+        boundary = boundary || i == 0 || j == 0 || i == n || j == n;
+      for (int m = 0; m < s.terms; ++m) (boundary ? free_vars_ : fixed_vars_).push_back(f * s.terms + m);
+    }
+    std::mt19937_64 rng(options.brdf.seed);
+    step_ = detail::draw_step_directions(options.brdf.error_grid, domain, options.brdf.step_phi, rng).domain;
+  }
+
+  SurfaceErrors run();
+
+ private:
+  // One pixel on the sweeps' directions, with the surface's current heights:
+  // its visibility, target, equations, and weights with the boundary refit.
+  struct PixelFit {
+    HeightField field = HeightField::flat({});
+    std::unique_ptr<FacetVisibility> vis;
+    BrdfSamples target;
+    Eigen::MatrixXd weights;  // facets x terms
+    double error = 0.0;
+  };
+
+  std::size_t pixel(int x, int y) const { return std::size_t(y) * std::size_t(s_.width) + std::size_t(x); }
+  Eigen::VectorXd stored_weights(std::size_t p) const {
+    return Eigen::Map<const Eigen::VectorXd>(s_.weights.data() + p * per_weights_, Eigen::Index(per_weights_));
+  }
+  // The boundary facets' bounded least squares with the interior's weights
+  // `start` fixed: w_b' G_bb w_b - 2 w_b' (r_b - G_bi w_i) + const; kept
+  // only where it helps (the bounded solve stops at a tolerance).
+  Eigen::VectorXd refit_boundary(const WeightNormalEquations& eq, const Eigen::VectorXd& start) const;
+  PixelFit fit_pixel(int x, int y, double beyond) const;
+
+  void tiled_pass(SurfaceErrors& errors);
+  void sweeps(SurfaceErrors& errors);
+  double measure(int sweep, double beyond);
+  // One 2 x 2 block's move (origin pixel (bx, by)); writes only its cross.
+  void sweep_block(int bx, int by, double beyond);
+  void refit_pass(SurfaceErrors& errors);
+  // Runs `compute(p)` for every pixel, in parallel, in blocks of
+  // block_pixels; each finished block is kept as `name`-K.bin by `save`, and
+  // one found there is read by `load` instead.
+  void per_pixel(const std::string& name, SurfacePhase phase, const std::function<void(std::size_t)>& compute,
+                 const std::function<void(std::size_t, std::size_t, detail::ByteWriter&)>& save,
+                 const std::function<void(std::size_t, std::size_t, detail::ByteReader&)>& load);
+  void report(SurfacePhase phase, int sweep, std::size_t done, std::size_t total) const {
+    if (!progress_) return;
+    const std::lock_guard lock(report_);
+    progress_(phase, sweep, done, total);
+  }
+
+  Surface& s_;
+  const Svbrdf& svbrdf_;
+  const gamut::Gamut& gamut_;
+  std::span<const CookTorrance> basis_;
+  const AngularDomain& domain_;
+  const WholeSurfaceOptions& options_;
+  const SurfaceProgress& progress_;
+  std::size_t n_pixels_, per_weights_, per_inks_;
+  std::vector<Eigen::Index> free_vars_, fixed_vars_;
+  AngularDomain step_;
+  mutable std::mutex report_;
+};
+
+Eigen::VectorXd SurfaceMapping::refit_boundary(const WeightNormalEquations& eq, const Eigen::VectorXd& start) const {
+  const Eigen::VectorXd fixed = start(fixed_vars_);
+  WeightNormalEquations reduced;
+  reduced.gram = eq.gram(free_vars_, free_vars_);
+  reduced.rhs = eq.rhs(free_vars_) - eq.gram(free_vars_, fixed_vars_) * fixed;
+  reduced.norm2 =
+      eq.norm2 - 2.0 * fixed.dot(eq.rhs(fixed_vars_)) + fixed.dot(eq.gram(fixed_vars_, fixed_vars_) * fixed);
+  Eigen::VectorXd after = start;
+  after(free_vars_) = solve_facet_weights(reduced, s_.terms).weights;
+  return weights_error(eq, after) < weights_error(eq, start) ? after : start;
+}
+
+SurfaceMapping::PixelFit SurfaceMapping::fit_pixel(int x, int y, double beyond) const {
+  PixelFit fit;
+  fit.field = s_.patch_field(x, y);
+  fit.vis = std::make_unique<FacetVisibility>(fit.field, s_.surroundings(x, y, options_.neighbours, beyond), step_,
+                                              VisibilityOptions{options_.brdf.fit_subdivisions});
+  fit.target = sample_brdf(svbrdf_.rotated_brdf_at(x, y), step_);
+  const WeightNormalEquations eq = weight_normal_equations(fit.field, *fit.vis, step_, basis_, fit.target);
+  const Eigen::VectorXd w = refit_boundary(eq, stored_weights(pixel(x, y)));
+  fit.error = weights_error(eq, w);
+  fit.weights = Eigen::Map<const RowMatrix>(w.data(), s_.geometry.facet_count(), s_.terms);
+  return fit;
+}
+
+// The height step of BRDF mapping summed over a block's four patches, as a
+// function of the block's cross heights: each patch its own visibility,
+// target and weights, held.
+class CrossHeightStep final : public ceres::FirstOrderFunction {
+ public:
+  struct Patch {
+    const HeightField* field;
+    std::unique_ptr<detail::HeightStep> step;
+    std::vector<std::pair<int, std::size_t>> free;  // (variable, the patch's vertex index)
+  };
+  CrossHeightStep(std::vector<Patch> patches, int variables) : patches_(std::move(patches)), variables_(variables) {}
+  int NumParameters() const override { return variables_; }
+  bool Evaluate(const double* x, double* cost, double* gradient) const override {
+    *cost = 0.0;
+    if (gradient) std::fill(gradient, gradient + variables_, 0.0);
+    for (const Patch& p : patches_) {
+      std::vector<double> h = p.field->heights();
+      for (const auto& [v, k] : p.free) h[k] = x[v];
+      const HeightField field(p.field->geometry(), std::move(h));
+      if (!gradient) {
+        *cost += p.step->evaluate(field);
+        continue;
+      }
+      std::vector<double> d(field.heights().size(), 0.0);
+      *cost += p.step->evaluate(field, d);
+      for (const auto& [v, k] : p.free) gradient[v] += d[k];
+    }
+    return true;
+  }
+
+ private:
+  std::vector<Patch> patches_;
+  int variables_;
+};
+
+void SurfaceMapping::sweep_block(int bx, int by, double beyond) {
+  const int n = s_.geometry.n_h;
+  // The cross: column (bx + 1) n and row (by + 1) n inside the block, its ends excluded.
+  std::vector<std::size_t> cross;
+  for (int j = by * n + 1; j < (by + 2) * n; ++j) cross.push_back(s_.vertex_index((bx + 1) * n, j));
+  for (int i = bx * n + 1; i < (bx + 2) * n; ++i)
+    if (i != (bx + 1) * n) cross.push_back(s_.vertex_index(i, (by + 1) * n));
+  std::vector<double> start(cross.size());
+  for (std::size_t v = 0; v < cross.size(); ++v) start[v] = s_.heights[cross[v]];
+
+  std::array<PixelFit, 4> fits;
+  std::array<PatchLimits, 4> start_limits;
+  double start_error = 0.0;
+  std::vector<CrossHeightStep::Patch> patches;
+  for (int q = 0; q < 4; ++q) {
+    const int x = bx + q % 2, y = by + q / 2;
+    fits[std::size_t(q)] = fit_pixel(x, y, beyond);
+    PixelFit& fit = fits[std::size_t(q)];
+    start_error += fit.error;
+    start_limits[std::size_t(q)] = patch_limits(fit.field);
+    CrossHeightStep::Patch patch{&fit.field,
+                                 std::make_unique<detail::HeightStep>(s_.geometry, Ramp{}, options_.brdf.limits,
+                                                                      *fit.vis, step_, basis_, fit.weights, fit.target),
+                                 {}};
+    std::vector<std::size_t> moving;
+    for (int v = 0; v < int(cross.size()); ++v) {
+      const int i = int(cross[std::size_t(v)] % std::size_t(s_.columns())) - x * n,
+                j = int(cross[std::size_t(v)] / std::size_t(s_.columns())) - y * n;
+      if (i < 0 || j < 0 || i > n || j > n) continue;
+      patch.free.emplace_back(v, std::size_t(j * (n + 1) + i));
+      moving.push_back(patch.free.back().second);
+    }
+    // Facets away from the cross keep their terms through the step.
+    patch.step->hold_facets(fit.field, moving);
+    patches.push_back(std::move(patch));
+  }
+  std::vector<double> x = start;
+  detail::minimize_heights(new CrossHeightStep(std::move(patches), int(cross.size())), x,
+                           options_.brdf.height_iterations);
+
+  // The move, written into the cross (no other block of this class reads it),
+  // kept when it helps with the visibility recomputed, else halved.
+  const auto set = [&](const std::vector<double>& h) {
+    for (std::size_t v = 0; v < cross.size(); ++v) s_.heights[cross[v]] = double(float(h[v]));
+  };
+  const ManufacturingLimits& limits = options_.brdf.limits;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    set(x);
+    double error = 0.0;
+    bool within = *std::min_element(x.begin(), x.end()) > beyond;
+    for (int q = 0; q < 4 && within; ++q) {
+      const int px = bx + q % 2, py = by + q / 2;
+      const HeightField field = s_.patch_field(px, py);
+      const PatchLimits l = patch_limits(field), was = start_limits[std::size_t(q)];
+      within = l.steepest_rad <= std::max(limits.max_slope_rad, was.steepest_rad) + 1e-12 &&
+               l.relief_mm <= std::max(limits.max_height_range_mm, was.relief_mm) + 1e-12;
+      if (!within) break;
+      const PixelFit& fit = fits[std::size_t(q)];
+      const FacetVisibility vis(field, s_.surroundings(px, py, options_.neighbours, beyond), step_,
+                                {options_.brdf.fit_subdivisions});
+      error += relative_brdf_error(fit.target, effective_brdf(field, vis, step_, basis_, fit.weights), step_);
+    }
+    if (within && error < start_error) return;
+    for (std::size_t v = 0; v < x.size(); ++v) x[v] = 0.5 * (x[v] + start[v]);
+  }
+  set(start);
+}
+
+double SurfaceMapping::measure(int sweep, double beyond) {
+  std::vector<double> e(n_pixels_);
+  std::atomic<std::size_t> done{0};
+  tbb::parallel_for(std::size_t(0), n_pixels_, [&](std::size_t p) {
+    e[p] = fit_pixel(int(p % std::size_t(s_.width)), int(p / std::size_t(s_.width)), beyond).error;
+    report(SurfacePhase::measure, sweep, ++done, n_pixels_);
+  });
+  double mean = 0.0;
+  for (double v : e) mean += v;  // in pixel order, whatever the threads
+  return mean / double(n_pixels_);
+}
+
+// The sweeps' state, saved after every block_pixels / 4 blocks and at the
+// end of each class: the sweep, class and block reached, the mean errors so
+// far, the heights, and the heights before the sweep.
+void SurfaceMapping::sweeps(SurfaceErrors& errors) {
+  if (options_.max_sweeps == 0 || s_.width < 2 || s_.height < 2) return;
+  const int stride = 2 + options_.neighbours, classes = stride * stride;
+  const int bw = s_.width - 1, bh = s_.height - 1;
+  // Blocks whose origins are `stride` apart read pixels (neighbours around
+  // the block) that no other block of the class writes.
+  const auto class_origins = [&](int c) {
+    std::vector<std::pair<int, int>> origins;
+    for (int by = c / stride; by < bh; by += stride)
+      for (int bx = c % stride; bx < bw; bx += stride) origins.emplace_back(bx, by);
+    return origins;
+  };
+  // One level for the vertices beyond the print through all sweeps (the
+  // tiled surface's), so that a resumed run casts the same rays; the sweeps
+  // keep every height above it.
+  const double beyond = s_.beyond_print_mm();
+  const std::filesystem::path file =
+      options_.checkpoint_dir.empty() ? std::filesystem::path() : options_.checkpoint_dir / "sweeps.bin";
+  int sweep = 1, next_class = 0;
+  std::size_t next_block = 0;
+  std::vector<double> before_sweep = s_.heights;
+  if (!file.empty() && std::filesystem::exists(file)) {
+    detail::ByteReader r(read_text_file(file), file.string());
+    if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+    sweep = int(r.get<std::int32_t>());
+    next_class = int(r.get<std::int32_t>());
+    next_block = r.get<std::uint64_t>();
+    errors.sweeps = r.get_sized_vector<double>(std::size_t(options_.max_sweeps) + 1);
+    if (sweep < 1 || sweep > options_.max_sweeps + 1 || next_class < 0 || next_class > classes ||
+        (next_class < classes && next_block > class_origins(next_class).size()) || errors.sweeps.empty())
+      r.fail("sweep, class and block");
+    r.get_into(std::span<double>(s_.heights));
+    r.get_into(std::span<double>(before_sweep));
+    r.finish();
+    if (next_class == classes) return;  // finished
+  } else {
+    errors.sweeps.push_back(measure(0, beyond));
+  }
+  // (A finished run is saved with the next class past the last.)
+  const auto save = [&](int at_sweep, int at_class, std::size_t at_block) {
+    if (file.empty()) return;
+    detail::ByteWriter w;
+    w.put<std::uint32_t>(kCheckpointVersion);
+    w.put<std::int32_t>(at_sweep);
+    w.put<std::int32_t>(at_class);
+    w.put<std::uint64_t>(at_block);
+    w.put_vector(errors.sweeps);
+    w.put_span(std::span<const double>(s_.heights));
+    w.put_span(std::span<const double>(before_sweep));
+    write_text_atomically(file, w.bytes());
+  };
+  const std::size_t blocks = std::size_t(bw) * std::size_t(bh),
+                    per_save = std::max<std::size_t>(1, std::size_t(options_.block_pixels) / 4);
+  for (; sweep <= options_.max_sweeps; ++sweep) {
+    std::atomic<std::size_t> done{0};
+    for (int c = next_class; c < classes; ++c) {
+      const std::vector<std::pair<int, int>> origins = class_origins(c);
+      for (std::size_t k0 = c == next_class ? next_block : 0; k0 < origins.size(); k0 += per_save) {
+        const std::size_t k1 = std::min(origins.size(), k0 + per_save);
+        tbb::parallel_for(k0, k1, [&](std::size_t k) {
+          sweep_block(origins[k].first, origins[k].second, beyond);
+          report(SurfacePhase::sweep, sweep, ++done, blocks);
+        });
+        if (k1 < origins.size())
+          save(sweep, c, k1);
+        else if (c + 1 < classes)
+          save(sweep, c + 1, 0);
+      }
+    }
+    next_class = 0;
+    next_block = 0;
+    const double e = measure(sweep, beyond), last = errors.sweeps.back();
+    // A sweep that does not lower the error is undone, and the last.
+    if (e < last)
+      errors.sweeps.push_back(e);
+    else
+      s_.heights = before_sweep;
+    before_sweep = s_.heights;
+    const bool finished = !(last - e >= options_.sweep_threshold) || sweep == options_.max_sweeps;
+    save(sweep + 1, finished ? classes : 0, 0);
+    if (finished) return;
+  }
+}
+
+void SurfaceMapping::per_pixel(const std::string& name, SurfacePhase phase,
+                               const std::function<void(std::size_t)>& compute,
+                               const std::function<void(std::size_t, std::size_t, detail::ByteWriter&)>& save,
+                               const std::function<void(std::size_t, std::size_t, detail::ByteReader&)>& load) {
+  const auto& dir = options_.checkpoint_dir;
+  const std::size_t block = std::size_t(options_.block_pixels);
+  std::atomic<std::size_t> done{0};
+  for (std::size_t b0 = 0; b0 < n_pixels_; b0 += block) {
+    const std::size_t b1 = std::min(n_pixels_, b0 + block);
+    const std::filesystem::path file =
+        dir.empty() ? std::filesystem::path() : dir / (name + "-" + std::to_string(b0 / block) + ".bin");
+    if (!file.empty() && std::filesystem::exists(file)) {
+      detail::ByteReader r(read_text_file(file), file.string());
+      if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+      if (r.get<std::uint64_t>() != b0 || r.get<std::uint64_t>() != b1) r.fail("block's pixels");
+      load(b0, b1, r);
+      r.finish();
+      report(phase, 0, done += b1 - b0, n_pixels_);
+      continue;
+    }
+    tbb::parallel_for(b0, b1, [&](std::size_t p) {
+      compute(p);
+      report(phase, 0, ++done, n_pixels_);
+    });
+    if (file.empty()) continue;
+    detail::ByteWriter w;
+    w.put<std::uint32_t>(kCheckpointVersion);
+    w.put<std::uint64_t>(b0);
+    w.put<std::uint64_t>(b1);
+    save(b0, b1, w);
+    write_text_atomically(file, w.bytes());
+  }
+}
+
+void SurfaceMapping::tiled_pass(SurfaceErrors& errors) {
+  errors.before.resize(n_pixels_);
+  const double beyond = s_.beyond_print_mm();
+  per_pixel(
+      "tiled", SurfacePhase::tiled,
+      [&](std::size_t p) {
+        const int x = int(p % std::size_t(s_.width)), y = int(p / std::size_t(s_.width));
+        const HeightField field = s_.patch_field(x, y);
+        const FacetVisibility vis(field, s_.surroundings(x, y, options_.neighbours, beyond), domain_,
+                                  {options_.brdf.error_subdivisions});
+        const Eigen::VectorXd w = stored_weights(p);
+        errors.before[p] =
+            relative_brdf_error(sample_brdf(svbrdf_.rotated_brdf_at(x, y), domain_),
+                                effective_brdf(field, vis, domain_, basis_,
+                                               Eigen::Map<const RowMatrix>(w.data(), vis.facet_count(), s_.terms)),
+                                domain_);
+      },
+      [&](std::size_t b0, std::size_t b1, detail::ByteWriter& w) {
+        w.put_span(std::span<const double>(errors.before.data() + b0, b1 - b0));
+      },
+      [&](std::size_t b0, std::size_t b1, detail::ByteReader& r) {
+        r.get_into(std::span<double>(errors.before.data() + b0, b1 - b0));
+      });
+}
+
+void SurfaceMapping::refit_pass(SurfaceErrors& errors) {
+  errors.mapped.resize(n_pixels_);
+  errors.printed.resize(n_pixels_);
+  const double beyond = s_.beyond_print_mm();
+  per_pixel(
+      "surface", SurfacePhase::refit,
+      [&](std::size_t p) {
+        const int x = int(p % std::size_t(s_.width)), y = int(p / std::size_t(s_.width));
+        const HeightField field = s_.patch_field(x, y);
+        const FacetVisibility vis(field, s_.surroundings(x, y, options_.neighbours, beyond), domain_,
+                                  {options_.brdf.error_subdivisions});
+        const WeightNormalEquations eq =
+            weight_normal_equations(field, vis, domain_, basis_, sample_brdf(svbrdf_.rotated_brdf_at(x, y), domain_));
+        // (A pixel reads and writes its own weights only.)
+        const Eigen::VectorXd after = refit_boundary(eq, stored_weights(p));
+        errors.mapped[p] = weights_error(eq, after);
+        const PrintableWeights printed = printable_weights(eq, after, gamut_, options_.printable);
+        errors.printed[p] = printed.error;
+        std::copy(after.begin(), after.end(), s_.weights.begin() + std::ptrdiff_t(p * per_weights_));
+        for (std::size_t f = 0; f < printed.facets.size(); ++f)
+          std::copy(printed.facets[f].ink.begin(), printed.facets[f].ink.end(),
+                    s_.inks.begin() + std::ptrdiff_t(p * per_inks_ + f * std::size_t(s_.channels)));
+      },
+      [&](std::size_t b0, std::size_t b1, detail::ByteWriter& w) {
+        for (const auto* v : {&errors.mapped, &errors.printed})
+          w.put_span(std::span<const double>(v->data() + b0, b1 - b0));
+        w.put_span(std::span<const double>(s_.weights.data() + b0 * per_weights_, (b1 - b0) * per_weights_));
+        w.put_span(std::span<const std::uint8_t>(s_.inks.data() + b0 * per_inks_, (b1 - b0) * per_inks_));
+      },
+      [&](std::size_t b0, std::size_t b1, detail::ByteReader& r) {
+        for (auto* v : {&errors.mapped, &errors.printed}) r.get_into(std::span<double>(v->data() + b0, b1 - b0));
+        r.get_into(std::span<double>(s_.weights.data() + b0 * per_weights_, (b1 - b0) * per_weights_));
+        r.get_into(std::span<std::uint8_t>(s_.inks.data() + b0 * per_inks_, (b1 - b0) * per_inks_));
+      });
+}
+
+SurfaceErrors SurfaceMapping::run() {
+  if (!options_.checkpoint_dir.empty()) std::filesystem::create_directories(options_.checkpoint_dir);
+  SurfaceErrors errors;
+  tiled_pass(errors);
+  sweeps(errors);
+  refit_pass(errors);
+  return errors;
+}
+
+}  // namespace
+
+SurfaceErrors map_whole_surface(Surface& s, const Svbrdf& svbrdf, const gamut::Gamut& gamut,
+                                const AngularDomain& domain, const WholeSurfaceOptions& options,
+                                const SurfaceProgress& progress) {
   options.validate();
   const auto& basis = gamut.data().basis;
   if (s.width != svbrdf.width || s.height != svbrdf.height)
@@ -174,99 +623,13 @@ SurfaceErrors refit_boundaries(Surface& s, const Svbrdf& svbrdf, const gamut::Ga
   if (s.terms != int(basis.size()) || s.channels != int(gamut.data().channels.size()))
     throw Error("whole-surface mapping: the surface's " + std::to_string(s.terms) + " terms and " +
                 std::to_string(s.channels) + " ink channels are not the gamut's");
-  const int n = s.geometry.n_h, facets = 2 * n * n, terms = s.terms, k = options.neighbours;
-  const std::size_t n_pixels = std::size_t(s.width) * std::size_t(s.height);
-  const double beyond = s.beyond_print_mm();
-  // A facet is on the boundary when one of its vertices is on the patch's edge.
-  std::vector<bool> boundary(std::size_t(facets), false);
-  {
-    const HeightField flat = HeightField::flat(s.geometry);
-    for (int f = 0; f < facets; ++f)
-      for (const auto& [i, j] : flat.facet_vertex_indices(f))
-        if (i == 0 || j == 0 || i == n || j == n) boundary[std::size_t(f)] = true;
-  }
-  std::vector<Eigen::Index> free_vars, fixed_vars;
-  for (int f = 0; f < facets; ++f)
-    for (int m = 0; m < terms; ++m) (boundary[std::size_t(f)] ? free_vars : fixed_vars).push_back(f * terms + m);
-
-  SurfaceErrors errors;
-  errors.before.resize(n_pixels);
-  errors.mapped.resize(n_pixels);
-  errors.printed.resize(n_pixels);
-  const std::size_t per_weights = std::size_t(facets * terms), per_inks = std::size_t(facets * s.channels);
-  std::atomic<std::size_t> done{0};
-  std::mutex report;
-  const auto tick = [&](std::size_t count) {
-    const std::size_t d = done += count;
-    if (progress) {
-      const std::lock_guard lock(report);
-      progress(d, n_pixels);
-    }
-  };
-  const auto refit = [&](std::size_t p) {
-    const int x = int(p % std::size_t(s.width)), y = int(p / std::size_t(s.width));
-    const Surroundings around = s.surroundings(x, y, k, beyond);
-    const HeightField field = s.patch_field(x, y);
-    const FacetVisibility visibility(field, around, domain, {options.error_subdivisions});
-    const BrdfSamples target = sample_brdf(svbrdf.rotated_brdf_at(x, y), domain);
-    const WeightNormalEquations eq = weight_normal_equations(field, visibility, domain, basis, target);
-    // (A pixel reads and writes its own weights only.)
-    const Eigen::VectorXd before =
-        Eigen::Map<const Eigen::VectorXd>(s.weights.data() + p * per_weights, Eigen::Index(per_weights));
-    errors.before[p] = weights_error(eq, before);
-    // The boundary facets' bounded least squares with the interior fixed:
-    // w_b' G_bb w_b - 2 w_b' (r_b - G_bi w_i) + const.
-    const Eigen::VectorXd fixed = before(fixed_vars);
-    WeightNormalEquations reduced;
-    reduced.gram = eq.gram(free_vars, free_vars);
-    reduced.rhs = eq.rhs(free_vars) - eq.gram(free_vars, fixed_vars) * fixed;
-    reduced.norm2 = eq.norm2 - 2.0 * fixed.dot(eq.rhs(fixed_vars)) + fixed.dot(eq.gram(fixed_vars, fixed_vars) * fixed);
-    Eigen::VectorXd after = before;
-    after(free_vars) = solve_facet_weights(reduced, terms).weights;
-    // Kept only where it helps (the bounded solve stops at a tolerance).
-    if (!(weights_error(eq, after) < errors.before[p])) after = before;
-    errors.mapped[p] = weights_error(eq, after);
-    const PrintableWeights printed = printable_weights(eq, after, gamut, options.printable);
-    errors.printed[p] = printed.error;
-    std::copy(after.begin(), after.end(), s.weights.begin() + std::ptrdiff_t(p * per_weights));
-    for (std::size_t f = 0; f < printed.facets.size(); ++f)
-      std::copy(printed.facets[f].ink.begin(), printed.facets[f].ink.end(),
-                s.inks.begin() + std::ptrdiff_t(p * per_inks + f * std::size_t(s.channels)));
-    tick(1);
-  };
-  const auto& dir = options.checkpoint_dir;
-  if (!dir.empty()) std::filesystem::create_directories(dir);
-  const std::size_t block = std::size_t(options.block_pixels);
-  for (std::size_t b0 = 0; b0 < n_pixels; b0 += block) {
-    const std::size_t b1 = std::min(n_pixels, b0 + block);
-    const std::filesystem::path file =
-        dir.empty() ? std::filesystem::path() : dir / ("surface-" + std::to_string(b0 / block) + ".bin");
-    if (!file.empty() && std::filesystem::exists(file)) {
-      detail::ByteReader r(read_text_file(file), file.string());
-      if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
-      if (r.get<std::uint64_t>() != b0 || r.get<std::uint64_t>() != b1) r.fail("block's pixels");
-      for (auto* v : {&errors.before, &errors.mapped, &errors.printed})
-        r.get_into(std::span<double>(v->data() + b0, b1 - b0));
-      r.get_into(std::span<double>(s.weights.data() + b0 * per_weights, (b1 - b0) * per_weights));
-      r.get_into(std::span<std::uint8_t>(s.inks.data() + b0 * per_inks, (b1 - b0) * per_inks));
-      r.finish();
-      tick(b1 - b0);
-    } else {
-      tbb::parallel_for(b0, b1, refit);
-      if (!file.empty()) {
-        detail::ByteWriter w;
-        w.put<std::uint32_t>(kCheckpointVersion);
-        w.put<std::uint64_t>(b0);
-        w.put<std::uint64_t>(b1);
-        for (const auto* v : {&errors.before, &errors.mapped, &errors.printed})
-          w.put_span(std::span<const double>(v->data() + b0, b1 - b0));
-        w.put_span(std::span<const double>(s.weights.data() + b0 * per_weights, (b1 - b0) * per_weights));
-        w.put_span(std::span<const std::uint8_t>(s.inks.data() + b0 * per_inks, (b1 - b0) * per_inks));
-        write_text_atomically(file, w.bytes());
-      }
-    }
-  }
-  return errors;
+  if (s.geometry.n_h != options.brdf.geometry.n_h || s.geometry.pitch_mm != options.brdf.geometry.pitch_mm)
+    throw Error("whole-surface mapping: the surface's patches are not the options' geometry (N_h " +
+                std::to_string(s.geometry.n_h) + ", not " + std::to_string(options.brdf.geometry.n_h) + ")");
+  const auto grid_size = std::size_t(options.brdf.error_grid.size());
+  if (domain.incident.size() != grid_size || domain.outgoing.size() != grid_size)
+    throw Error("whole-surface mapping: the domain was built for another error grid than the options'");
+  return SurfaceMapping(s, svbrdf, gamut, domain, options, progress).run();
 }
 
 }  // namespace biscale::mapping

@@ -453,6 +453,16 @@ check "killed during stage 3, before its end" test ! -e "$WORK/run_k/stage3"
 expect 0 "resume in stage 3" -- "$BISCALE" --quiet "${MAP3[@]}" --out "$WORK/run_k" --resume
 expect 0 "the same, straight through" -- "$BISCALE" --quiet "${MAP3[@]}" --out "$WORK/run_h"
 check "killed in stage 3 and resumed: byte-identical" cmp -s "$WORK/run_h/stage3/patches.bin" "$WORK/run_k/stage3/patches.bin"
+# (A sweep kept: the list holds its error after the first, so that one ends with a comma.)
+check "stage 3 swept the boundaries" bash -c "grep -A1 '\"sweeps\": \\[' '$WORK/run_h/stage3/surface.json' | grep -q '[0-9],\$'"
+rm -rf "$WORK/run_k"
+kill_when 'stage3/sweeps.bin' "${MAP3[@]}"
+check "killed during stage 3's sweeps, before its end" test ! -e "$WORK/run_k/stage3"
+expect 0 "resume in stage 3's sweeps" -- "$BISCALE" --quiet "${MAP3[@]}" --out "$WORK/run_k" --resume
+check "killed in the sweeps and resumed: byte-identical" cmp -s "$WORK/run_h/stage3/patches.bin" "$WORK/run_k/stage3/patches.bin"
+check "... and heights" cmp -s "$WORK/run_h/stage3/heights.exr" "$WORK/run_k/stage3/heights.exr"
+expect 2 "map: a negative --sweeps" -- "$BISCALE" "${MAP3[@]}" --sweeps -1 --out "$WORK/run_bad"
+check "bad --sweeps: nothing written" test ! -e "$WORK/run_bad"
 # The printers' files of that surface.
 expect 0 "print" -- "$BISCALE" --quiet print --surface "$WORK/run_f" --gamut "$G" --out "$WORK/print"
 check "print reports the block" stdout_has "print: block"

@@ -69,5 +69,32 @@ TEST(HeightStep, AnalyticGradientMatchesDifferences) {
   }
 }
 
+// Holding the facets away from some vertices (whole-surface mapping's
+// sweeps) changes neither the objective nor its gradient at those vertices,
+// for heights moved there.
+TEST(HeightStep, HeldFacetsGiveTheSameObjectiveAtTheMovingVertices) {
+  const gamut::Gamut& g = test::sample_gamut();
+  const std::span<const CookTorrance> basis = g.data().basis;
+  const PatchGeometry geometry{5, 0.14};
+  const AngularDomain domain = AngularDomain::from_grid({4, 10});
+  const BiscalePatch patch = test::random_material(4), target = test::random_material(9);
+  const HeightField& field = patch.field;
+  const BrdfSamples want =
+      effective_brdf(target.field, FacetVisibility(target.field, domain, {6}), domain, basis, target.weights);
+  const FacetVisibility vis(field, domain, {6});
+  const detail::HeightStep full(geometry, {}, {}, vis, domain, basis, patch.weights, want);
+  detail::HeightStep held = full;
+  const std::vector<std::size_t> moving{5, 11, 17, 23, 29, 35, 33, 34};  // the far column and part of the far row
+  held.hold_facets(field, moving);
+  std::vector<double> moved = field.heights();
+  for (std::size_t k = 0; k < moving.size(); ++k) moved[moving[k]] += 0.01 * double(k % 3) - 0.01;
+  const HeightField at(geometry, moved);
+  std::vector<double> d_full(moved.size(), 0.0), d_held(moved.size(), 0.0);
+  const double cost = full.evaluate(at, d_full);
+  EXPECT_NEAR(held.evaluate(at, d_held), cost, 1e-12 * cost);
+  EXPECT_NEAR(held.evaluate(at), cost, 1e-12 * cost);
+  for (std::size_t v : moving) EXPECT_NEAR(d_held[v], d_full[v], 1e-9 * std::abs(d_full[v]) + 1e-15) << "vertex " << v;
+}
+
 }  // namespace
 }  // namespace biscale::mapping

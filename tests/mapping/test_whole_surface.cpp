@@ -4,12 +4,14 @@
 
 #include <cmath>
 #include <filesystem>
+#include <random>
 
 #include "../common/mapping_fixtures.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/image_io.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
+#include "biscale/mapping/svbrdf_mapping.hpp"
 #include "biscale/mapping/whole_surface.hpp"
 
 namespace biscale::mapping {
@@ -111,8 +113,10 @@ TEST(WholeSurface, RealNeighboursOfAUniformSurfaceSeeItsPeriodicTiling) {
   const MappingDomains domains(o);
   WholeSurfaceOptions w;
   w.neighbours = 2;
-  w.error_subdivisions = o.error_subdivisions;
-  const SurfaceErrors e = refit_boundaries(s, svbrdf, sample_gamut(), domains.error, w);
+  w.brdf = o;
+  w.max_sweeps = 0;  // the boundary weights alone
+  const SurfaceErrors e = map_whole_surface(s, svbrdf, sample_gamut(), domains.error, w);
+  EXPECT_TRUE(e.sweeps.empty());
   const BrdfSamples target = sample_brdf(svbrdf.brdf_at(2, 2), domains.error);
   const double periodic = patch_error(material, basis(), target, domains.error, o.error_subdivisions);
   std::printf(
@@ -127,41 +131,136 @@ TEST(WholeSurface, RealNeighboursOfAUniformSurfaceSeeItsPeriodicTiling) {
   EXPECT_GT(std::abs(e.before[0] - periodic), 1e-6);
 }
 
-TEST(WholeSurface, BoundaryRefitIsTheSameOnAnyThreads) {
-  SvbrdfMappingOptions o;
-  o.brdf = quick_options();
-  Svbrdf svbrdf = uniform_svbrdf(3);
-  auto& maps = std::get<SvbrdfParameterMaps>(svbrdf.reflectance);
-  for (std::size_t p = 0; p < 9; ++p) maps.values[p * 8 + 6] = maps.values[p * 8 + 7] = float(0.1 + 0.05 * double(p));
-  const SvbrdfMappingResult mapped = map_svbrdf(svbrdf, sample_gamut(), o);
-  const MappingDomains domains(o.brdf);
+// Pixels under different tilted frames and roughnesses, mapped through
+// stages 1 and 2: their tiled patches do not meet, so their shared
+// boundaries have somewhere to go.
+struct FramedMapping {
+  Svbrdf svbrdf;
+  SvbrdfMappingResult mapped;
+};
+
+// 3 x 3 of them, mapped once for the tests that share them.
+const FramedMapping& framed_mapping() {
+  constexpr int side = 3;
+  static const FramedMapping mapping = [] {
+    FramedMapping f;
+    f.svbrdf = uniform_svbrdf(side);
+    auto& maps = std::get<SvbrdfParameterMaps>(f.svbrdf.reflectance);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int p = 0; p < side * side; ++p) {
+      maps.values[std::size_t(p) * 8 + 6] = maps.values[std::size_t(p) * 8 + 7] = float(0.12 + 0.1 * (p % 3));
+      // Normals tilted up to about 20 degrees.
+      f.svbrdf.normals[std::size_t(p)] = Eigen::Vector3f(float(0.35 * u(rng)), float(0.35 * u(rng)), 1.0f).normalized();
+    }
+    SvbrdfMappingOptions o;
+    o.brdf = quick_options();
+    f.mapped = map_shading_frames(f.svbrdf, sample_gamut(), map_svbrdf(f.svbrdf, sample_gamut(), o), o);
+    return f;
+  }();
+  return mapping;
+}
+
+WholeSurfaceOptions quick_surface() {
+  WholeSurfaceOptions w;
+  w.brdf = quick_options();
+  return w;
+}
+
+double mean_of(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m += x / double(v.size());
+  return m;
+}
+
+TEST(WholeSurface, SweepsMoveOnlyTheSharedBoundariesAndLowerTheError) {
+  const FramedMapping& f = framed_mapping();
+  const int channels = int(sample_gamut().data().channels.size());
+  const MappingDomains domains(quick_options());
+  const Surface tiled = tile_patches(f.mapped, 3, 3, channels);
+  Surface plain = tiled, swept = tiled;
+  WholeSurfaceOptions w = quick_surface();
+  w.max_sweeps = 0;
+  const SurfaceErrors without = map_whole_surface(plain, f.svbrdf, sample_gamut(), domains.error, w);
+  const SurfaceErrors with = map_whole_surface(swept, f.svbrdf, sample_gamut(), domains.error, quick_surface());
+  // The sweeps' own measure falls with every sweep kept.
+  ASSERT_GE(with.sweeps.size(), 2u) << "no sweep lowered the error";
+  for (std::size_t k = 1; k < with.sweeps.size(); ++k) EXPECT_LT(with.sweeps[k], with.sweeps[k - 1]);
+  // The errors reported, on the whole error grid with every pixel's real
+  // neighbours: the same before, lower after.
+  EXPECT_EQ(with.before, without.before);
+  std::printf(
+      "9 framed pixels: tiled %.2f%%; boundary weights alone %.2f%% (printed %.2f%%); %zu sweeps (their "
+      "directions %.2f%% to %.2f%%), then the boundary weights %.2f%% (printed %.2f%%)\n",
+      100 * mean_of(with.before), 100 * mean_of(without.mapped), 100 * mean_of(without.printed), with.sweeps.size() - 1,
+      100 * with.sweeps.front(), 100 * with.sweeps.back(), 100 * mean_of(with.mapped), 100 * mean_of(with.printed));
+  EXPECT_LT(mean_of(with.mapped), mean_of(without.mapped));
+  EXPECT_LT(mean_of(with.printed), mean_of(without.printed));
+  // Only vertices on an edge between two patches moved; the patches'
+  // interiors and the print's border are as tiled.
+  const int n = tiled.geometry.n_h;
+  std::size_t moved = 0;
+  for (int j = 0; j < tiled.rows(); ++j)
+    for (int i = 0; i < tiled.columns(); ++i) {
+      const bool shared =
+          (i % n == 0 || j % n == 0) && i > 0 && j > 0 && i < tiled.columns() - 1 && j < tiled.rows() - 1;
+      if (!shared) {
+        EXPECT_EQ(swept.height_at(i, j), tiled.height_at(i, j)) << "vertex " << i << ", " << j;
+      }
+      moved += swept.height_at(i, j) != tiled.height_at(i, j) ? 1 : 0;
+    }
+  EXPECT_GT(moved, 0u);
+  // The limits hold wherever they held.
+  const SurfaceLimitsReport before = check_limits(tiled, w.brdf.limits), after = check_limits(swept, w.brdf.limits);
+  EXPECT_LE(after.steep_facets, before.steep_facets);
+  EXPECT_LE(after.wide_patches, before.wide_patches);
+  EXPECT_LE(after.steepest_rad, std::max(before.steepest_rad, w.brdf.limits.max_slope_rad) + 1e-9);
+}
+
+TEST(WholeSurface, SameResultOnAnyThreadsAndAfterAResume) {
+  // With the sweeps: the same on any thread count, and after a resume from
+  // any checkpoint, within the sweeps too.
+  const FramedMapping& f = framed_mapping();
+  const MappingDomains domains(quick_options());
   const fs::path dir = fs::temp_directory_path() / ("biscale_surface_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const auto run = [&](int threads, const fs::path& checkpoints) {
+  struct Stop {};
+  const auto run = [&](int threads, const fs::path& checkpoints, std::size_t stop_at_block = 0) {
     const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-    Surface s = tile_patches(mapped, 3, 3, int(sample_gamut().data().channels.size()));
-    WholeSurfaceOptions w;
-    w.error_subdivisions = o.brdf.error_subdivisions;
+    Surface s = tile_patches(f.mapped, 3, 3, int(sample_gamut().data().channels.size()));
+    WholeSurfaceOptions w = quick_surface();
     w.block_pixels = 4;
     w.checkpoint_dir = checkpoints;
-    const SurfaceErrors e = refit_boundaries(s, svbrdf, sample_gamut(), domains.error, w);
-    return std::tuple(s.weights, s.inks, e.mapped, e.printed);
+    const SurfaceErrors e = map_whole_surface(s, f.svbrdf, sample_gamut(), domains.error, w,
+                                              [&](SurfacePhase phase, int sweep, std::size_t done, std::size_t) {
+                                                if (phase == SurfacePhase::sweep && sweep == 1 && done == stop_at_block)
+                                                  throw Stop{};
+                                              });
+    return std::tuple(s.heights, s.weights, s.inks, e.before, e.mapped, e.printed, e.sweeps);
   };
-  const auto a = run(2, dir);
+  const auto a = run(2, {});
+  EXPECT_GE(std::get<6>(a).size(), 2u);
   EXPECT_TRUE(a == run(1, {}));
-  fs::remove(dir / "surface-1.bin");  // a resume that lost a block
+  // Killed after the third block of the first sweep (blocks of four classes
+  // done, the checkpoint at the class before), then resumed.
+  EXPECT_THROW(run(2, dir, 3), Stop);
+  EXPECT_TRUE(fs::exists(dir / "sweeps.bin"));
   EXPECT_TRUE(a == run(1, dir));
+  fs::remove(dir / "surface-1.bin");  // a resume that lost a block
+  EXPECT_TRUE(a == run(2, dir));
   fs::resize_file(dir / "surface-0.bin", 12);
   EXPECT_THROW(run(1, dir), Error);
+  fs::resize_file(dir / "sweeps.bin", 30);
+  EXPECT_THROW(run(1, dir), Error);
   fs::remove_all(dir);
-  const auto& [weights, inks, mapped_errors, printed] = a;
-  double before_mean = 0.0, after_mean = 0.0;  // stage 1's periodic errors, then on the surface
-  for (double v : mapped_errors) after_mean += v / 9;
-  for (const PixelMapping& p : mapped.pixels) before_mean += p.mapped_error / 9;
-  std::printf("9 pixels: periodic (stage 1) mean %.2f%%, on the surface after the boundary refit %.2f%%\n",
-              100 * before_mean, 100 * after_mean);
-  Surface other = tile_patches(mapped, 3, 3, 4);
-  EXPECT_THROW(refit_boundaries(other, uniform_svbrdf(4), sample_gamut(), domains.error, WholeSurfaceOptions{}), Error);
+  Surface other = tile_patches(f.mapped, 3, 3, 4);
+  EXPECT_THROW(map_whole_surface(other, uniform_svbrdf(4), sample_gamut(), domains.error, quick_surface()), Error);
+  WholeSurfaceOptions bad = quick_surface();
+  bad.max_sweeps = -1;
+  EXPECT_THROW(map_whole_surface(other, f.svbrdf, sample_gamut(), domains.error, bad), Error);
+  bad = quick_surface();
+  bad.brdf.error_grid = {5, 8};  // not the domain's
+  EXPECT_THROW(map_whole_surface(other, f.svbrdf, sample_gamut(), domains.error, bad), Error);
 }
 
 TEST(WholeSurface, SurfaceFilesRoundTripAndRefuseDisagreement) {

@@ -33,6 +33,7 @@ struct Ramp {
 struct PatchGeometry {
   int n_h = 5;             ///< cells per side
   double pitch_mm = 0.14;  ///< grid spacing: a 0.7 mm patch by default
+  int facet_count() const { return 2 * n_h * n_h; }
 };
 
 class HeightField {

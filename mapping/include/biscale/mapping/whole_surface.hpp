@@ -9,16 +9,29 @@
 //     tilted patches, whose ramps integrate the normal map, then climb
 //     together). Each shared vertex takes the mean of the patches that meet
 //     there (the paper's initialisation); interior vertices keep their patch's.
-//  2. Boundary weights. With the heights fixed, each pixel's effective BRDF,
-//     its visibility cast against its real neighbours (not the periodic
-//     tiling), is linear in its facet weights: its interior facets keep
-//     theirs, its boundary facets (those touching the patch's edge) get the
-//     bounded least-squares weights against its target, then every facet its
-//     printable inks. Pixels are independent here, so the result is the same
-//     on any thread count.
-//
-// Not yet built: the paper's sweeps over 2 x 2 blocks that also move the
-// boundary heights.
+//  2. Sweeps over 2 x 2 blocks (the paper's Fig. 6b). A block's variables
+//     are the heights of the boundaries its four patches share (the cross
+//     between them, its four ends excluded) and its patches' boundary facet
+//     weights (facets touching a patch's edge); every other height and the
+//     interior facets' weights stay fixed. Per block: the boundary weights'
+//     bounded least squares, then L-BFGS on the cross heights with the
+//     visibility held (the height step of BRDF mapping, summed over the four
+//     patches), each patch's visibility cast against its real neighbours; the
+//     move is kept when the block's error with the visibility recomputed
+//     drops and no limit is broken that was not broken before, else halved.
+//     The optimizer works on a reduced set of the error grid's directions
+//     (BRDF mapping's step directions, drawn once from the seed) and the fit's
+//     visibility points; sweeps repeat until one lowers the surface's mean
+//     error there by less than a threshold (the paper's 0.001). Blocks whose
+//     reads and writes cannot overlap (block origins (2 + neighbours) apart
+//     in x and y) run in parallel, one class after another, so the result is
+//     the same on any thread count.
+//  3. Boundary weights. With the heights fixed, each pixel's effective BRDF,
+//     its visibility cast against its real neighbours on the whole error
+//     grid, is linear in its facet weights: its interior facets keep theirs,
+//     its boundary facets get the bounded least-squares weights against its
+//     target, then every facet its printable inks. The errors reported are
+//     these, on the whole error grid with the error's visibility points.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -49,13 +62,14 @@ struct Surface {
 
   int columns() const { return width * geometry.n_h + 1; }
   int rows() const { return height * geometry.n_h + 1; }
-  double height_at(int i, int j) const { return heights[std::size_t(j) * std::size_t(columns()) + std::size_t(i)]; }
+  double height_at(int i, int j) const { return heights[vertex_index(i, j)]; }
   /// Pixel (x, y)'s patch cut out of the surface (its own vertices).
   HeightField patch_field(int x, int y) const;
   /// The height given to vertices beyond the print: below all of its own, so
   /// that they block no ray (a ray that passes under the print's edge has
   /// already met the print).
   double beyond_print_mm() const;
+  std::size_t vertex_index(int i, int j) const { return std::size_t(j) * std::size_t(columns()) + std::size_t(i); }
   /// Pixel (x, y)'s real neighbours: the square window of (2 neighbours + 1)^2
   /// pixels around it, vertices beyond the print at `beyond_mm`
   /// (beyond_print_mm(), computed once by the caller).
@@ -77,34 +91,53 @@ struct SurfaceLimitsReport {
 SurfaceLimitsReport check_limits(const Surface& surface, const ManufacturingLimits& limits);
 
 struct WholeSurfaceOptions {
-  int neighbours = 1;           ///< pixels on each side whose relief a pixel's rays are cast against
-  int error_subdivisions = 16;  ///< visibility sample points per facet edge
+  int neighbours = 1;  ///< pixels on each side whose relief a pixel's rays are cast against
+  /// What the whole surface shares with BRDF mapping: the error grid and its
+  /// visibility points (the errors reported), the fit's visibility points,
+  /// step directions and L-BFGS iterations (the sweeps), the limits and the seed.
+  BrdfMappingOptions brdf;
   PrintableOptions printable;
-  int block_pixels = 256;  ///< pixels per checkpointed block
-  /// Where finished blocks are kept (empty: nowhere); blocks found there are
-  /// loaded instead of redone.
+  int max_sweeps = 8;              ///< sweeps over the 2 x 2 blocks at most (0: none)
+  double sweep_threshold = 0.001;  ///< a sweep lowering the mean error by less is the last
+  int block_pixels = 256;          ///< pixels per checkpointed block of the per-pixel passes
+  /// Where finished work is kept (empty: nowhere): per-pixel blocks, and the
+  /// sweeps after each class of 2 x 2 blocks. Work found there is loaded
+  /// instead of redone.
   std::filesystem::path checkpoint_dir;
 
   /// Throws biscale::Error naming the option that is out of range.
   void validate() const;
 };
 
-/// Each pixel's errors on the surface, real neighbours' visibility.
+/// Each pixel's errors on the surface, real neighbours' visibility, on the
+/// whole error grid.
 struct SurfaceErrors {
-  std::vector<double> before;   ///< the tiled surface's weights (step 1)
-  std::vector<double> mapped;   ///< after step 2, the weights
+  std::vector<double> before;   ///< the tiled surface (step 1), its patches' weights
+  std::vector<double> mapped;   ///< after the sweeps and the boundary weights (steps 2 and 3)
   std::vector<double> printed;  ///< and the inks
+  /// The sweeps' mean error (their reduced directions, boundary weights
+  /// refit) before the first sweep and after each one kept.
+  std::vector<double> sweeps;
 };
 
-/// Called with (done, total) pixels.
-using SurfaceProgress = std::function<void(std::size_t done, std::size_t total)>;
+/// What a long step is doing, for progress reports.
+enum class SurfacePhase {
+  tiled,    ///< the tiled surface's errors
+  sweep,    ///< a sweep over the 2 x 2 blocks (`sweep` from 1; done and total in blocks)
+  measure,  ///< the mean error after a sweep (`sweep` from 1)
+  refit,    ///< the boundary weights and inks
+};
+/// Called with the phase, the sweep, and (done, total) pixels or blocks.
+using SurfaceProgress = std::function<void(SurfacePhase phase, int sweep, std::size_t done, std::size_t total)>;
 
-/// Step 2 above, in place, against each pixel's rotated BRDF of `svbrdf`
-/// sampled on `domain`; in parallel (TBB). Throws biscale::Error when the
-/// surface is not of the SVBRDF's size or the gamut's basis and channels.
-SurfaceErrors refit_boundaries(Surface& surface, const Svbrdf& svbrdf, const gamut::Gamut& gamut,
-                               const AngularDomain& domain, const WholeSurfaceOptions& options,
-                               const SurfaceProgress& progress = {});
+/// Steps 2 and 3 above, in place, against each pixel's rotated BRDF of
+/// `svbrdf` on `domain` (MappingDomains(options.brdf).error); in parallel
+/// (TBB). Throws biscale::Error when the surface is not of the SVBRDF's size,
+/// the gamut's basis and channels or the options' geometry, or the domain not
+/// the options' error grid.
+SurfaceErrors map_whole_surface(Surface& surface, const Svbrdf& svbrdf, const gamut::Gamut& gamut,
+                                const AngularDomain& domain, const WholeSurfaceOptions& options,
+                                const SurfaceProgress& progress = {});
 
 /// The per-pixel view of a surface (docs/formats.md, "patches"): every
 /// pixel's own patch cut out of it, its weights and inks, `errors.mapped`
