@@ -39,9 +39,11 @@ done
 # brushed, anisotropic metal with swirling tangents on a glossy ground; at
 # this size the bumps' samples fall on their flat points) through the three
 # stages of 'biscale map' (BRDFs, shading frames, the whole surface), then
-# the printers' files of that surface.
+# the printers' files of that surface. One sweep over the whole surface's
+# 2 x 2 blocks, not the default's until they stop gaining, to keep the demo
+# short: the first sweep brings most of the gain.
 "$B" svbrdf design --size 8x8 --out "$OUT/medallion8"
-"$B" map --svbrdf "$OUT/medallion8" --gamut "$OUT/inks.gamut" --out "$OUT/map"
+"$B" map --svbrdf "$OUT/medallion8" --gamut "$OUT/inks.gamut" --sweeps 1 --out "$OUT/map"
 "$B" print --surface "$OUT/map" --gamut "$OUT/inks.gamut" --out "$OUT/print"
 # One page about it all: the print's predicted appearance beside its input
 # under two point lights and the bundled environment map, every stage's
