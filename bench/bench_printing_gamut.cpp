@@ -7,12 +7,15 @@
 // bound, and writes the plane as a picture (orange: inks reach it, dark blue:
 // heights, light blue: bi-scale only, grey: none; roughness to the right,
 // albedo upwards).
-// Usage: bench_printing_gamut GAMUT OUT.png [R_MIN R_MAX R_COUNT A_MIN A_MAX A_COUNT [KD]]
-// (default 0.1 0.8 8 0.05 0.35 7 0.05).
+// Usage: bench_printing_gamut GAMUT OUT.png [R_MIN R_MAX R_COUNT A_MIN A_MAX A_COUNT [KD [KS_COLOUR]]]
+// (default 0.1 0.8 8 0.05 0.35 7 0.05, grey), KD and KS_COLOUR a value or
+// R,G,B (e.g. the virtual ink set's base coat: 0.0652,0.0579,0.041 and
+// 0.952,0.8,0.536).
 #include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include "bench_util.hpp"
 #include "biscale/core/error.hpp"
@@ -24,6 +27,15 @@ using namespace biscale;
 
 namespace {
 
+// "V" or "R,G,B".
+Rgb colour(const char* text) {
+  double r = 0, g = 0, b = 0;
+  const int n = std::sscanf(text, "%lf,%lf,%lf", &r, &g, &b);
+  if (n == 1) return Rgb::Constant(r);
+  if (n == 3) return Rgb(r, g, b);
+  throw Error(std::string("not a value or R,G,B: ") + text);
+}
+
 std::vector<double> axis(double lo, double hi, int count) {
   std::vector<double> v;
   for (int k = 0; k < count; ++k) v.push_back(count == 1 ? lo : lo + (hi - lo) * k / (count - 1));
@@ -33,8 +45,9 @@ std::vector<double> axis(double lo, double hi, int count) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3 && argc != 9 && argc != 10) {
-    std::fprintf(stderr, "usage: %s GAMUT OUT.png [R_MIN R_MAX R_COUNT A_MIN A_MAX A_COUNT [KD]]\n", argv[0]);
+  if (argc != 3 && (argc < 9 || argc > 11)) {
+    std::fprintf(stderr, "usage: %s GAMUT OUT.png [R_MIN R_MAX R_COUNT A_MIN A_MAX A_COUNT [KD [KS_COLOUR]]]\n",
+                 argv[0]);
     return 2;
   }
   try {
@@ -43,9 +56,13 @@ int main(int argc, char** argv) {
     const bool custom = argc >= 9;
     o.roughness = custom ? axis(std::atof(argv[3]), std::atof(argv[4]), std::atoi(argv[5])) : axis(0.1, 0.8, 8);
     o.albedo = custom ? axis(std::atof(argv[6]), std::atof(argv[7]), std::atoi(argv[8])) : axis(0.05, 0.35, 7);
-    if (argc == 10) o.diffuse = Rgb::Constant(std::atof(argv[9]));
-    std::printf("printing gamut: %zu x %zu Cook-Torrance targets, kd %.3f, f0 %.3f, bound %.0f%%; gamut %s\n",
-                o.roughness.size(), o.albedo.size(), o.diffuse[0], o.f0, 100 * o.bound, argv[1]);
+    if (argc >= 10) o.diffuse = colour(argv[9]);
+    if (argc == 11) o.specular_colour = colour(argv[10]);
+    std::printf(
+        "printing gamut: %zu x %zu Cook-Torrance targets, kd (%.3f, %.3f, %.3f), ks colour (%.3f, %.3f, %.3f), f0 "
+        "%.3f, bound %.0f%%; gamut %s\n",
+        o.roughness.size(), o.albedo.size(), o.diffuse[0], o.diffuse[1], o.diffuse[2], o.specular_colour[0],
+        o.specular_colour[1], o.specular_colour[2], o.f0, 100 * o.bound, argv[1]);
     const auto t0 = std::chrono::steady_clock::now();
     std::size_t last = 0;
     const mapping::PrintingGamut r = mapping::printing_gamut(g, o, [&](std::size_t d, std::size_t t) {

@@ -47,9 +47,14 @@ void PrintingGamutOptions::validate() const {
     if (!(a >= 0.001 && a <= 2.0))
       throw Error("printing gamut: roughness " + std::to_string(a) + " is outside [0.001, 2]");
   if (!(f0 > 0.0 && f0 <= 1.0)) throw Error("printing gamut: f0 must be in (0, 1], not " + std::to_string(f0));
+  if (!specular_colour.isFinite().all() || !(specular_colour > 0.0).all())
+    throw Error("printing gamut: the specular colour's channels must be positive");
+  // ks's largest channel is albedo / f0 times the colour's largest over its mean.
+  const double peak = specular_colour.maxCoeff() / specular_colour.mean();
   for (double s : albedo)
-    if (!(s >= 0.0 && s <= f0))
-      throw Error("printing gamut: specular albedo " + std::to_string(s) + " is outside [0, f0] (ks would exceed 1)");
+    if (!(s >= 0.0 && s * peak <= f0))
+      throw Error("printing gamut: specular albedo " + std::to_string(s) + " is outside [0, " +
+                  std::to_string(f0 / peak) + "] (f0 over the colour's peak; ks would exceed 1)");
   if (!diffuse.isFinite().all() || (diffuse < 0.0).any() || (diffuse > 1.0).any())
     throw Error("printing gamut: the diffuse albedo must be in [0, 1]");
   if (!(bound > 0.0 && bound < 1.0)) throw Error("printing gamut: the error bound must be in (0, 1)");
@@ -72,7 +77,9 @@ PrintingGamut printing_gamut(const gamut::Gamut& gamut, const PrintingGamutOptio
     PrintingGamutTarget& r = out.targets[t];
     r.roughness = options.roughness[t % nr];
     r.albedo = options.albedo[t / nr];
-    const Brdf brdf = CookTorrance{options.diffuse, Rgb::Constant(r.albedo / options.f0), r.roughness, options.f0};
+    const Brdf brdf = CookTorrance{
+        options.diffuse, Rgb(r.albedo / options.f0 * options.specular_colour / options.specular_colour.mean()),
+        r.roughness, options.f0};
     const MappingTarget target = sample_target(brdf, domains);
     const auto equations = [&](const HeightField& field) {
       return weight_normal_equations(field, FacetVisibility(field, domains.error, exact), domains.error, basis,

@@ -40,6 +40,31 @@ TEST(PrintingGamut, AreasCountTheTargetsBelowTheBoundOnAnyThreads) {
   o.roughness = {0.2};
   o.albedo = {0.9};  // above f0: ks beyond 1
   EXPECT_THROW(printing_gamut(sample_gamut(), o), Error);
+  o.albedo = {0.5};
+  o.specular_colour = Rgb(1.0, 0.0, 1.0);
+  EXPECT_THROW(printing_gamut(sample_gamut(), o), Error);
+}
+
+TEST(PrintingGamut, TargetsInTheBaseCoatsColourAreWithinTheInksReach) {
+  // The virtual ink set's base coat (samples/inks/virtual_inks.json), which
+  // the chart's no-ink tiles print: as a target in its own specular colour,
+  // the inks alone reach it far more closely than in grey, which inks that
+  // only absorb cannot make from a yellowish silver. On the 12-term gamut: no
+  // 6-term basis represents the base coat's sharp lobe (issue 17).
+  const gamut::Gamut g = gamut::read_gamut(BISCALE_SAMPLES_DIR "/gamut/virtual_inks_12.gamut");
+  PrintingGamutOptions o;
+  o.roughness = {0.195};
+  o.albedo = {0.5};
+  o.diffuse = Rgb(0.0652, 0.0579, 0.041);
+  o.mapping = quick_options();
+  const PrintingGamut grey = printing_gamut(g, o);
+  o.specular_colour = Rgb(0.952, 0.8, 0.536);
+  const PrintingGamut tinted = printing_gamut(g, o);
+  std::printf("the base coat as a target, inks alone: grey %.2f%%, in its own colour %.2f%%\n",
+              100 * grey.targets[0].error[0], 100 * tinted.targets[0].error[0]);
+  EXPECT_LT(tinted.targets[0].error[0], 0.5 * grey.targets[0].error[0]);
+  o.albedo = {0.6};  // its peak channel, 0.6 / f0 x 0.952 / 0.763, beyond 1
+  EXPECT_THROW(printing_gamut(g, o), Error);
 }
 
 }  // namespace

@@ -29,11 +29,15 @@ const char* to_string(PrintMode mode);
 
 struct PrintingGamutOptions {
   /// The targets' grid, each axis increasing and evenly spaced: Cook-Torrance
-  /// alpha, and specular albedo ks f0 (grey ks).
+  /// alpha, and specular albedo: the mean over channels of ks f0.
   std::vector<double> roughness, albedo;
   Rgb diffuse = Rgb::Constant(0.05);  ///< every target's kd
-  double f0 = 0.661;                  ///< every target's f0
-  double bound = 0.05;                ///< reproduced: printed error below it
+  /// Every target's specular colour, ks = albedo / f0 times this over its
+  /// channel mean: grey by default; a print's own base coat colour (its
+  /// silver's tint) puts the plane within reach of inks that can only absorb.
+  Rgb specular_colour = Rgb::Ones();
+  double f0 = 0.661;    ///< every target's f0
+  double bound = 0.05;  ///< reproduced: printed error below it
   BrdfMappingOptions mapping;
   PrintableOptions printable;
   /// Throws biscale::Error naming the option that is out of range.
