@@ -103,7 +103,8 @@ biscale_gtests(mapping_tests ACCURACY ${mapping_accuracy}
   HEAVY WholeSurface.SameResultOnAnyThreadsAndAfterAResume WholeSurface.SweepsMoveOnlyTheSharedBoundariesAndLowerTheError SvbrdfMapping.ShadingFramesMapTheTurnedPixelsAndKeepTheRest
   SharedWeightDesign.PaperGridMemberRefit SvbrdfMapping.SameResultOnAnyThreadsAndAfterAResume
   HeightStep.AnalyticGradientMatchesDifferences BrdfClusters.MembersStartFromTheirRepresentative
-  PrintingGamut.AreasCountTheTargetsBelowTheBoundOnAnyThreads BrdfMapping.SameResultWithAnyThreadCount
+  PrintingGamut.AreasCountTheTargetsBelowTheBoundOnAnyThreads PrintingGamut.TargetsInTheBaseCoatsColourAreWithinTheInksReach
+  BrdfMapping.SameResultWithAnyThreadCount
   Render.TheSameOnAnyThreadsAndBadOptionsAreRefused BrdfMapping.InitializationFindsAPyramidsSlopes)
 # The mapping tests again on a 12-term gamut (no code path may assume the
 # paper's N_m = 6): all but the accuracy protocols, whose figures are the
