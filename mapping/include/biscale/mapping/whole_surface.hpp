@@ -99,7 +99,9 @@ struct WholeSurfaceOptions {
   PrintableOptions printable;
   int max_sweeps = 8;              ///< sweeps over the 2 x 2 blocks at most (0: none)
   double sweep_threshold = 0.001;  ///< a sweep lowering the mean error by less is the last
-  int block_pixels = 256;          ///< pixels per checkpointed block of the per-pixel passes
+  /// Pixels per checkpointed block of the per-pixel passes; the sweeps save
+  /// their state every block_pixels / 4 of their 2 x 2 blocks.
+  int block_pixels = 256;
   /// Where finished work is kept (empty: nowhere): per-pixel blocks, and the
   /// sweeps after each class of 2 x 2 blocks. Work found there is loaded
   /// instead of redone.
