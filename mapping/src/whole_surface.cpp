@@ -247,6 +247,14 @@ class SurfaceMapping {
   // only where it helps (the bounded solve stops at a tolerance).
   Eigen::VectorXd refit_boundary(const WeightNormalEquations& eq, const Eigen::VectorXd& start) const;
   PixelFit fit_pixel(int x, int y, double beyond) const;
+  // Pixel p on the whole error grid: its patch, its visibility among its
+  // real neighbours with the error's points, its rotated BRDF sampled.
+  struct ErrorGridPixel {
+    HeightField field;
+    FacetVisibility vis;
+    BrdfSamples target;
+  };
+  ErrorGridPixel on_error_grid(std::size_t p, double beyond) const;
 
   void tiled_pass(SurfaceErrors& errors);
   void sweeps(SurfaceErrors& errors);
@@ -302,6 +310,14 @@ SurfaceMapping::PixelFit SurfaceMapping::fit_pixel(int x, int y, double beyond) 
   fit.error = weights_error(eq, w);
   fit.weights = Eigen::Map<const RowMatrix>(w.data(), s_.geometry.facet_count(), s_.terms);
   return fit;
+}
+
+SurfaceMapping::ErrorGridPixel SurfaceMapping::on_error_grid(std::size_t p, double beyond) const {
+  const int x = int(p % std::size_t(s_.width)), y = int(p / std::size_t(s_.width));
+  HeightField field = s_.patch_field(x, y);
+  FacetVisibility vis(field, s_.surroundings(x, y, options_.neighbours, beyond), domain_,
+                      {options_.brdf.error_subdivisions});
+  return {std::move(field), std::move(vis), sample_brdf(svbrdf_.rotated_brdf_at(x, y), domain_)};
 }
 
 // The height step of BRDF mapping summed over a block's four patches, as a
@@ -546,15 +562,12 @@ void SurfaceMapping::tiled_pass(SurfaceErrors& errors) {
   per_pixel(
       "tiled", SurfacePhase::tiled,
       [&](std::size_t p) {
-        const int x = int(p % std::size_t(s_.width)), y = int(p / std::size_t(s_.width));
-        const HeightField field = s_.patch_field(x, y);
-        const FacetVisibility vis(field, s_.surroundings(x, y, options_.neighbours, beyond), domain_,
-                                  {options_.brdf.error_subdivisions});
+        const ErrorGridPixel e = on_error_grid(p, beyond);
         const Eigen::VectorXd w = stored_weights(p);
         errors.before[p] =
-            relative_brdf_error(sample_brdf(svbrdf_.rotated_brdf_at(x, y), domain_),
-                                effective_brdf(field, vis, domain_, basis_,
-                                               Eigen::Map<const RowMatrix>(w.data(), vis.facet_count(), s_.terms)),
+            relative_brdf_error(e.target,
+                                effective_brdf(e.field, e.vis, domain_, basis_,
+                                               Eigen::Map<const RowMatrix>(w.data(), e.vis.facet_count(), s_.terms)),
                                 domain_);
       },
       [&](std::size_t b0, std::size_t b1, detail::ByteWriter& w) {
@@ -572,12 +585,8 @@ void SurfaceMapping::refit_pass(SurfaceErrors& errors) {
   per_pixel(
       "surface", SurfacePhase::refit,
       [&](std::size_t p) {
-        const int x = int(p % std::size_t(s_.width)), y = int(p / std::size_t(s_.width));
-        const HeightField field = s_.patch_field(x, y);
-        const FacetVisibility vis(field, s_.surroundings(x, y, options_.neighbours, beyond), domain_,
-                                  {options_.brdf.error_subdivisions});
-        const WeightNormalEquations eq =
-            weight_normal_equations(field, vis, domain_, basis_, sample_brdf(svbrdf_.rotated_brdf_at(x, y), domain_));
+        const ErrorGridPixel e = on_error_grid(p, beyond);
+        const WeightNormalEquations eq = weight_normal_equations(e.field, e.vis, domain_, basis_, e.target);
         // (A pixel reads and writes its own weights only.)
         const Eigen::VectorXd after = refit_boundary(eq, stored_weights(p));
         errors.mapped[p] = weights_error(eq, after);
