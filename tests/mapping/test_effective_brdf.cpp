@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "../common/mapping_fixtures.hpp"
@@ -112,16 +114,38 @@ TEST(EffectiveBrdf, IsLinearInTheFacetsBasisWeights) {
 // from above along -wo over a jittered grid of the footprint, the nearest hit
 // by brute force over the tiles around, a shadow ray towards wi, and the
 // average of rho_f (n_f . wi) V over the hits (paper Eq. 11 sampled directly).
+// A tile is searched only where the ray's stretch between the field's lowest
+// and highest points passes over it: no facet lies outside that slab.
 struct Tracer {
   const HeightField& h;
   int reach;  // tiles searched each side
+  double z_low = *std::min_element(h.heights().begin(), h.heights().end());
+  double z_high = *std::max_element(h.heights().begin(), h.heights().end());
 
   // Nearest hit along o + t d (t > eps): facet and t, or -1.
   std::pair<int, double> hit(const Vec3& o, const Vec3& d) const {
+    // The ray's parameters inside the slab z_low <= z <= z_high (all of
+    // them for a ray parallel to it), and the box its footprint spans there.
+    double t0 = 0.0, t1 = 1e3;  // mm: far beyond the tiles searched
+    if (std::abs(d.z()) > 1e-12) {
+      const double a = (z_low - o.z()) / d.z(), b = (z_high - o.z()) / d.z();
+      t0 = std::max(0.0, std::min(a, b));
+      t1 = std::min(t1, std::max(a, b));
+    }
+    constexpr double kPad = 1e-9;  // mm: facets on a tile's edge belong to both
+    const auto span = [&](double o_c, double d_c) {
+      const double a = o_c + t0 * d_c, b = o_c + t1 * d_c;
+      return std::pair(std::min(a, b) - kPad, std::max(a, b) + kPad);
+    };
+    const auto [x_lo, x_hi] = span(o.x(), d.x());
+    const auto [y_lo, y_hi] = span(o.y(), d.y());
     int best = -1;
     double best_t = 1e300;
     for (int tx = -reach; tx <= reach; ++tx)
-      for (int ty = -reach; ty <= reach; ++ty)
+      for (int ty = -reach; ty <= reach; ++ty) {
+        if ((tx + 1) * h.size_mm() < x_lo || tx * h.size_mm() > x_hi || (ty + 1) * h.size_mm() < y_lo ||
+            ty * h.size_mm() > y_hi)
+          continue;
         for (int f = 0; f < h.facet_count(); ++f) {
           auto v = h.facet_vertices(f);
           const Vec3 shift(tx * h.size_mm(), ty * h.size_mm(), 0.0);
@@ -140,6 +164,7 @@ struct Tracer {
             best_t = t;
           }
         }
+      }
     return {best, best_t};
   }
 };
