@@ -90,11 +90,8 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   // The issues' targets.
   EXPECT_LE(mean, 0.03);
   EXPECT_LE(worst, 0.05);
-  // Issue 14 asks for printed within 0.5 points of mapped, on the mean over
-  // the set. The same build and seeds give slightly different patches on
-  // different machines, and on some the gap lands just above the target, so
-  // this guards a bound a little above it until the gap is closed.
-  EXPECT_LE(gap, 0.0055);
+  // Issue 14 asks for printed within 0.5 points of mapped, on the mean over the set.
+  EXPECT_LE(gap, 0.005);
   // Issue 15 asks for mean <= 3% and max <= 5% in local frames; neither is
   // reached (the rotated starts are poor and some frames end in a local
   // minimum, which also makes the worst frame differ most between machines).

@@ -15,8 +15,8 @@ namespace biscale::mapping {
 /// than each facet's own nearest ink: no facet is left with weights that no
 /// ink prints (all zero, say) when the facets around it compensate.
 struct PrintableOptions {
-  int candidates = 8;  ///< inks tried per facet and sweep: the nearest to its best weights
-  int max_sweeps = 8;  ///< sweeps over the facets; they stop early when one changes nothing
+  int candidates = 8;    ///< inks tried per facet and sweep: the nearest to its best weights
+  int max_sweeps = 100;  ///< most sweeps over the facets; they stop once one changes nothing
   void validate() const;
 };
 
