@@ -13,12 +13,15 @@ passed=0
 failed=0
 
 # expect CODE DESCRIPTION -- COMMAND...: runs COMMAND, checks its exit code,
-# keeps stdout in $WORK/out and stderr in $WORK/err.
+# keeps stdout in $WORK/out and stderr in $WORK/err, and its wall time in
+# $WORK/times (the slowest are listed at the end).
 expect() {
   local code=$1 what=$2
   shift 3
+  local start=$EPOCHREALTIME
   "$@" >"$WORK/out" 2>"$WORK/err"
   local got=$?
+  awk -v end="$EPOCHREALTIME" -v start="$start" -v what="$what" 'BEGIN { printf "%.1f %s\n", end - start, what }' >>"$WORK/times"
   if [[ $got -eq $code ]]; then
     passed=$((passed + 1))
   else
@@ -578,5 +581,7 @@ expect 0 "calibrate response" -- "$BISCALE" calibrate response --images "$WORK"/
 check "response file" bash -c "grep -q biscale-camera-response '$WORK/response.json'"
 expect 2 "calibrate: exposures must match images" -- "$BISCALE" calibrate response --images "$WORK"/stack_1/slice.png "$WORK"/stack_2/slice.png --exposures 1 --out "$WORK/r2.json"
 
+echo "slowest commands (wall seconds):"
+sort -rn "$WORK/times" | head -12 | sed 's/^/  /'
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]
