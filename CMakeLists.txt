@@ -55,9 +55,17 @@ if(BISCALE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "BISCALE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  # Coverage feedback for the fuzzer from every library it reaches.
-  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
+# biscale_fuzz_feedback(SOURCES...), called by each module for its file
+# readers' sources: with BISCALE_FUZZ they give the fuzzer its coverage
+# feedback. The compute code a reader hands its data to is left out: tracing
+# every comparison of the mapping's inner loops would slow the unit tests of
+# this build, which link the same libraries, far beyond the sanitizers' cost.
+function(biscale_fuzz_feedback)
+  if(BISCALE_FUZZ)
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  endif()
+endfunction()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenEXR 3 REQUIRED)

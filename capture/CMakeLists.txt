@@ -15,3 +15,4 @@ target_include_directories(biscale_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(biscale_capture
   PUBLIC biscale_core biscale_charts
   PRIVATE opencv_core opencv_imgproc opencv_calib3d opencv_aruco TBB::tbb PkgConfig::V4L2 PkgConfig::ARAVIS)
+biscale_fuzz_feedback(src/rig.cpp src/session.cpp)

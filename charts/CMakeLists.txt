@@ -9,3 +9,4 @@ target_include_directories(biscale_charts PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(biscale_charts
   PUBLIC biscale_core
   PRIVATE TIFF::TIFF opencv_core opencv_imgproc opencv_calib3d opencv_aruco)
+biscale_fuzz_feedback(src/ink_chart.cpp src/ink_image.cpp)

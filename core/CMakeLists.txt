@@ -22,3 +22,5 @@ target_link_libraries(biscale_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE OpenEXR::OpenEXR opencv_core opencv_imgproc opencv_imgcodecs TBB::tbb OpenSSL::Crypto)
 target_compile_definitions(biscale_core PUBLIC BISCALE_VERSION="${PROJECT_VERSION}")
+biscale_fuzz_feedback(src/brdf.cpp src/brdf_models.cpp src/image_io.cpp src/json_util.cpp src/merl_brdf.cpp src/rgl_brdf.cpp
+  src/svbrdf.cpp src/tabulated_brdf.cpp)

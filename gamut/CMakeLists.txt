@@ -10,3 +10,4 @@ target_include_directories(biscale_gamut SYSTEM PRIVATE ${FLANN_INCLUDE_DIR})
 target_link_libraries(biscale_gamut
   PUBLIC biscale_core
   PRIVATE Ceres::ceres TBB::tbb PkgConfig::LZ4 ZLIB::ZLIB opencv_core opencv_imgproc)
+biscale_fuzz_feedback(src/gamut.cpp)

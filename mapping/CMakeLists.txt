@@ -21,3 +21,4 @@ target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(biscale_mapping
   PUBLIC biscale_gamut biscale_charts biscale_core
   PRIVATE TBB::tbb Ceres::ceres opencv_core ZLIB::ZLIB lib3mf::lib3mf)
+biscale_fuzz_feedback(src/patches_file.cpp src/whole_surface.cpp)
