@@ -29,6 +29,57 @@ double intersect(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, con
 
 int wrap(int k, int n) { return ((k % n) + n) % n; }
 
+// The directions above the base plane in groups that share an azimuth, each
+// from its highest: along one azimuth a height field (a tiling's, ramp
+// included, or open surroundings') that hides a point from one elevation
+// hides it from every lower one, so a binary search over a group's
+// elevations finds the points' horizon in a few rays.
+std::vector<std::vector<std::uint32_t>> azimuth_groups(const DirectionSet& dirs) {
+  std::vector<std::uint32_t> order;
+  std::vector<Eigen::Vector2d> azimuth(dirs.size(), Eigen::Vector2d::Zero());
+  for (std::size_t d = 0; d < dirs.size(); ++d) {
+    const Vec3& w = dirs.directions[d];
+    if (!(w.z() > 0.0)) continue;  // never visible
+    const double r = std::hypot(w.x(), w.y());
+    if (r > 0.0) azimuth[d] = Eigen::Vector2d(w.x() / r, w.y() / r);
+    order.push_back(std::uint32_t(d));
+  }
+  const auto angle = [&](std::uint32_t d) { return std::atan2(azimuth[d].y(), azimuth[d].x()); };
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return angle(a) < angle(b); });
+  std::vector<std::vector<std::uint32_t>> groups;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    // The same azimuth up to the rounding of its direction's components;
+    // the zenith (no azimuth) stands alone.
+    const bool zenith = azimuth[order[k]].isZero();
+    if (k == 0 || zenith || azimuth[order[k - 1]].isZero() ||
+        (azimuth[order[k]] - azimuth[order[k - 1]]).lpNorm<Eigen::Infinity>() > 1e-12)
+      groups.emplace_back();
+    groups.back().push_back(order[k]);
+  }
+  for (auto& g : groups)
+    std::stable_sort(g.begin(), g.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return dirs.directions[a].z() > dirs.directions[b].z(); });
+  return groups;
+}
+
+// One facet's pairs whose two directions both see some of its sample points,
+// with that share (gamma / A_f, gamma as FacetVisibility::gamma). Counting
+// the shared points is one popcount per mask word: baseline x86-64 has no
+// instruction for it, so the loader picks a build for CPUs with one (the
+// counts are the same).
+[[gnu::target_clones("popcnt", "default")]] void list_visible_pairs(const std::uint64_t* in, const std::uint64_t* out,
+                                                                    std::size_t in_count, std::size_t out_count,
+                                                                    std::size_t words, double area, int samples,
+                                                                    std::vector<VisiblePair>& list) {
+  for (std::size_t o = 0; o < out_count; ++o)
+    for (std::size_t i = 0; i < in_count; ++i) {
+      int both = 0;
+      for (std::size_t w = 0; w < words; ++w) both += std::popcount(in[i * words + w] & out[o * words + w]);
+      if (const double g = area * both / samples; g > 0.0)
+        list.push_back({std::uint32_t(o * in_count + i), float(g / area)});
+    }
+}
+
 }  // namespace
 
 RayCaster::RayCaster(const HeightField& field, Boundary boundary)
@@ -141,6 +192,8 @@ void FacetVisibility::compute(const HeightField& field, const RayCaster& caster,
   area_.resize(std::size_t(facets_));
   pairs_.resize(std::size_t(facets_));
   const bool symmetric = domain.symmetric();
+  const auto incident_groups = azimuth_groups(domain.incident),
+             outgoing_groups = symmetric ? incident_groups : azimuth_groups(domain.outgoing);
   tbb::parallel_for(0, facets_, [&](int f) {
     const auto v = field.facet_vertices(f);
     const Vec3 n = field.facet_normal(f);
@@ -154,25 +207,39 @@ void FacetVisibility::compute(const HeightField& field, const RayCaster& caster,
         points.push_back(at(a + 1.0 / 3, b + 1.0 / 3));
         if (a + b < k - 1) points.push_back(at(a + 2.0 / 3, b + 2.0 / 3));
       }
-    const auto fill = [&](const DirectionSet& dirs, std::vector<std::uint64_t>& masks, std::size_t count) {
-      for (std::size_t d = 0; d < count; ++d) {
-        const Vec3& w = dirs.directions[d];
-        if (n.dot(w) <= 0.0) continue;  // behind the facet
-        std::uint64_t* m = &masks[(std::size_t(f) * count + d) * words_];
-        for (std::size_t s = 0; s < points.size(); ++s)
-          if (caster.visible(points[s] + offset, w)) m[s / 64] |= std::uint64_t(1) << (s % 64);
+    const auto fill = [&](const DirectionSet& dirs, const std::vector<std::vector<std::uint32_t>>& groups,
+                          std::vector<std::uint64_t>& masks, std::size_t count) {
+      const auto mark = [&](std::size_t d, std::size_t s) {
+        masks[(std::size_t(f) * count + d) * words_ + s / 64] |= std::uint64_t(1) << (s % 64);
+      };
+      for (const auto& group : groups) {
+        // Those in front of the facet: the group's first `front`, and any
+        // that rounding puts in front further down (cast one by one).
+        std::size_t front = 0;
+        while (front < group.size() && n.dot(dirs.directions[group[front]]) > 0.0) ++front;
+        for (std::size_t s = 0; s < points.size(); ++s) {
+          const Vec3 p = points[s] + offset;
+          std::size_t lo = 0, hi = front;  // the first of the front ones that the relief hides
+          while (lo < hi) {
+            const std::size_t mid = (lo + hi) / 2;
+            if (caster.visible(p, dirs.directions[group[mid]]))
+              lo = mid + 1;
+            else
+              hi = mid;
+          }
+          for (std::size_t k = 0; k < lo; ++k) mark(group[k], s);
+          for (std::size_t k = front + 1; k < group.size(); ++k)
+            if (const Vec3& w = dirs.directions[group[k]]; n.dot(w) > 0.0 && caster.visible(p, w)) mark(group[k], s);
+        }
       }
     };
-    fill(domain.incident, in_, in_count_);
+    fill(domain.incident, incident_groups, in_, in_count_);
     if (symmetric)  // the same rays
       std::copy_n(in_mask(f, 0), in_count_ * words_, &out_[std::size_t(f) * out_count_ * words_]);
     else
-      fill(domain.outgoing, out_, out_count_);
-    auto& list = pairs_[std::size_t(f)];
-    for (std::size_t o = 0; o < out_count_; ++o)
-      for (std::size_t i = 0; i < in_count_; ++i)
-        if (const double g = gamma(f, i, o); g > 0.0)
-          list.push_back({std::uint32_t(o * in_count_ + i), float(g / area_[std::size_t(f)])});
+      fill(domain.outgoing, outgoing_groups, out_, out_count_);
+    list_visible_pairs(in_mask(f, 0), out_mask(f, 0), in_count_, out_count_, words_, area_[std::size_t(f)], samples_,
+                       pairs_[std::size_t(f)]);
   });
   projected_area_.assign(out_count_, 0.0);
   for (std::size_t o = 0; o < out_count_; ++o)

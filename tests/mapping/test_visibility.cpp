@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include "../common/mapping_fixtures.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/error.hpp"
@@ -61,6 +64,72 @@ TEST(Visibility, ExplicitNeighboursCastShadows) {
   EXPECT_THROW(FacetVisibility(flat, Surroundings{HeightField({big, 0.14}, heights), 0, 0}, domain), Error);
   EXPECT_THROW(FacetVisibility(flat, Surroundings{HeightField({big, 0.14}, heights), 2 * n + 1, n}, domain), Error);
   EXPECT_THROW(FacetVisibility(flat, Surroundings{HeightField({big, 0.2}, heights), n, n}, domain), Error);
+}
+
+// FacetVisibility finds each sample point's horizon along an azimuth by a
+// binary search over that azimuth's elevations. With one sample point per
+// facet (its centroid) every visible fraction is 0 or 1, and must be what
+// casting that point's ray says, one by one: on a tiling without and with a
+// ramp and among open surroundings, for grid directions and scattered ones
+// (some below the horizon, one at the zenith).
+TEST(Visibility, EachSamplePointSeesWhatItsOwnRayShows) {
+  const int n = 5;
+  const double pitch = 0.14;
+  const HeightField level = random_periodic(n, pitch, 0.15, 3);
+  std::vector<double> raised;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) raised.push_back(level.height(i % n, j % n) + (i * 0.06 - j * 0.04) / n);
+  const HeightField ramped({n, pitch}, raised);
+  ASSERT_TRUE(ramped.is_periodic());
+  const int big = 3 * n;
+  std::vector<double> around;
+  for (int j = 0; j <= big; ++j)
+    for (int i = 0; i <= big; ++i) around.push_back(0.2 * std::abs(std::sin(1.7 * i + 0.9 * j * j)));
+  const HeightField surroundings({big, pitch}, around);
+  std::vector<double> inner;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) inner.push_back(surroundings.height(n + i, n + j));
+  const HeightField middle({n, pitch}, inner);
+
+  AngularDomain scattered;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  scattered.incident.directions.push_back(Vec3::UnitZ());
+  for (int k = 0; k < 80; ++k) {
+    const double z = 2.0 * u(rng) - 0.2, phi = 2 * kPi * u(rng), r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    scattered.incident.directions.push_back(Vec3(r * std::cos(phi), r * std::sin(phi), std::min(z, 1.0)));
+  }
+  scattered.incident.weights.assign(scattered.incident.size(), 1.0);
+  scattered.outgoing = scattered.incident;
+  const AngularDomain grid = AngularDomain::paper();
+
+  int hidden = 0, checked = 0, wrong = 0;
+  const auto check = [&](const HeightField& field, const FacetVisibility& vis, const RayCaster& caster,
+                         const Vec3& offset, const DirectionSet& dirs) {
+    for (int f = 0; f < field.facet_count(); ++f) {
+      const auto v = field.facet_vertices(f);
+      const Vec3 centroid = v[0] + (1.0 / 3) * (v[1] - v[0]) + (1.0 / 3) * (v[2] - v[0]) + offset;
+      const Vec3 normal = field.facet_normal(f);
+      for (std::size_t d = 0; d < dirs.size(); ++d) {
+        const Vec3& w = dirs.directions[d];
+        const bool front = normal.dot(w) > 0.0, sees = front && caster.visible(centroid, w);
+        hidden += front && !sees;
+        ++checked;
+        wrong += vis.fraction_in(f, d) != (sees ? 1.0 : 0.0);
+      }
+    }
+  };
+  for (const AngularDomain* domain : {&grid, static_cast<const AngularDomain*>(&scattered)}) {
+    for (const HeightField* field : {&level, static_cast<const HeightField*>(&ramped)})
+      check(*field, FacetVisibility(*field, *domain, {1}), RayCaster(*field, Boundary::periodic), Vec3::Zero(),
+            domain->incident);
+    check(middle, FacetVisibility(middle, Surroundings{surroundings, n, n}, *domain, {1}),
+          RayCaster(surroundings, Boundary::open), Vec3(n * pitch, n * pitch, 0.0), domain->incident);
+  }
+  std::printf("sample points' visibility against their own rays: %d of %d differ (%d hidden by the relief)\n", wrong,
+              checked, hidden);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(hidden, checked / 20);  // the relief hides enough for the check to mean something
 }
 
 }  // namespace
