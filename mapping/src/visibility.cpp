@@ -32,8 +32,8 @@ int wrap(int k, int n) { return ((k % n) + n) % n; }
 // The directions above the base plane in groups that share an azimuth, each
 // from its highest: along one azimuth a height field (a tiling's, ramp
 // included, or open surroundings') that hides a point from one elevation
-// hides it from every lower one, so a binary search over a group's
-// elevations finds the points' horizon in a few rays.
+// hides it from every lower one, so a search over a group's elevations
+// finds a point's horizon in a few rays.
 std::vector<std::vector<std::uint32_t>> azimuth_groups(const DirectionSet& dirs) {
   std::vector<std::uint32_t> order;
   std::vector<Eigen::Vector2d> azimuth(dirs.size(), Eigen::Vector2d::Zero());
@@ -217,17 +217,25 @@ void FacetVisibility::compute(const HeightField& field, const RayCaster& caster,
         // that rounding puts in front further down (cast one by one).
         std::size_t front = 0;
         while (front < group.size() && n.dot(dirs.directions[group[front]]) > 0.0) ++front;
+        // How many of those the point sees (the relief hides the rest),
+        // bracketed first around the previous point's count: neighbouring
+        // points mostly share their horizon.
+        std::size_t seen = front / 2;
         for (std::size_t s = 0; s < points.size(); ++s) {
           const Vec3 p = points[s] + offset;
-          std::size_t lo = 0, hi = front;  // the first of the front ones that the relief hides
-          while (lo < hi) {
-            const std::size_t mid = (lo + hi) / 2;
-            if (caster.visible(p, dirs.directions[group[mid]]))
-              lo = mid + 1;
+          const auto sees = [&](std::size_t k) { return caster.visible(p, dirs.directions[group[k]]); };
+          std::size_t lo = 0, hi = front;  // it sees [0, lo) and not [hi, front)
+          const auto split = [&](std::size_t k) {
+            if (sees(k))
+              lo = k + 1;
             else
-              hi = mid;
-          }
-          for (std::size_t k = 0; k < lo; ++k) mark(group[k], s);
+              hi = k;
+          };
+          if (seen > 0) split(seen - 1);
+          if (lo == seen && seen < hi) split(seen);
+          while (lo < hi) split((lo + hi) / 2);
+          seen = lo;
+          for (std::size_t k = 0; k < seen; ++k) mark(group[k], s);
           for (std::size_t k = front + 1; k < group.size(); ++k)
             if (const Vec3& w = dirs.directions[group[k]]; n.dot(w) > 0.0 && caster.visible(p, w)) mark(group[k], s);
         }

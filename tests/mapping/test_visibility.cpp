@@ -67,11 +67,12 @@ TEST(Visibility, ExplicitNeighboursCastShadows) {
 }
 
 // FacetVisibility finds each sample point's horizon along an azimuth by a
-// binary search over that azimuth's elevations. With one sample point per
-// facet (its centroid) every visible fraction is 0 or 1, and must be what
-// casting that point's ray says, one by one: on a tiling without and with a
-// ramp and among open surroundings, for grid directions and scattered ones
-// (some below the horizon, one at the zenith).
+// search over that azimuth's elevations, started from the previous point's.
+// Each facet's visible fraction must be the share of its sample points (the
+// centroids of its k-fold subdivision's k^2 triangles) whose own ray, cast
+// one by one, is clear: on a tiling without and with a ramp and among open
+// surroundings, for grid directions and scattered ones (some below the
+// horizon, one at the zenith).
 TEST(Visibility, EachSamplePointSeesWhatItsOwnRayShows) {
   const int n = 5;
   const double pitch = 0.14;
@@ -105,29 +106,40 @@ TEST(Visibility, EachSamplePointSeesWhatItsOwnRayShows) {
 
   int hidden = 0, checked = 0, wrong = 0;
   const auto check = [&](const HeightField& field, const FacetVisibility& vis, const RayCaster& caster,
-                         const Vec3& offset, const DirectionSet& dirs) {
+                         const Vec3& offset, const DirectionSet& dirs, int k) {
     for (int f = 0; f < field.facet_count(); ++f) {
       const auto v = field.facet_vertices(f);
-      const Vec3 centroid = v[0] + (1.0 / 3) * (v[1] - v[0]) + (1.0 / 3) * (v[2] - v[0]) + offset;
+      const auto at = [&](double a, double b) { return v[0] + (a / k) * (v[1] - v[0]) + (b / k) * (v[2] - v[0]); };
+      std::vector<Vec3> points;
+      for (int a = 0; a < k; ++a)
+        for (int b = 0; a + b < k; ++b) {
+          points.push_back(at(a + 1.0 / 3, b + 1.0 / 3) + offset);
+          if (a + b < k - 1) points.push_back(at(a + 2.0 / 3, b + 2.0 / 3) + offset);
+        }
+      ASSERT_EQ(int(points.size()), k * k);
       const Vec3 normal = field.facet_normal(f);
       for (std::size_t d = 0; d < dirs.size(); ++d) {
         const Vec3& w = dirs.directions[d];
-        const bool front = normal.dot(w) > 0.0, sees = front && caster.visible(centroid, w);
-        hidden += front && !sees;
-        ++checked;
-        wrong += vis.fraction_in(f, d) != (sees ? 1.0 : 0.0);
+        int seen = 0;
+        for (const Vec3& p : points) seen += normal.dot(w) > 0.0 && caster.visible(p, w);
+        hidden += normal.dot(w) > 0.0 ? k * k - seen : 0;
+        checked += k * k;
+        wrong += vis.fraction_in(f, d) != double(seen) / (k * k);
       }
     }
   };
-  for (const AngularDomain* domain : {&grid, static_cast<const AngularDomain*>(&scattered)}) {
-    for (const HeightField* field : {&level, static_cast<const HeightField*>(&ramped)})
-      check(*field, FacetVisibility(*field, *domain, {1}), RayCaster(*field, Boundary::periodic), Vec3::Zero(),
-            domain->incident);
-    check(middle, FacetVisibility(middle, Surroundings{surroundings, n, n}, *domain, {1}),
-          RayCaster(surroundings, Boundary::open), Vec3(n * pitch, n * pitch, 0.0), domain->incident);
-  }
-  std::printf("sample points' visibility against their own rays: %d of %d differ (%d hidden by the relief)\n", wrong,
-              checked, hidden);
+  for (int k : {1, 4})
+    for (const AngularDomain* domain : {&grid, static_cast<const AngularDomain*>(&scattered)}) {
+      for (const HeightField* field : {&level, static_cast<const HeightField*>(&ramped)})
+        check(*field, FacetVisibility(*field, *domain, {k}), RayCaster(*field, Boundary::periodic), Vec3::Zero(),
+              domain->incident, k);
+      check(middle, FacetVisibility(middle, Surroundings{surroundings, n, n}, *domain, {k}),
+            RayCaster(surroundings, Boundary::open), Vec3(n * pitch, n * pitch, 0.0), domain->incident, k);
+    }
+  std::printf(
+      "sample points' visibility against their own rays: %d facet fractions differ; %d of %d points hidden "
+      "by the relief\n",
+      wrong, hidden, checked);
   EXPECT_EQ(wrong, 0);
   EXPECT_GT(hidden, checked / 20);  // the relief hides enough for the check to mean something
 }
