@@ -91,6 +91,15 @@ set_target_properties(lib3mf::lib3mf PROPERTIES IMPORTED_LOCATION "${LIB3MF_LIBR
 # FLANN's C++ API is header templates over liblz4; its pkg-config file drags
 # in HDF5 and MPI, which biscale does not use.
 find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)
+# BLIS for the normal equations' dense products (core/dense_products.hpp).
+# Whichever build of it the system's alternatives select (serial, OpenMP,
+# pthreads), each call asks it for one thread: TBB owns the cores, and a
+# threaded product's sums would depend on its thread count.
+find_path(BLIS_INCLUDE_DIR blis.h PATH_SUFFIXES blis-serial REQUIRED)
+find_library(BLIS_LIBRARY NAMES blis REQUIRED)
+add_library(blis::blis UNKNOWN IMPORTED)
+set_target_properties(blis::blis PROPERTIES IMPORTED_LOCATION "${BLIS_LIBRARY}"
+                                            INTERFACE_INCLUDE_DIRECTORIES "${BLIS_INCLUDE_DIR}")
 
 add_subdirectory(core)
 add_subdirectory(charts)

@@ -5,6 +5,7 @@ add_library(biscale_core
   src/brdf_error.cpp
   src/brdf_models.cpp
   src/brdf_slice.cpp
+  src/dense_products.cpp
   src/designed_svbrdf.cpp
   src/geometry.cpp
   src/image_io.cpp
@@ -20,7 +21,7 @@ add_library(biscale_core
 target_include_directories(biscale_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE OpenEXR::OpenEXR opencv_core opencv_imgproc opencv_imgcodecs TBB::tbb OpenSSL::Crypto)
+  PRIVATE blis::blis OpenEXR::OpenEXR opencv_core opencv_imgproc opencv_imgcodecs TBB::tbb OpenSSL::Crypto)
 target_compile_definitions(biscale_core PUBLIC BISCALE_VERSION="${PROJECT_VERSION}")
 biscale_fuzz_feedback(src/brdf.cpp src/brdf_models.cpp src/image_io.cpp src/json_util.cpp src/merl_brdf.cpp src/rgl_brdf.cpp
   src/svbrdf.cpp src/tabulated_brdf.cpp)

@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
-  libeigen3-dev libceres-dev libflann-dev liblz4-dev zlib1g-dev
+  libeigen3-dev libblis-serial-dev libceres-dev libflann-dev liblz4-dev zlib1g-dev
   libopencv-dev libopenexr-dev libtiff-dev libpng-dev
   libaravis-dev libusb-1.0-0-dev aravis-tools libv4l-dev iproute2 util-linux python3
   libgtest-dev libgmock-dev clang libclang-rt-14-dev

@@ -36,6 +36,7 @@ add_executable(core_tests
   core/test_tabulated_brdf.cpp
   core/test_brdf_error.cpp
   core/test_nnls.cpp
+  core/test_dense_products.cpp
   core/test_rgl_brdf.cpp
   core/test_merl_brdf.cpp
   core/test_svbrdf.cpp
@@ -44,7 +45,7 @@ add_executable(core_tests
   core/test_check.cpp
   core/test_designed_svbrdf.cpp
 )
-target_link_libraries(core_tests PRIVATE biscale_core GTest::gtest_main opencv_core opencv_imgcodecs)
+target_link_libraries(core_tests PRIVATE biscale_core GTest::gtest_main opencv_core opencv_imgcodecs TBB::tbb)
 target_compile_definitions(core_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 biscale_gtests(core_tests HEAVY Microfacet.SmithG1ConservesProjectedArea Microfacet.BeckmannIsNormalized
   Microfacet.GgxIsNormalized)

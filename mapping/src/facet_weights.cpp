@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "biscale/core/check.hpp"
+#include "biscale/core/dense_products.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/nnls.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
@@ -55,7 +56,7 @@ WeightNormalEquations weight_normal_equations(const Eigen::MatrixXd& design, con
   const Eigen::VectorXd y = d.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(target.data(), rows));
   WeightNormalEquations out;
   out.gram = Eigen::MatrixXd::Zero(design.cols(), design.cols());
-  out.gram.selfadjointView<Eigen::Lower>().rankUpdate(scaled.transpose());
+  add_gram_lower(scaled, out.gram);
   out.gram = out.gram.selfadjointView<Eigen::Lower>();
   out.rhs = scaled.transpose() * y;
   out.norm2 = y.squaredNorm();
@@ -137,9 +138,9 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
           if (const double s = rows.mirror_factor(i, o); s > 0.0) t += s * sqrt_w[q] * target.row(q).matrix();
           y.row(Eigen::Index(rows.row(i, o) - r0)) = t / rows.scale(i, o);
         }
-      sums.uu.noalias() += u.transpose() * u;
-      sums.uv.noalias() += u.transpose() * v;
-      sums.vv.selfadjointView<Eigen::Lower>().rankUpdate(v.transpose());
+      add_transposed_product(u, u, sums.uu);
+      add_transposed_product(u, v, sums.uv);
+      add_gram_lower(v, sums.vv);
       sums.rd.noalias() += u.transpose() * (y * kd);
       const Eigen::MatrixXd ys = y * ks;
       for (Eigen::Index f = 0; f < facets; ++f)

@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Dense>
+#include <cstring>
+#include <vector>
+
+#include "biscale/core/check.hpp"
+#include "biscale/core/dense_products.hpp"
+
+namespace biscale {
+namespace {
+
+// Blocks of a larger matrix (an outer stride other than the rows), as the
+// normal equations pass them, against Eigen's own products summed term by term.
+TEST(DenseProducts, MatchTheirDefinitionOnBlocks) {
+  Eigen::MatrixXd big = Eigen::MatrixXd::Random(517, 70), other = Eigen::MatrixXd::Random(517, 9);
+  const auto a = big.block(3, 5, 500, 61);
+  const auto b = other.block(3, 1, 500, 7);
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Constant(61, 61, 2.0);
+  add_gram_lower(a, gram);
+  Eigen::MatrixXd want(61, 61);
+  for (Eigen::Index i = 0; i < 61; ++i)
+    for (Eigen::Index j = 0; j < 61; ++j) want(i, j) = 2.0 + a.col(i).dot(a.col(j));
+  for (Eigen::Index j = 0; j < 61; ++j)
+    for (Eigen::Index i = 0; i < 61; ++i) {
+      if (i >= j)
+        EXPECT_NEAR(gram(i, j), want(i, j), 1e-12 * want.cwiseAbs().maxCoeff()) << i << ", " << j;
+      else
+        EXPECT_EQ(gram(i, j), 2.0) << "the upper triangle is left as it was: " << i << ", " << j;
+    }
+  Eigen::MatrixXd c = Eigen::MatrixXd::Ones(70, 9);
+  add_transposed_product(a, b, c.block(2, 1, 61, 7));
+  const Eigen::MatrixXd c_want = Eigen::MatrixXd::Ones(61, 7) + a.transpose() * b;
+  EXPECT_LT((c.block(2, 1, 61, 7) - c_want).cwiseAbs().maxCoeff(), 1e-12 * c_want.cwiseAbs().maxCoeff());
+  EXPECT_EQ(c(0, 0), 1.0);  // outside the block
+  // No rows: nothing added.
+  Eigen::MatrixXd none = Eigen::MatrixXd::Constant(4, 4, 3.0);
+  add_gram_lower(Eigen::MatrixXd(0, 4), none);
+  EXPECT_EQ(none, Eigen::MatrixXd::Constant(4, 4, 3.0));
+}
+
+// The same bits whichever thread computes them and wherever the operands lie
+// in memory: the mapping's results must not depend on its thread count.
+TEST(DenseProducts, TheSameBitsOnAnyThreadAndAlignment) {
+  const Eigen::MatrixXd a = Eigen::MatrixXd::Random(1031, 97);
+  Eigen::MatrixXd ref = Eigen::MatrixXd::Zero(97, 97);
+  add_gram_lower(a, ref);
+  std::vector<int> differ(16, 0);
+  tbb::parallel_for(0, 16, [&](int k) {
+    // A copy offset by k doubles inside a larger buffer.
+    std::vector<double> buffer(std::size_t(a.size() + 16));
+    Eigen::Map<Eigen::MatrixXd> copy(buffer.data() + k, a.rows(), a.cols());
+    copy = a;
+    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(97, 97);
+    add_gram_lower(copy, g);
+    differ[std::size_t(k)] = std::memcmp(g.data(), ref.data(), sizeof(double) * std::size_t(g.size())) != 0;
+  });
+  for (int k = 0; k < 16; ++k) EXPECT_EQ(differ[std::size_t(k)], 0) << "offset " << k;
+}
+
+TEST(DenseProducts, MismatchedShapesAreABug) {
+  Eigen::MatrixXd g(3, 3);
+  EXPECT_THROW(add_gram_lower(Eigen::MatrixXd::Zero(5, 4), g), InternalError);
+  Eigen::MatrixXd c(4, 2);
+  EXPECT_THROW(add_transposed_product(Eigen::MatrixXd::Zero(5, 4), Eigen::MatrixXd::Zero(6, 2), c), InternalError);
+}
+
+}  // namespace
+}  // namespace biscale
