@@ -9,39 +9,39 @@ set(BISCALE_FUZZ_SECONDS 30 CACHE STRING "seconds each fuzz harness runs under c
 set(seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds)
 set(samples ${PROJECT_SOURCE_DIR}/samples)
 
-# biscale_fuzzer(NAME EXTENSION .ext SEEDS file-or-folder...) for a file format;
-# biscale_fuzzer(NAME FOLDER dir) for a folder format.
+# One harness binary for every reader (fuzz_reader.cpp; run_fuzzer.sh names the
+# reader). biscale_fuzzer(NAME SEEDS file-or-folder...) adds the test of a file
+# format's reader; biscale_fuzzer(NAME FOLDER dir) that of a folder format's.
+add_executable(fuzz_readers fuzz_reader.cpp)
+target_link_libraries(fuzz_readers PRIVATE biscale_mapping biscale_capture biscale_charts biscale_gamut)
+target_compile_options(fuzz_readers PRIVATE -fsanitize=fuzzer)
+target_link_options(fuzz_readers PRIVATE -fsanitize=fuzzer)
+
 function(biscale_fuzzer name)
-  cmake_parse_arguments(ARG "" "EXTENSION;FOLDER" "SEEDS" ${ARGN})
-  add_executable(fuzz_${name} fuzz_reader.cpp)
-  target_link_libraries(fuzz_${name} PRIVATE biscale_mapping biscale_capture biscale_charts biscale_gamut)
-  target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
-  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
-  target_compile_definitions(fuzz_${name} PRIVATE BISCALE_FUZZ_READER="${name}"
-                             BISCALE_FUZZ_EXTENSION="${ARG_EXTENSION}" BISCALE_FUZZ_FOLDER="${ARG_FOLDER}")
+  cmake_parse_arguments(ARG "" "FOLDER" "SEEDS" ${ARGN})
   if(ARG_FOLDER)
     set(seed_args --folder ${ARG_FOLDER})
   else()
     set(seed_args ${ARG_SEEDS})
   endif()
   add_test(NAME fuzz.${name}
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.sh $<TARGET_FILE:fuzz_${name}> ${BISCALE_FUZZ_SECONDS}
-                   ${CMAKE_BINARY_DIR}/fuzz/${name} ${seed_args})
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.sh $<TARGET_FILE:fuzz_readers> ${BISCALE_FUZZ_SECONDS}
+                   ${CMAKE_BINARY_DIR}/fuzz/${name} ${name} ${seed_args})
   set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 600)
 endfunction()
 
-biscale_fuzzer(rgl EXTENSION .bsdf SEEDS ${seeds}/rgl)
-biscale_fuzzer(merl EXTENSION .binary SEEDS ${seeds}/merl)
-biscale_fuzzer(tabulated EXTENSION .exr SEEDS ${seeds}/tabulated)
-biscale_fuzzer(brdf_spec EXTENSION .json SEEDS ${seeds}/brdf_spec)
-biscale_fuzzer(exr EXTENSION .exr SEEDS ${seeds}/exr ${seeds}/tabulated)
-biscale_fuzzer(picture EXTENSION .png SEEDS ${seeds}/picture)
-biscale_fuzzer(ink_tiff EXTENSION .tif SEEDS ${seeds}/ink_tiff)
+biscale_fuzzer(rgl SEEDS ${seeds}/rgl)
+biscale_fuzzer(merl SEEDS ${seeds}/merl)
+biscale_fuzzer(tabulated SEEDS ${seeds}/tabulated)
+biscale_fuzzer(brdf_spec SEEDS ${seeds}/brdf_spec)
+biscale_fuzzer(exr SEEDS ${seeds}/exr ${seeds}/tabulated)
+biscale_fuzzer(picture SEEDS ${seeds}/picture)
+biscale_fuzzer(ink_tiff SEEDS ${seeds}/ink_tiff)
 biscale_fuzzer(svbrdf FOLDER ${seeds}/svbrdf)
-biscale_fuzzer(gamut EXTENSION .gamut SEEDS ${seeds}/gamut)
-biscale_fuzzer(measurements EXTENSION .json SEEDS ${seeds}/measurements)
-biscale_fuzzer(chart EXTENSION .json SEEDS ${seeds}/chart)
-biscale_fuzzer(rig EXTENSION .json SEEDS ${samples}/rig)
+biscale_fuzzer(gamut SEEDS ${seeds}/gamut)
+biscale_fuzzer(measurements SEEDS ${seeds}/measurements)
+biscale_fuzzer(chart SEEDS ${seeds}/chart)
+biscale_fuzzer(rig SEEDS ${samples}/rig)
 biscale_fuzzer(session FOLDER ${seeds}/session)
-biscale_fuzzer(patches EXTENSION .bin SEEDS ${seeds}/patches)
+biscale_fuzzer(patches SEEDS ${seeds}/patches)
 biscale_fuzzer(surface FOLDER ${seeds}/surface)

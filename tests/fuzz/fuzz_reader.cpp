@@ -1,7 +1,9 @@
-// One libFuzzer harness per file reader a user can be handed (docs/formats.md),
-// chosen at build time by BISCALE_FUZZ_READER. The input becomes the file a
-// reader opens or, for a folder format, replaces one file of a valid folder
-// (BISCALE_FUZZ_FOLDER; the input's first byte picks which, in name order).
+// One libFuzzer harness for every file reader a user can be handed
+// (docs/formats.md), the reader chosen when the harness starts by the
+// environment variable BISCALE_FUZZ_READER (tests/fuzz/run_fuzzer.sh sets it):
+// one build serves them all. The input becomes the file a reader opens or, for
+// a folder format, replaces one file of a valid folder (BISCALE_FUZZ_FOLDER;
+// the input's first byte picks which, in name order).
 // A reader must return or throw biscale::Error. Any other outcome is a finding:
 // another exception (it would reach the user as "internal error"), a crash, a
 // sanitizer report, or an allocation or running time past the limits that
@@ -51,6 +53,13 @@ void evaluate(const std::function<Rgb(const Vec3&, const Vec3&)>& eval) {
 // The reader under test: given the path of the file (or folder) to read.
 using Reader = std::function<void(const fs::path&)>;
 
+// A reader and what it is handed: a file with this extension (readers choose
+// their parser by it), or a folder (an empty extension).
+struct FormatReader {
+  std::string extension;
+  Reader read;
+};
+
 // A measured or tabulated BRDF file, read and evaluated.
 template <typename FileBrdf>
 Reader file_brdf_reader() {
@@ -60,43 +69,47 @@ Reader file_brdf_reader() {
   };
 }
 
-const std::map<std::string, Reader>& readers() {
-  static const std::map<std::string, Reader> table = {
-      {"rgl", file_brdf_reader<RglBrdf>()},
-      {"merl", file_brdf_reader<MerlBrdf>()},
-      {"tabulated", file_brdf_reader<TabulatedBrdf>()},
+const std::map<std::string, FormatReader>& readers() {
+  static const std::map<std::string, FormatReader> table = {
+      {"rgl", {".bsdf", file_brdf_reader<RglBrdf>()}},
+      {"merl", {".binary", file_brdf_reader<MerlBrdf>()}},
+      {"tabulated", {".exr", file_brdf_reader<TabulatedBrdf>()}},
       {"brdf_spec",
-       [](const fs::path& p) {
-         const Brdf b = load_brdf(p.string());
-         evaluate([&](const Vec3& i, const Vec3& o) { return b.eval(i, o); });
-       }},
-      {"exr", [](const fs::path& p) { (void)capture::read_session_frame(p); }},
-      {"picture", [](const fs::path& p) { (void)read_picture(p); }},
-      {"ink_tiff", [](const fs::path& p) { (void)charts::read_ink_tiff(p); }},
+       {".json",
+        [](const fs::path& p) {
+          const Brdf b = load_brdf(p.string());
+          evaluate([&](const Vec3& i, const Vec3& o) { return b.eval(i, o); });
+        }}},
+      {"exr", {".exr", [](const fs::path& p) { (void)capture::read_session_frame(p); }}},
+      {"picture", {".png", [](const fs::path& p) { (void)read_picture(p); }}},
+      {"ink_tiff", {".tif", [](const fs::path& p) { (void)charts::read_ink_tiff(p); }}},
       {"svbrdf",
-       [](const fs::path& p) {
-         const Svbrdf s = read_svbrdf(p);
-         if (s.pixel_count() > 0) evaluate([&](const Vec3& i, const Vec3& o) { return s.brdf_at(0, 0).eval(i, o); });
-       }},
-      {"gamut", [](const fs::path& p) { (void)gamut::read_gamut(p); }},
+       {"",
+        [](const fs::path& p) {
+          const Svbrdf s = read_svbrdf(p);
+          if (s.pixel_count() > 0) evaluate([&](const Vec3& i, const Vec3& o) { return s.brdf_at(0, 0).eval(i, o); });
+        }}},
+      {"gamut", {".gamut", [](const fs::path& p) { (void)gamut::read_gamut(p); }}},
       {"measurements",
-       [](const fs::path& p) {
-         // The reader samples each tile's BRDF for the basis fit: a small
-         // grid keeps the executions many and the parsing the same.
-         gamut::GamutOptions options;
-         options.basis.grid = {2, 4};
-         (void)gamut::read_measurements(p, options);
-       }},
-      {"chart", [](const fs::path& p) { (void)charts::read_chart_manifest(p); }},
-      {"rig", [](const fs::path& p) { (void)capture::read_rig(p); }},
-      {"session", [](const fs::path& p) { (void)capture::read_session(p); }},
-      {"patches", [](const fs::path& p) { (void)mapping::read_patches(p); }},
-      {"surface", [](const fs::path& p) { (void)mapping::read_surface(p); }},
+       {".json",
+        [](const fs::path& p) {
+          // The reader samples each tile's BRDF for the basis fit: a small
+          // grid keeps the executions many and the parsing the same.
+          gamut::GamutOptions options;
+          options.basis.grid = {2, 4};
+          (void)gamut::read_measurements(p, options);
+        }}},
+      {"chart", {".json", [](const fs::path& p) { (void)charts::read_chart_manifest(p); }}},
+      {"rig", {".json", [](const fs::path& p) { (void)capture::read_rig(p); }}},
+      {"session", {"", [](const fs::path& p) { (void)capture::read_session(p); }}},
+      {"patches", {".bin", [](const fs::path& p) { (void)mapping::read_patches(p); }}},
+      {"surface", {"", [](const fs::path& p) { (void)mapping::read_surface(p); }}},
   };
   return table;
 }
 
 struct Harness {
+  std::string name;
   Reader read;
   fs::path work;                 // this process's own folder
   fs::path target;               // what the reader is given
@@ -114,22 +127,36 @@ void spill(const fs::path& p, const std::uint8_t* data, std::size_t size) {
   out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
 }
 
+[[noreturn]] void refuse(const std::string& why) {
+  std::fprintf(stderr, "fuzz: %s\n", why.c_str());
+  std::abort();
+}
+
+std::string environment(const char* name) {
+  const char* value = std::getenv(name);
+  return value == nullptr ? std::string() : std::string(value);
+}
+
 Harness make_harness() {
   Harness h;
-  const auto it = readers().find(BISCALE_FUZZ_READER);
+  h.name = environment("BISCALE_FUZZ_READER");
+  const auto it = readers().find(h.name);
   if (it == readers().end()) {
-    std::fprintf(stderr, "fuzz: no reader named %s\n", BISCALE_FUZZ_READER);
-    std::abort();
+    std::string names;
+    for (const auto& [name, reader] : readers()) names += " " + name;
+    refuse("BISCALE_FUZZ_READER is '" + h.name + "'; expected one of" + names);
   }
-  h.read = it->second;
-  h.work = fs::temp_directory_path() /
-           ("biscale-fuzz-" + std::string(BISCALE_FUZZ_READER) + "-" + std::to_string(::getpid()));
+  h.read = it->second.read;
+  h.work = fs::temp_directory_path() / ("biscale-fuzz-" + h.name + "-" + std::to_string(::getpid()));
   fs::remove_all(h.work);
   fs::create_directories(h.work);
-  const std::string folder = BISCALE_FUZZ_FOLDER;
-  if (folder.empty()) {
-    // Readers choose their parser by the file's extension.
-    h.target = h.work / ("input" + std::string(BISCALE_FUZZ_EXTENSION));
+  const std::string folder = environment("BISCALE_FUZZ_FOLDER");
+  const bool folder_format = it->second.extension.empty();
+  if (folder_format == folder.empty())
+    refuse(h.name + (folder_format ? " reads a folder: BISCALE_FUZZ_FOLDER must name a valid one"
+                                   : " reads a file: BISCALE_FUZZ_FOLDER must not be set"));
+  if (!folder_format) {
+    h.target = h.work / ("input" + it->second.extension);
     return h;
   }
   h.target = h.work / "folder";
@@ -163,7 +190,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const Error&) {
     // the promised answer to a damaged file
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fuzz: %s: not a biscale::Error: %s\n", BISCALE_FUZZ_READER, e.what());
+    std::fprintf(stderr, "fuzz: %s: not a biscale::Error: %s\n", h.name.c_str(), e.what());
     std::abort();
   }
   if (!h.folder.empty()) {

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs one fuzz harness for a set time on its seeds and prints one line of
-# figures. Usage: run_fuzzer.sh HARNESS SECONDS WORKDIR (SEED... | --folder DIR)
+# Runs the fuzz harness on one reader for a set time on its seeds and prints
+# one line of figures.
+# Usage: run_fuzzer.sh HARNESS SECONDS WORKDIR READER (SEED... | --folder DIR)
 # BISCALE_FUZZ_RUNS=N stops it after N executions if that comes first;
 # BISCALE_FUZZ_SEED (default 1, 0: random) seeds the mutations, so that the
 # test suite's runs repeat.
@@ -10,11 +11,14 @@
 # running over 10 s, an exception other than biscale::Error) fails the run and
 # leaves the input in WORKDIR/findings.
 set -euo pipefail
-harness=$1 seconds=$2 work=$3
-shift 3
+harness=$1 seconds=$2 work=$3 reader=$4
+shift 4
+export BISCALE_FUZZ_READER=$reader
+unset BISCALE_FUZZ_FOLDER  # set below for a folder format only
 rm -rf "$work"
 mkdir -p "$work/corpus" "$work/findings" "$work/tmp"
 if [[ ${1:-} == --folder ]]; then
+  export BISCALE_FUZZ_FOLDER=$2
   i=0
   while IFS= read -r f; do
     { printf "\\x$(printf %02x "$i")"; cat "$f"; } >"$work/corpus/seed-$i"
@@ -37,7 +41,7 @@ elapsed=$((SECONDS - start))
 corpus=$(find "$work/corpus" -type f | wc -l)
 findings=$(find "$work/findings" -type f | wc -l)
 printf '%-14s %10s execs %6s s %6s execs/s %5s seeds %6s corpus %6s MB peak %3s findings\n' \
-  "$(basename "$harness")" "${execs:-?}" "$elapsed" "$(( ${execs:-0} / (elapsed > 0 ? elapsed : 1) ))" "$seeds" "$corpus" \
+  "$reader" "${execs:-?}" "$elapsed" "$(( ${execs:-0} / (elapsed > 0 ? elapsed : 1) ))" "$seeds" "$corpus" \
   "${peak:-?}" "$findings"
 if ((status != 0 || findings != 0)); then
   tail -n 40 "$work/log"
