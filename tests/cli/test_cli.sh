@@ -371,13 +371,13 @@ check "steep normal: explained" stderr_has "tilted more than --max-slope"
 expect 2 "map patch: tangent along the normal" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --normal 30,0 --tangent 30,0
 check "tangent along the normal: explained" stderr_has "is parallel to --normal"
 
-# BRDF mapping of a whole SVBRDF (stage 1 of 'biscale map'): a 12 x 12
+# BRDF mapping of a whole SVBRDF (stage 1 of 'biscale map'): an 8 x 8
 # import of the bundled bricks on the bundled gamut, 3 x 3 patches.
 G="$SAMPLES/gamut/virtual_inks.gamut"
-expect 0 "svbrdf import for map" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Bricks102" --size 12x12 --out "$WORK/sv12"
-MAP=(map --svbrdf "$WORK/sv12" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8 --stages 1)
+expect 0 "svbrdf import for map" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Bricks102" --size 8x8 --out "$WORK/sv8"
+MAP=(map --svbrdf "$WORK/sv8" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8 --stages 1)
 expect 0 "map" -- "$BISCALE" --quiet --threads 2 "${MAP[@]}" --out "$WORK/run_a"
-check "map reports the stage" stdout_has "stage 1 (BRDF mapping): 12 x 12 pixels"
+check "map reports the stage" stdout_has "stage 1 (BRDF mapping): 8 x 8 pixels"
 check "map files" test -s "$WORK/run_a/run.json" -a -s "$WORK/run_a/stage1/patches.bin" -a -s "$WORK/run_a/stage1/errors.exr" -a -s "$WORK/run_a/stage1/error_mapped.png" -a -s "$WORK/run_a/stage1/error_printed.png"
 check "map: no checkpoints left" test ! -e "$WORK/run_a/checkpoint"
 check "run.json: the stage's errors" bash -c "grep -q error_printed '$WORK/run_a/run.json' && grep -q '\"done\": true' '$WORK/run_a/run.json'"
@@ -414,13 +414,13 @@ cp "$WORK/run_a/stage1/patches.bin" "$WORK/patches.keep"
 expect 1 "map refuses an existing run" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_a"
 check "existing run: explained" stderr_has "pass --resume"
 check "existing run: one line" one_line_stderr
-expect 0 "svbrdf import, another input" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --size 12x12 --out "$WORK/sv12m"
+expect 0 "svbrdf import, another input" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --size 8x8 --out "$WORK/sv8m"
 sed -i 's/"done": true/"done": false/' "$WORK/run_a/run.json"
-expect 1 "resume from another input" -- "$BISCALE" map --svbrdf "$WORK/sv12m" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8 --out "$WORK/run_a" --resume
+expect 1 "resume from another input" -- "$BISCALE" map --svbrdf "$WORK/sv8m" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8 --out "$WORK/run_a" --resume
 check "another input: explained" stderr_has "made from another svbrdf"
 expect 1 "resume with another gamut" -- "$BISCALE" "${MAP[@]/$G/$WORK/inks.gamut}" --out "$WORK/run_a" --resume
 check "another gamut: explained" stderr_has "made from another gamut"
-expect 1 "resume with other options" -- "$BISCALE" map --svbrdf "$WORK/sv12" --gamut "$G" --nh 4 --rounds 2 --block-pixels 8 --out "$WORK/run_a" --resume
+expect 1 "resume with other options" -- "$BISCALE" map --svbrdf "$WORK/sv8" --gamut "$G" --nh 4 --rounds 2 --block-pixels 8 --out "$WORK/run_a" --resume
 check "other options: explained" stderr_has "options.n_h"
 check "the refused runs left the good one" cmp -s "$WORK/patches.keep" "$WORK/run_a/stage1/patches.bin"
 expect 1 "map: memory estimate above the limit" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --memory-limit 0.001

@@ -70,20 +70,23 @@ TEST_F(WholeChart, RecoversEveryInkCombinationsBrdf) {
     double median, p95, max;
     std::size_t flagged;
   };
-  const auto figures = [&](const Measurements& r) {
-    std::vector<double> errors(r.tiles.size());
-    tbb::parallel_for(std::size_t(0), r.tiles.size(), [&](std::size_t k) {
-      std::vector<std::uint8_t> coverage;
-      for (int l : chart_.tiles[k].levels) coverage.push_back(chart_.options.inks.level_value(l));
-      errors[k] = relative_brdf_error(inks.brdf(coverage), Brdf(r.tiles[k].fit.brdf), domain);
-    });
+  // Each tile's truth sampled once for both reconstructions.
+  std::vector<double> shared_errors(m.tiles.size()), known_errors(m.tiles.size());
+  tbb::parallel_for(std::size_t(0), m.tiles.size(), [&](std::size_t k) {
+    std::vector<std::uint8_t> coverage;
+    for (int l : chart_.tiles[k].levels) coverage.push_back(chart_.options.inks.level_value(l));
+    const BrdfSamples truth = sample_brdf(inks.brdf(coverage), domain);
+    shared_errors[k] = relative_brdf_error(truth, sample_brdf(Brdf(m.tiles[k].fit.brdf), domain), domain);
+    known_errors[k] = relative_brdf_error(truth, sample_brdf(Brdf(given.tiles[k].fit.brdf), domain), domain);
+  });
+  const auto figures = [](const Measurements& r, std::vector<double> errors) {
     std::size_t flagged = 0;
     for (const auto& t : r.tiles) flagged += !t.fit.flags.empty();
     std::sort(errors.begin(), errors.end());
     return Figures{errors[errors.size() / 2], errors[std::size_t(0.95 * double(errors.size()))], errors.back(),
                    flagged};
   };
-  const Figures shared = figures(m), known = figures(given);
+  const Figures shared = figures(m, shared_errors), known = figures(given, known_errors);
   std::printf("whole chart (%zu tiles), relative BRDF error vs ground truth:\n", m.tiles.size());
   std::printf("  f0 %.4f given:               median %.2f%%, 95th %.2f%%, max %.2f%%, %zu flagged\n", 0.661,
               100 * known.median, 100 * known.p95, 100 * known.max, known.flagged);
@@ -172,12 +175,19 @@ TEST_F(WholeChart, PerPixelFitsMakeParameterMaps) {
   ASSERT_EQ(m.pixels.size(), 2 * chart_.tiles.size());
   const capture::VirtualInkSet inks = capture::VirtualInkSet::read(test::samples_dir() / "inks" / "virtual_inks.json");
   const AngularDomain domain = AngularDomain::paper();
+  // A tile's truth sampled once for each run of its pixels in m.pixels.
   std::vector<double> errors(m.pixels.size());
-  tbb::parallel_for(std::size_t(0), m.pixels.size(), [&](std::size_t k) {
+  std::vector<std::size_t> first{0};
+  for (std::size_t k = 1; k < m.pixels.size(); ++k)
+    if (m.pixels[k].tile != m.pixels[k - 1].tile) first.push_back(k);
+  first.push_back(m.pixels.size());
+  tbb::parallel_for(std::size_t(0), first.size() - 1, [&](std::size_t t) {
     std::vector<std::uint8_t> coverage;
-    for (int l : chart_.tiles[std::size_t(m.pixels[k].tile)].levels)
+    for (int l : chart_.tiles[std::size_t(m.pixels[first[t]].tile)].levels)
       coverage.push_back(chart_.options.inks.level_value(l));
-    errors[k] = relative_brdf_error(inks.brdf(coverage), Brdf(m.pixels[k].fit.brdf), domain);
+    const BrdfSamples truth = sample_brdf(inks.brdf(coverage), domain);
+    for (std::size_t k = first[t]; k < first[t + 1]; ++k)
+      errors[k] = relative_brdf_error(truth, sample_brdf(Brdf(m.pixels[k].fit.brdf), domain), domain);
   });
   std::sort(errors.begin(), errors.end());
   std::printf("per-pixel fits (%zu pixels): error vs ground truth median %.2f%%, 95th %.2f%%\n", errors.size(),
