@@ -5,7 +5,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config ccache
   libeigen3-dev libblis-serial-dev libceres-dev libflann-dev liblz4-dev zlib1g-dev
   libopencv-dev libopenexr-dev libtiff-dev libpng-dev
   libaravis-dev libusb-1.0-0-dev aravis-tools libv4l-dev iproute2 util-linux python3

@@ -10,9 +10,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 seconds=${BISCALE_FUZZ_SECONDS:-30}
+source scripts/compiler-cache.sh
 cmake -S . -B build-sanitize -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DEIGEN_NO_DEBUG" -DBISCALE_SANITIZE=ON -DBISCALE_FUZZ=ON \
-  -DBISCALE_BUILD_BENCH=OFF -DBISCALE_FUZZ_SECONDS="$seconds"
+  -DBISCALE_BUILD_BENCH=OFF -DBISCALE_FUZZ_SECONDS="$seconds" "${launcher[@]}"
 cmake --build build-sanitize -j "$(nproc)"
 [[ ${1:-} == --build-only ]] && exit 0
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
