@@ -100,6 +100,11 @@ find_library(BLIS_LIBRARY NAMES blis REQUIRED)
 add_library(blis::blis UNKNOWN IMPORTED)
 set_target_properties(blis::blis PROPERTIES IMPORTED_LOCATION "${BLIS_LIBRARY}"
                                             INTERFACE_INCLUDE_DIRECTORIES "${BLIS_INCLUDE_DIR}")
+# glibc's vector math library (libmvec, part of libc6-dev on x86-64) for the
+# AVX2 exp of core/vector_exp.hpp; elsewhere std::exp serves alone.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  find_library(MVEC_LIBRARY mvec)
+endif()
 
 add_subdirectory(core)
 add_subdirectory(charts)

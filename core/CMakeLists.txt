@@ -17,7 +17,14 @@ add_library(biscale_core
   src/rgl_brdf.cpp
   src/svbrdf.cpp
   src/tabulated_brdf.cpp
+  src/vector_exp.cpp
 )
+if(MVEC_LIBRARY)
+  target_sources(biscale_core PRIVATE src/vector_exp_avx2.cpp)
+  set_source_files_properties(src/vector_exp_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  target_compile_definitions(biscale_core PRIVATE BISCALE_HAVE_AVX2_EXP)
+  target_link_libraries(biscale_core PRIVATE ${MVEC_LIBRARY})
+endif()
 target_include_directories(biscale_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json

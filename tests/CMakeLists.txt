@@ -37,6 +37,7 @@ add_executable(core_tests
   core/test_brdf_error.cpp
   core/test_nnls.cpp
   core/test_dense_products.cpp
+  core/test_vector_exp.cpp
   core/test_rgl_brdf.cpp
   core/test_merl_brdf.cpp
   core/test_svbrdf.cpp

@@ -29,10 +29,9 @@ BrdfSamples accumulate(const HeightField& field, const FacetVisibility& vis, con
   BrdfSamples sum = BrdfSamples::Zero(Eigen::Index(domain.pair_count()), 3);
   for (int f = 0; f < field.facet_count(); ++f) {
     const Vec3 n = field.facet_normal(f);
-    detail::visit_facet_pairs(field, vis, domain, f,
-                              [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
-                                sum.row(Eigen::Index(p)) += (eval(f, n, wi, wo) * (scale / area[o])).transpose();
-                              });
+    detail::visit_facet_pairs(field, vis, domain, f, [&](const detail::FacetPair& t) {
+      sum.row(Eigen::Index(t.pair)) += (eval(f, n, t.wi, t.wo) * (t.scale / area[t.o])).transpose();
+    });
   }
   return sum;
 }
@@ -80,7 +79,6 @@ BrdfSamples effective_brdf(const HeightField& field, const FacetVisibility& visi
     detail::PairGeometryBlock pairs;
     std::vector<std::uint32_t> pair_of;
     for (int f = 0; f < field.facet_count(); ++f) {
-      const Vec3 n = field.facet_normal(f);
       const std::vector<VisiblePair>& all = visibility.visible_pairs(f);
       const auto by_pair = [](const VisiblePair& a, std::size_t p) { return a.pair < p; };
       const auto begin = std::lower_bound(all.begin(), all.end(), o0 * ni, by_pair);
@@ -88,10 +86,10 @@ BrdfSamples effective_brdf(const HeightField& field, const FacetVisibility& visi
       pairs.clear();
       pair_of.clear();
       detail::visit_facet_pairs(field, domain, f, std::span<const VisiblePair>(begin, end),
-                                [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
-                                  if (!rows.has(p - o * ni, o)) return;
-                                  pair_of.push_back(std::uint32_t(p));
-                                  pairs.add(n, wi, wo, scale / area[o]);
+                                [&](const detail::FacetPair& t) {
+                                  if (!rows.has(t.pair - t.o * ni, t.o)) return;
+                                  pair_of.push_back(std::uint32_t(t.pair));
+                                  pairs.add(t, t.scale / area[t.o]);
                                 });
       if (pair_of.empty()) continue;
       const Eigen::RowVector3d diffuse = weights.row(f) * kd;
@@ -117,13 +115,12 @@ Eigen::MatrixXd effective_brdf_design(const HeightField& field, const FacetVisib
   Eigen::MatrixXd design = Eigen::MatrixXd::Zero(3 * Eigen::Index(domain.pair_count()), field.facet_count() * terms);
   tbb::parallel_for(0, field.facet_count(), [&](int f) {
     const Vec3 n = field.facet_normal(f);
-    detail::visit_facet_pairs(field, visibility, domain, f,
-                              [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
-                                const auto pair = CookTorrance::PairGeometry::about(n, wi, wo);
-                                for (Eigen::Index m = 0; m < terms; ++m)
-                                  design.col(f * terms + m).segment<3>(3 * Eigen::Index(p)) +=
-                                      (basis[std::size_t(m)].eval(pair) * (scale / area[o])).matrix();
-                              });
+    detail::visit_facet_pairs(field, visibility, domain, f, [&](const detail::FacetPair& t) {
+      const auto pair = CookTorrance::PairGeometry::about(n, t.wi, t.wo);
+      for (Eigen::Index m = 0; m < terms; ++m)
+        design.col(f * terms + m).segment<3>(3 * Eigen::Index(t.pair)) +=
+            (basis[std::size_t(m)].eval(pair) * (t.scale / area[t.o])).matrix();
+    });
   });
   return design;
 }

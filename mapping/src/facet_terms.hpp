@@ -12,6 +12,7 @@
 
 #include "biscale/core/angular_domain.hpp"
 #include "biscale/core/brdf_models.hpp"
+#include "biscale/core/vector_exp.hpp"
 #include "biscale/mapping/height_field.hpp"
 #include "biscale/mapping/visibility.hpp"
 
@@ -26,25 +27,37 @@ inline Eigen::VectorXd pair_weights(const AngularDomain& domain) {
   return w;
 }
 
-/// Calls visit(p, o, scale, wi, wo) for every pair p = o Ni + i facet f sees
-/// with both cosines positive, scale = A(f) (gamma_f / A(f)) (n_f . wi)
-/// (n_f . wo), directions in the patch frame: multiplied by the facet's BRDF
-/// (turned to n_f) and divided by A(wo), it is the facet's term of Eq. 2.
-/// `pairs`: a contiguous part of facet f's visible pairs, the overload
-/// below all of them.
+/// One pair p = o Ni + i that facet f sees with both cosines positive:
+/// its directions (patch frame), their cosines about n_f, the BFVF fraction
+/// gamma_f / A(f), and scale = A(f) (gamma_f / A(f)) (n_f . wi) (n_f . wo):
+/// multiplied by the facet's BRDF (turned to n_f) and divided by A(wo), it
+/// is the facet's term of Eq. 2.
+struct FacetPair {
+  std::size_t pair, o;
+  const Vec3& wi;
+  const Vec3& wo;
+  double ci, co, fraction, scale;
+};
+
+/// Calls visit(const FacetPair&) for every pair facet f sees with both
+/// cosines positive. `pairs`: a contiguous part of facet f's visible pairs,
+/// the overload below all of them.
 template <typename Visit>
 void visit_facet_pairs(const HeightField& field, const AngularDomain& domain, int f, std::span<const VisiblePair> pairs,
                        Visit&& visit) {
   const Vec3 n = field.facet_normal(f);
   const double area = field.facet_area(f);
-  const std::size_t ni = domain.incident.size();
+  // Pair numbers fit 32 bits (FacetVisibility checks), and so does their
+  // division, which is the faster one.
+  const std::uint32_t ni = std::uint32_t(domain.incident.size());
   for (const VisiblePair& vp : pairs) {
-    const std::size_t o = vp.pair / ni, i = vp.pair % ni;
+    const std::uint32_t o = vp.pair / ni, i = vp.pair % ni;
     const Vec3& wi = domain.incident.directions[i];
     const Vec3& wo = domain.outgoing.directions[o];
     const double ci = n.dot(wi), co = n.dot(wo);
     if (ci <= 0.0 || co <= 0.0) continue;
-    visit(std::size_t(vp.pair), o, area * vp.fraction * ci * co, wi, wo);
+    const double fraction = vp.fraction;
+    visit(FacetPair{vp.pair, o, wi, wo, ci, co, fraction, area * fraction * ci * co});
   }
 }
 
@@ -93,23 +106,23 @@ class ReciprocalRows {
 
 /// The pair geometry of many pairs on one facet, from which the specular
 /// factors of every basis term come at once: CookTorrance::specular,
-/// vectorized over the pairs.
+/// vectorized over the pairs. A pair is kept as its two cosines about the
+/// facet's normal and the cosine between its directions, from which the
+/// halfway vector's cosines follow without forming it.
 class PairGeometryBlock {
  public:
   void clear() {
-    for (auto* v : {&weight_, &nh2_, &tan2_, &oh_, &g_}) v->clear();
+    for (auto* v : {&weight_, &ci_, &co_, &io_}) v->clear();
   }
   void reserve(std::size_t pairs) {
-    for (auto* v : {&weight_, &nh2_, &tan2_, &oh_, &g_}) v->reserve(pairs);
+    for (auto* v : {&weight_, &ci_, &co_, &io_}) v->reserve(pairs);
   }
-  /// A pair both of whose cosines about n are positive, with a weight of the caller's.
-  void add(const Vec3& n, const Vec3& wi, const Vec3& wo, double weight) {
-    const auto p = CookTorrance::PairGeometry::about(n, wi, wo);
+  /// A pair a facet sees, with a weight of the caller's.
+  void add(const FacetPair& t, double weight) {
     weight_.push_back(weight);
-    nh2_.push_back(p.nh2);
-    tan2_.push_back(p.tan2);
-    oh_.push_back(p.oh);
-    g_.push_back(p.g_over_4cc);
+    ci_.push_back(t.ci);
+    co_.push_back(t.co);
+    io_.push_back(t.wi.dot(t.wo));
   }
   std::size_t size() const { return weight_.size(); }
   double weight(std::size_t k) const { return weight_[k]; }
@@ -118,19 +131,31 @@ class PairGeometryBlock {
   Eigen::ArrayXXd specular_factors(std::span<const CookTorrance> basis) const {
     const Eigen::Index n = Eigen::Index(size());
     const auto map = [n](const std::vector<double>& v) { return Eigen::Map<const Eigen::ArrayXd>(v.data(), n); };
-    const Eigen::ArrayXd m = (1.0 - map(oh_)).cwiseMax(0.0).cwiseMin(1.0);
+    const auto ci = map(ci_), co = map(co_);
+    // With h = (wi + wo) / |wi + wo| and |wi + wo|^2 = 2 (1 + wi.wo):
+    // (n.h)^2 = (ci + co)^2 / (2 (1 + wi.wo)), wo.h = |wi + wo| / 2, and the
+    // V-groove's 2 (n.h) c / (wo.h) = k c with k = 2 (ci + co) / (1 + wi.wo).
+    const Eigen::ArrayXd half_len2 = 1.0 + map(io_);  // |wi + wo|^2 / 2
+    const Eigen::ArrayXd nh2 = (ci + co).square() / (2.0 * half_len2);
+    const Eigen::ArrayXd tan2 = (1.0 - nh2) / nh2;
+    const Eigen::ArrayXd k = 2.0 * (ci + co) / half_len2;
+    const Eigen::ArrayXd g = (k * ci).cwiseMin(k * co).cwiseMin(1.0) / (4.0 * ci * co);
+    const Eigen::ArrayXd m = (1.0 - (0.5 * half_len2).sqrt()).cwiseMax(0.0).cwiseMin(1.0);  // 1 - wo.h
     const Eigen::ArrayXd schlick = m.square().square() * m;
-    const Eigen::ArrayXd lobe = map(g_) / (kPi * map(nh2_).square());
+    const Eigen::ArrayXd lobe = g / (kPi * nh2.square());
     Eigen::ArrayXXd sigma(n, Eigen::Index(basis.size()));
     for (std::size_t t = 0; t < basis.size(); ++t) {
       const double inv_a2 = 1.0 / (basis[t].alpha * basis[t].alpha), f0 = basis[t].f0;
-      sigma.col(Eigen::Index(t)) = (map(tan2_) * -inv_a2).exp() * lobe * inv_a2 * (f0 + (1.0 - f0) * schlick);
+      auto column = sigma.col(Eigen::Index(t));
+      exp_of_scaled(std::span<const double>(tan2.data(), std::size_t(n)), -inv_a2,
+                    std::span<double>(column.data(), std::size_t(n)));
+      column *= lobe * inv_a2 * (f0 + (1.0 - f0) * schlick);
     }
     return sigma;
   }
 
  private:
-  std::vector<double> weight_, nh2_, tan2_, oh_, g_;
+  std::vector<double> weight_, ci_, co_, io_;  // io: wi.wo
 };
 
 /// Facet f's share of Eq. 3's A(wo) for every outgoing direction, added to `area`.

@@ -79,6 +79,15 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
     ks.col(m) = basis[std::size_t(m)].ks.matrix();
   }
   const detail::ReciprocalRows rows(domain, area);
+  // Each kept pair's factor of every facet's term there: its row's scale c,
+  // the square root of its weight, and Eq. 2's division by A(wo).
+  std::vector<double> pair_factor(domain.pair_count(), 0.0);
+  for (std::size_t o = 0; o < no; ++o)
+    for (std::size_t i = 0; i < ni; ++i)
+      if (rows.has(i, o) && area[o] > 0.0) {
+        const std::size_t p = domain.pair_index(i, o);
+        pair_factor[p] = rows.scale(i, o) * sqrt_w[Eigen::Index(p)] / area[o];
+      }
   // Blocks of outgoing directions, a few thousand rows each, summed in
   // `kChunks` fixed chunks and then in order: the same sums on any threads.
   constexpr int kChunks = 8;
@@ -109,23 +118,23 @@ WeightNormalEquations weight_normal_equations(const HeightField& field, const Fa
         const auto by_pair = [](const VisiblePair& a, std::size_t p) { return a.pair < p; };
         const auto begin = std::lower_bound(all.begin(), all.end(), o0 * ni, by_pair);
         const auto end = std::lower_bound(begin, all.end(), o1 * ni, by_pair);
-        const Vec3 n = field.facet_normal(int(f));
         pairs.clear();
         row_of.clear();
         detail::visit_facet_pairs(field, domain, int(f), std::span<const VisiblePair>(begin, end),
-                                  [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
-                                    const std::size_t i = p - o * ni;
-                                    if (!rows.has(i, o)) return;
-                                    const std::size_t r = rows.row(i, o);
-                                    row_of.push_back(Eigen::Index(r - r0));
-                                    pairs.add(n, wi, wo, rows.scale(i, o) * sqrt_w[Eigen::Index(p)] * scale / area[o]);
+                                  [&](const detail::FacetPair& t) {
+                                    const std::size_t i = t.pair - t.o * ni;
+                                    if (!rows.has(i, t.o)) return;
+                                    row_of.push_back(Eigen::Index(rows.row(i, t.o) - r0));
+                                    pairs.add(t, pair_factor[t.pair] * t.scale);
                                   });
         if (row_of.empty()) continue;
         const Eigen::ArrayXXd sigma = pairs.specular_factors(basis);
-        for (std::size_t k = 0; k < row_of.size(); ++k) {
-          const double t = pairs.weight(k);
-          u(row_of[k], f) = t;
-          for (Eigen::Index m = 0; m < terms; ++m) v(row_of[k], f * terms + m) = t * sigma(Eigen::Index(k), m);
+        // Column by column: each one's rows lie together in memory.
+        for (std::size_t k = 0; k < row_of.size(); ++k) u(row_of[k], f) = pairs.weight(k);
+        for (Eigen::Index m = 0; m < terms; ++m) {
+          auto column = v.col(f * terms + m);
+          for (std::size_t k = 0; k < row_of.size(); ++k)
+            column[row_of[k]] = pairs.weight(k) * sigma(Eigen::Index(k), m);
         }
       }
       // Each row's target: its pair's, and its mirror's (weighted as above).

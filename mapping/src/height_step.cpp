@@ -276,20 +276,16 @@ Eigen::Vector3d HeightStep::diffuse_weight(int f) const {
 
 HeightStep::FacetLobes HeightStep::facet_lobes(const HeightField& field, int f) const {
   FacetLobes t;
-  const Vec3 n = field.facet_normal(f);
-  const double af = field.facet_area(f);
   PairGeometryBlock pairs;
   const std::size_t visible = vis_.visible_pairs(f).size();
   pairs.reserve(visible);
   t.pair.reserve(visible);
   t.fraction.reserve(visible);
-  detail::visit_facet_pairs(field, vis_, domain_, f,
-                            [&](std::size_t p, std::size_t, double scale, const Vec3& wi, const Vec3& wo) {
-                              const double cc = n.dot(wi) * n.dot(wo);
-                              t.pair.push_back(std::uint32_t(p));
-                              t.fraction.push_back(scale / (af * cc));
-                              pairs.add(n, wi, wo, cc);
-                            });
+  detail::visit_facet_pairs(field, vis_, domain_, f, [&](const detail::FacetPair& p) {
+    t.pair.push_back(std::uint32_t(p.pair));
+    t.fraction.push_back(p.fraction);
+    pairs.add(p, p.ci * p.co);
+  });
   const Eigen::Index count = Eigen::Index(t.pair.size());
   Eigen::ArrayXd cc(count);
   for (Eigen::Index k = 0; k < count; ++k) cc[k] = pairs.weight(std::size_t(k));

@@ -72,14 +72,12 @@ SharedWeightDesign::SharedWeightDesign(const HeightField& field, const FacetVisi
   u_ = Eigen::MatrixXd::Zero(Eigen::Index(classes_.count()), facets);
   v_ = Eigen::MatrixXd::Zero(Eigen::Index(classes_.count()), facets * terms);
   tbb::parallel_for(Eigen::Index(0), facets, [&](Eigen::Index f) {
-    const Vec3 n = field.facet_normal(int(f));
     detail::PairGeometryBlock pairs;
     std::vector<Eigen::Index> class_of;
-    detail::visit_facet_pairs(field, visibility, domain, int(f),
-                              [&](std::size_t p, std::size_t o, double scale, const Vec3& wi, const Vec3& wo) {
-                                class_of.push_back(classes_.of_pair[p]);
-                                pairs.add(n, wi, wo, w[Eigen::Index(p)] * scale / area[o]);
-                              });
+    detail::visit_facet_pairs(field, visibility, domain, int(f), [&](const detail::FacetPair& t) {
+      class_of.push_back(classes_.of_pair[t.pair]);
+      pairs.add(t, w[Eigen::Index(t.pair)] * t.scale / area[t.o]);
+    });
     const Eigen::ArrayXXd sigma = pairs.specular_factors(basis);
     for (std::size_t k = 0; k < class_of.size(); ++k) {
       const double t = pairs.weight(k);
