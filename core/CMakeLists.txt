@@ -22,7 +22,7 @@ add_library(biscale_core
 if(MVEC_LIBRARY)
   target_sources(biscale_core PRIVATE src/vector_exp_avx2.cpp)
   set_source_files_properties(src/vector_exp_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-  target_compile_definitions(biscale_core PRIVATE BISCALE_HAVE_AVX2_EXP)
+  set_source_files_properties(src/vector_exp.cpp PROPERTIES COMPILE_DEFINITIONS BISCALE_HAVE_AVX2_EXP)
   target_link_libraries(biscale_core PRIVATE ${MVEC_LIBRARY})
 endif()
 target_include_directories(biscale_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

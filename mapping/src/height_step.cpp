@@ -220,7 +220,7 @@ double HeightStep::evaluate(const HeightField& field, std::span<double> d_height
   std::vector<double> d_area(area.size(), 0.0);
   const double cost = loss(sum, area, &d_sum, &d_area) + limit_penalty(field, limits_, d_heights);
   std::vector<Vec3> d_normal(static_cast<std::size_t>(facets));
-  const std::size_t ni = domain_.incident.size();
+  const std::uint32_t ni = std::uint32_t(domain_.incident.size());  // pairs fit 32 bits
   tbb::parallel_for(0, facets, [&](int f) {
     if (held(f)) return;
     const FacetLobes& t = lobes[std::size_t(f)];
@@ -239,7 +239,7 @@ double HeightStep::evaluate(const HeightField& field, std::span<double> d_height
     Vec3 d_n = Vec3::Zero();  // dL/dn_f
     double d_a = 0.0;         // dL/dA_f
     for (Eigen::Index k = 0; k < count; ++k) {
-      const std::size_t p = t.pair[std::size_t(k)];
+      const std::uint32_t p = t.pair[std::size_t(k)];
       const Vec3 &wi = domain_.incident.directions[p % ni], &wo = domain_.outgoing.directions[p / ni];
       const Vec3& h = halfway_[p];
       const double ci = nf.dot(wi), co = nf.dot(wo), nh = nf.dot(h), oh = wo.dot(h);
