@@ -47,8 +47,8 @@ void visit_facet_pairs(const HeightField& field, const AngularDomain& domain, in
                        Visit&& visit) {
   const Vec3 n = field.facet_normal(f);
   const double area = field.facet_area(f);
-  // Pair numbers fit 32 bits (FacetVisibility checks), and so does their
-  // division, which is the faster one.
+  // Pair numbers fit 32 bits (FacetVisibility checks): the 32-bit division
+  // serves, and is the faster.
   const std::uint32_t ni = std::uint32_t(domain.incident.size());
   for (const VisiblePair& vp : pairs) {
     const std::uint32_t o = vp.pair / ni, i = vp.pair % ni;
