@@ -6,6 +6,7 @@
 // the BFVF held fixed, the model the height step of BRDF mapping optimizes.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <span>
 #include <utility>
 #include <vector>
@@ -39,6 +40,26 @@ struct FacetPair {
   double ci, co, fraction, scale;
 };
 
+/// Splits pair numbers p = o Ni + i into (i, o). Exact for any p; it divides
+/// only when o differs from the last call's, so a facet's visible pairs,
+/// which come sorted, cost one division per outgoing direction.
+class PairSplitter {
+ public:
+  explicit PairSplitter(std::size_t ni) : ni_(std::uint32_t(ni)) {}
+  /// Pair numbers fit 32 bits (FacetVisibility checks).
+  std::pair<std::uint32_t, std::uint32_t> operator()(std::size_t pair) {
+    const std::uint32_t p = std::uint32_t(pair);
+    if (p - first_ >= ni_) {  // wraps below first_
+      o_ = p / ni_;
+      first_ = o_ * ni_;
+    }
+    return {p - first_, o_};
+  }
+
+ private:
+  std::uint32_t ni_, o_ = 0, first_ = 0;
+};
+
 /// Calls visit(const FacetPair&) for every pair facet f sees with both
 /// cosines positive. `pairs`: a contiguous part of facet f's visible pairs,
 /// the overload below all of them.
@@ -47,11 +68,9 @@ void visit_facet_pairs(const HeightField& field, const AngularDomain& domain, in
                        Visit&& visit) {
   const Vec3 n = field.facet_normal(f);
   const double area = field.facet_area(f);
-  // Pair numbers fit 32 bits (FacetVisibility checks): the 32-bit division
-  // serves, and is the faster.
-  const std::uint32_t ni = std::uint32_t(domain.incident.size());
+  PairSplitter split(domain.incident.size());
   for (const VisiblePair& vp : pairs) {
-    const std::uint32_t o = vp.pair / ni, i = vp.pair % ni;
+    const auto [i, o] = split(vp.pair);
     const Vec3& wi = domain.incident.directions[i];
     const Vec3& wo = domain.outgoing.directions[o];
     const double ci = n.dot(wi), co = n.dot(wo);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "biscale/core/check.hpp"
 #include "biscale/core/error.hpp"
 #include "facet_terms.hpp"
 
@@ -142,25 +143,33 @@ HeightStep::HeightStep(const PatchGeometry& geometry, const Ramp& ramp, const Ma
       limits_(limits),
       vis_(vis),
       domain_(domain),
-      basis_(basis),
-      weights_(weights),
       target_(target),
       pair_weight_(detail::pair_weights(domain)) {
   norm2_ = (target.rowwise().squaredNorm().matrix().array() * pair_weight_.array()).sum();
-  const Eigen::Index terms = Eigen::Index(basis.size());
-  ks_.resize(terms, 3);
-  kd_over_pi_.resize(terms, 3);
-  two_over_a2_.resize(terms);
-  for (Eigen::Index m = 0; m < terms; ++m) {
-    const CookTorrance& b = basis[std::size_t(m)];
-    ks_.row(m) = b.ks.matrix().transpose();
-    kd_over_pi_.row(m) = kInvPi * b.kd.matrix().transpose();
-    two_over_a2_[m] = 2.0 / (b.alpha * b.alpha);
+  BISCALE_CHECK_EQ(weights.rows(), Eigen::Index(vis.facet_count()));
+  BISCALE_CHECK_EQ(weights.cols(), Eigen::Index(basis.size()));
+  mixture_.resize(std::size_t(weights.rows()));
+  for (Eigen::Index f = 0; f < weights.rows(); ++f) {
+    std::vector<Eigen::Index> weighted;
+    for (Eigen::Index m = 0; m < weights.cols(); ++m)
+      if (weights(f, m) != 0.0) weighted.push_back(m);
+    FacetMixture& mix = mixture_[std::size_t(f)];
+    mix.specular.resize(Eigen::Index(weighted.size()), 3);
+    mix.two_over_a2.resize(Eigen::Index(weighted.size()));
+    mix.diffuse.setZero();
+    for (std::size_t k = 0; k < weighted.size(); ++k) {
+      const double w = weights(f, weighted[k]);
+      const CookTorrance& b = basis[std::size_t(weighted[k])];
+      mix.lobes.push_back(b);
+      mix.specular.row(Eigen::Index(k)) = w * b.ks.matrix().transpose();
+      mix.two_over_a2[Eigen::Index(k)] = 2.0 / (b.alpha * b.alpha);
+      mix.diffuse += w * kInvPi * b.kd.matrix();
+    }
   }
-  halfway_.resize(domain.pair_count());
+  inv_sum_length_.resize(domain.pair_count());
   const std::size_t ni = domain.incident.size();
-  for (std::size_t p = 0; p < halfway_.size(); ++p)
-    halfway_[p] = (domain.incident.directions[p % ni] + domain.outgoing.directions[p / ni]).normalized();
+  for (std::size_t p = 0; p < inv_sum_length_.size(); ++p)
+    inv_sum_length_[p] = 1.0 / (domain.incident.directions[p % ni] + domain.outgoing.directions[p / ni]).norm();
 }
 
 bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const {
@@ -220,7 +229,6 @@ double HeightStep::evaluate(const HeightField& field, std::span<double> d_height
   std::vector<double> d_area(area.size(), 0.0);
   const double cost = loss(sum, area, &d_sum, &d_area) + limit_penalty(field, limits_, d_heights);
   std::vector<Vec3> d_normal(static_cast<std::size_t>(facets));
-  const std::uint32_t ni = std::uint32_t(domain_.incident.size());  // pairs fit 32 bits
   tbb::parallel_for(0, facets, [&](int f) {
     if (held(f)) return;
     const FacetLobes& t = lobes[std::size_t(f)];
@@ -232,27 +240,41 @@ double HeightStep::evaluate(const HeightField& field, std::span<double> d_height
     // The mixture's Jacobian in n applied to g. With q_m = (n.wi)(n.wo) sigma_m,
     // d q_m / dn = q_m ((2 / (alpha_m^2 (n.h)^3) - 4 / (n.h)) h + d log G / dn)
     // (Beckmann's D; the V-groove G's active branch), so J' g needs only the
-    // sums over terms of b_m q_m and b_m q_m 2 / alpha_m^2, b_m = w_m ks_m . g.
-    const Eigen::ArrayXXd bq = (g * specular_weights(f).transpose()).array() * t.q;  // pairs x terms
-    const Eigen::VectorXd q0 = bq.rowwise().sum().matrix(), qa = bq.matrix() * two_over_a2_;
-    const Eigen::VectorXd gd = g * diffuse_weight(f).matrix();
+    // sums over terms of b_m q_m (q0) and b_m q_m 2 / alpha_m^2 (qa),
+    // b_m = w_m ks_m . g.
+    const FacetMixture& mix = mixture_[std::size_t(f)];
+    Eigen::ArrayXd q0 = Eigen::ArrayXd::Zero(count), qa = Eigen::ArrayXd::Zero(count);
+    for (Eigen::Index m = 0; m < mix.specular.rows(); ++m) {
+      const Eigen::ArrayXd bq = (g * mix.specular.row(m).transpose()).array() * t.q.col(m);
+      q0 += bq;
+      qa += mix.two_over_a2[m] * bq;
+    }
+    const Eigen::ArrayXd gd = (g * mix.diffuse).array();
+    const Eigen::ArrayXd g_value = (g.array() * t.value).rowwise().sum();
+    // With h = s (wi + wo), s = 1 / |wi + wo|: n.h = (ci + co) s, wo.h = 1 / (2 s),
+    // and each pair's share of J' g lies along its wi and wo.
     Vec3 d_n = Vec3::Zero();  // dL/dn_f
     double d_a = 0.0;         // dL/dA_f
+    PairSplitter split(domain_.incident.size());
     for (Eigen::Index k = 0; k < count; ++k) {
       const std::uint32_t p = t.pair[std::size_t(k)];
-      const Vec3 &wi = domain_.incident.directions[p % ni], &wo = domain_.outgoing.directions[p / ni];
-      const Vec3& h = halfway_[p];
-      const double ci = nf.dot(wi), co = nf.dot(wo), nh = nf.dot(h), oh = wo.dot(h);
-      const double g_o = 2.0 * nh * co / oh, g_i = 2.0 * nh * ci / oh;
-      Vec3 d_log_g = Vec3::Zero();
-      if (g_o < 1.0 && g_o <= g_i)
-        d_log_g = h / nh + wo / co;
-      else if (g_i < 1.0)
-        d_log_g = h / nh + wi / ci;
-      const Vec3 jg = gd[k] * (co * wi + ci * wo) + (qa[k] / (nh * nh * nh) - 4.0 * q0[k] / nh) * h + q0[k] * d_log_g;
+      const auto [i, o] = split(p);
+      const double s = inv_sum_length_[p], ci = t.ci[std::size_t(k)], co = t.co[std::size_t(k)];
+      const double nh = (ci + co) * s;
+      double along_i = gd[k] * co, along_o = gd[k] * ci, along_h = qa[k] / (nh * nh * nh) - 4.0 * q0[k] / nh;
+      // G = min(1, g_o, g_i) with g_o = 2 (n.h) co / (wo.h) = 4 (n.h) s co, g_i likewise.
+      if (4.0 * nh * s * std::min(ci, co) < 1.0) {
+        along_h += q0[k] / nh;
+        if (co <= ci)
+          along_o += q0[k] / co;
+        else
+          along_i += q0[k] / ci;
+      }
       const double fraction = t.fraction[std::size_t(k)];
-      d_a += fraction * g.row(k).dot(t.value.row(k).matrix());
-      d_n += af * fraction * jg;
+      d_a += fraction * g_value[k];
+      d_n += af * fraction *
+             ((along_i + along_h * s) * domain_.incident.directions[i] +
+              (along_o + along_h * s) * domain_.outgoing.directions[o]);
     }
     for (std::size_t o = 0; o < d_area.size(); ++o)
       if (const double co = nf.dot(domain_.outgoing.directions[o]); co > 0.0) {
@@ -268,29 +290,31 @@ double HeightStep::evaluate(const HeightField& field, std::span<double> d_height
   return cost;
 }
 
-Eigen::MatrixX3d HeightStep::specular_weights(int f) const { return weights_.row(f).transpose().asDiagonal() * ks_; }
-
-Eigen::Vector3d HeightStep::diffuse_weight(int f) const {
-  return kd_over_pi_.transpose() * weights_.row(f).transpose();
-}
-
 HeightStep::FacetLobes HeightStep::facet_lobes(const HeightField& field, int f) const {
   FacetLobes t;
   PairGeometryBlock pairs;
   const std::size_t visible = vis_.visible_pairs(f).size();
   pairs.reserve(visible);
   t.pair.reserve(visible);
-  t.fraction.reserve(visible);
+  for (auto* v : {&t.fraction, &t.ci, &t.co}) v->reserve(visible);
   detail::visit_facet_pairs(field, vis_, domain_, f, [&](const detail::FacetPair& p) {
     t.pair.push_back(std::uint32_t(p.pair));
     t.fraction.push_back(p.fraction);
+    t.ci.push_back(p.ci);
+    t.co.push_back(p.co);
     pairs.add(p, p.ci * p.co);
   });
   const Eigen::Index count = Eigen::Index(t.pair.size());
   Eigen::ArrayXd cc(count);
   for (Eigen::Index k = 0; k < count; ++k) cc[k] = pairs.weight(std::size_t(k));
-  t.q = pairs.specular_factors(basis_).colwise() * cc;
-  t.value = (t.q.matrix() * specular_weights(f) + cc.matrix() * diffuse_weight(f).transpose()).array();
+  const FacetMixture& mix = mixture_[std::size_t(f)];
+  t.q = pairs.specular_factors(mix.lobes).colwise() * cc;
+  // Term by term: a facet weights few terms, too few for a matrix product.
+  t.value.resize(count, 3);
+  for (Eigen::Index c = 0; c < 3; ++c) {
+    t.value.col(c) = mix.diffuse[c] * cc;
+    for (Eigen::Index m = 0; m < mix.specular.rows(); ++m) t.value.col(c) += mix.specular(m, c) * t.q.col(m);
+  }
   t.area.assign(domain_.outgoing.size(), 0.0);
   detail::add_projected_area(field, vis_, domain_, f, t.area);
   return t;

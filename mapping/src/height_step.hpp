@@ -59,23 +59,30 @@ class HeightStep final : public ceres::FirstOrderFunction {
   void hold_facets(const HeightField& field, std::span<const std::size_t> moving);
 
  private:
+  // Facet f's mixture on the terms it weights: a term of zero weight adds
+  // nothing to Eq. 2 nor to its gradient, and a fitted facet weights few of
+  // the basis's terms.
+  struct FacetMixture {
+    std::vector<CookTorrance> lobes;  // the weighted terms
+    Eigen::MatrixX3d specular;        // w_m ks_m (weighted terms x RGB)
+    Eigen::VectorXd two_over_a2;      // 2 / alpha_m^2
+    Eigen::Vector3d diffuse;          // sum_m w_m kd_m / pi
+  };
+
   // One facet's visible pairs with both cosines positive, their BFVF
-  // fractions gamma / A_f, each basis term's (n.wi)(n.wo) sigma_m (pairs x
-  // terms), the facet's projected mixture (pairs x RGB), and its share of
+  // fractions gamma / A_f, each weighted term's (n.wi)(n.wo) sigma_m (pairs x
+  // weighted terms), the facet's projected mixture (pairs x RGB), and its share of
   // A(wo): Eq. 2's terms before the division by A(wo), evaluated once per
   // evaluation for the value and the gradient.
   struct FacetLobes {
     std::vector<std::uint32_t> pair;
-    std::vector<double> fraction;
+    std::vector<double> fraction, ci, co;  // ci, co: n.wi, n.wo
     Eigen::ArrayXXd q;
     Eigen::ArrayX3d value;
     std::vector<double> area;
   };
 
   FacetLobes facet_lobes(const HeightField& field, int f) const;
-  // Facet f's w_m ks_m (terms x RGB) and sum_m w_m kd_m / pi.
-  Eigen::MatrixX3d specular_weights(int f) const;
-  Eigen::Vector3d diffuse_weight(int f) const;
   double loss(const BrdfSamples& sum, const std::vector<double>& area, BrdfSamples* d_sum = nullptr,
               std::vector<double>* d_area = nullptr) const;
 
@@ -84,17 +91,14 @@ class HeightStep final : public ceres::FirstOrderFunction {
   ManufacturingLimits limits_;
   const FacetVisibility& vis_;
   const AngularDomain& domain_;
-  std::span<const CookTorrance> basis_;
-  const Eigen::MatrixXd& weights_;
   const BrdfSamples& target_;
   Eigen::VectorXd pair_weight_;
   double norm2_ = 1.0;
-  Eigen::MatrixX3d ks_, kd_over_pi_;  // terms x RGB
-  std::vector<char> held_;            // per facet, when hold_facets was called
-  BrdfSamples held_sum_;              // the held facets' sums S_p and areas A(wo)
+  std::vector<FacetMixture> mixture_;  // per facet
+  std::vector<char> held_;             // per facet, when hold_facets was called
+  BrdfSamples held_sum_;               // the held facets' sums S_p and areas A(wo)
   std::vector<double> held_area_;
-  Eigen::VectorXd two_over_a2_;  // 2 / alpha_m^2
-  std::vector<Vec3> halfway_;    // of each pair
+  std::vector<double> inv_sum_length_;  // 1 / |wi + wo| of each pair
 };
 
 /// A height step's directions: per theta row of the error grid, `per_row` of

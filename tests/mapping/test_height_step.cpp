@@ -69,6 +69,31 @@ TEST(HeightStep, AnalyticGradientMatchesDifferences) {
   }
 }
 
+// At the heights its BFVF was computed for, the objective is Eq. 2's squared
+// relative error exactly, also where facets weight only some of the basis's
+// terms (the step skips the others).
+TEST(HeightStep, ObjectiveAtItsOwnHeightsIsTheSquaredErrorOfEq2) {
+  const gamut::Gamut& g = test::sample_gamut();
+  const std::span<const CookTorrance> basis = g.data().basis;
+  const PatchGeometry geometry{5, 0.14};
+  const AngularDomain domain = AngularDomain::from_grid({5, 12});
+  BiscalePatch patch = test::random_material(4);
+  const BiscalePatch target = test::random_material(9);
+  // Facet f keeps f mod (terms + 1) of its terms, from none to all.
+  const Eigen::Index terms = Eigen::Index(basis.size());
+  for (Eigen::Index f = 0; f < patch.weights.rows(); ++f)
+    for (Eigen::Index m = f % (terms + 1); m < terms; ++m) patch.weights(f, m) = 0.0;
+  ASSERT_GT((patch.weights.array() == 0.0).count(), patch.weights.size() / 3);
+  const BrdfSamples want =
+      effective_brdf(target.field, FacetVisibility(target.field, domain, {6}), domain, basis, target.weights);
+  const FacetVisibility vis(patch.field, domain, {6});
+  const detail::HeightStep step(geometry, {}, {}, vis, domain, basis, patch.weights, want);
+  const double error =
+      relative_brdf_error(want, effective_brdf(patch.field, vis, domain, basis, patch.weights), domain);
+  EXPECT_GT(error, 0.05);
+  EXPECT_NEAR(step.evaluate(patch.field), error * error, 1e-12 * error * error);
+}
+
 // Holding the facets away from some vertices (whole-surface mapping's
 // sweeps) changes neither the objective nor its gradient at those vertices,
 // for heights moved there.
