@@ -180,10 +180,15 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) {
   return active_set(gram, rhs, rhs.size(), {false}, mu);
 }
 
-Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group) {
+Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
+                                const Eigen::VectorXd& start) {
   const Eigen::Index n = rhs.size();
   if (group <= 0) group = n;
-  if (n > kExactBoundedWeightsLimit) return bounded_weights_iterative(gram, rhs, group);
+  if (n > kExactBoundedWeightsLimit) {
+    IterativeWeightsOptions options;
+    options.start = start;
+    return bounded_weights_iterative(gram, rhs, group, options);
+  }
   BISCALE_CHECK_EQ(n % group, 0);
   const Eigen::Index groups = n / group;
   const double tol = 1e-12 * (gram.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());

@@ -248,7 +248,7 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   };
   // The weights step: each facet its own weights, or one BRDF on all of them.
   const auto weights_step = [&](const WeightNormalEquations& ne) {
-    if (!options.one_brdf) return solve_facet_weights(ne, int(terms));
+    if (!options.one_brdf) return solve_facet_weights(ne, int(terms), weights.transpose().reshaped());
     const FacetWeights shared = solve_facet_weights(shared_facet_equations(ne, int(terms)), int(terms));
     return FacetWeights{shared.weights.replicate(field.facet_count(), 1), shared.error};
   };

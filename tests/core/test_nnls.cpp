@@ -143,7 +143,8 @@ TEST(Nnls, GroupedBoundsMatchTheExhaustiveSolution) {
 
 // The iterative solver (used above kExactBoundedWeightsLimit variables)
 // against the exact active set, on problems both can take: 10 blocks of 6,
-// like 10 facets' basis weights, many blocks binding.
+// like 10 facets' basis weights, many blocks binding; from zero, and from a
+// nearby problem's solution (the mapping's alternation warm-starts so).
 TEST(Nnls, IterativeBoundedWeightsMatchTheExactSolution) {
   std::mt19937_64 rng(12);
   std::normal_distribution<double> normal;
@@ -158,11 +159,16 @@ TEST(Nnls, IterativeBoundedWeightsMatchTheExactSolution) {
     }
     const Eigen::MatrixXd g = a.transpose() * a;
     const Eigen::VectorXd r = a.transpose() * b;
-    const Eigen::VectorXd exact = bounded_weights(g, r, group), w = bounded_weights_iterative(g, r, group);
-    EXPECT_GE(w.minCoeff(), 0.0);
-    for (int q = 0; q < n / group; ++q) EXPECT_LE(w.segment(q * group, group).sum(), 1.0 + 1e-12);
-    const double q_exact = objective(g, r, exact);
-    worst = std::max(worst, (objective(g, r, w) - q_exact) / std::abs(q_exact));
+    const Eigen::VectorXd exact = bounded_weights(g, r, group);
+    IterativeWeightsOptions warm;
+    warm.start = bounded_weights(g, 1.1 * r, group);
+    for (const Eigen::VectorXd& w :
+         {bounded_weights_iterative(g, r, group), bounded_weights_iterative(g, r, group, warm)}) {
+      EXPECT_GE(w.minCoeff(), 0.0);
+      for (int q = 0; q < n / group; ++q) EXPECT_LE(w.segment(q * group, group).sum(), 1.0 + 1e-12);
+      const double q_exact = objective(g, r, exact);
+      worst = std::max(worst, (objective(g, r, w) - q_exact) / std::abs(q_exact));
+    }
   }
   std::printf("iterative bounded weights: worst relative objective excess %.2e\n", worst);
   EXPECT_LT(worst, 1e-6);

@@ -20,8 +20,10 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs);
 /// equality constraints (their KKT multipliers say which).
 /// Up to kExactBoundedWeightsLimit variables the solution is exact; above it
 /// (a patch's facets: each held block restarts the active set, an O(n^3)
-/// solve per step) bounded_weights_iterative solves the same problem.
-Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group = 0);
+/// solve per step) bounded_weights_iterative solves the same problem, from
+/// `start` where one is given (see IterativeWeightsOptions::start).
+Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group = 0,
+                                const Eigen::VectorXd& start = {});
 inline constexpr Eigen::Index kExactBoundedWeightsLimit = 64;
 
 struct IterativeWeightsOptions {
