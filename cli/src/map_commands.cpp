@@ -255,6 +255,7 @@ json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::W
           {"refit_tolerance", options.refit_tolerance},
           {"ink_candidates", options.printable.candidates},
           {"ink_sweeps", options.printable.max_sweeps},
+          {"ink_tolerance", options.printable.tolerance},
           {"block_pixels", options.block_pixels},
           {"neighbours", surface.neighbours},
           {"sweeps", surface.max_sweeps},

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <flann/flann.hpp>
 #include <limits>
+#include <string>
 
 #include "biscale/core/error.hpp"
 
@@ -46,12 +47,18 @@ std::size_t InkLookup::size() const { return index_->inks.size(); }
 InkMatch InkLookup::query(const Eigen::VectorXd& desired) const { return nearest(desired, 1).front(); }
 
 std::vector<InkMatch> InkLookup::nearest(const Eigen::VectorXd& desired, int count) const {
+  std::vector<InkMatch> out;
+  for (int e : nearest_entries(desired, count)) out.push_back(match(e, desired));
+  return out;
+}
+
+std::vector<int> InkLookup::nearest_entries(const Eigen::VectorXd& desired, int count) const {
   const Index& x = *index_;
   if (desired.size() != x.weights.cols())
     throw Error("ink lookup: " + std::to_string(desired.size()) + " weights given, the basis has " +
                 std::to_string(x.weights.cols()) + " terms");
-  if (count < 1) throw Error("ink lookup: at least one nearest combination must be asked for, not " +
-                             std::to_string(count));
+  if (count < 1)
+    throw Error("ink lookup: at least one nearest combination must be asked for, not " + std::to_string(count));
   const std::size_t k = std::min(std::size_t(count), x.inks.size());
   Eigen::VectorXd q = x.lt * desired;
   std::vector<std::size_t> found(k);
@@ -60,17 +67,19 @@ std::vector<InkMatch> InkLookup::nearest(const Eigen::VectorXd& desired, int cou
   flann::Matrix<double> fd(dist.data(), 1, k);
   x.tree->knnSearch(flann::Matrix<double>(q.data(), 1, std::size_t(q.size())), fi, fd, k,
                     flann::SearchParams(flann::FLANN_CHECKS_UNLIMITED));
-  std::vector<InkMatch> out;
-  const double norm = q.norm();
-  for (std::size_t e : found) {
-    InkMatch& m = out.emplace_back();
-    m.entry = int(e);
-    m.ink = x.inks[e];
-    m.weights = x.weights.row(Eigen::Index(e)).transpose();
-    const double d = (x.lt * m.weights - q).norm();
-    m.error = norm > 0.0 ? d / norm : (d > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
-  }
-  return out;
+  return {found.begin(), found.end()};
+}
+
+InkMatch InkLookup::match(int entry, const Eigen::VectorXd& desired) const {
+  const Index& x = *index_;
+  InkMatch m;
+  m.entry = entry;
+  m.ink = x.inks[std::size_t(entry)];
+  m.weights = x.weights.row(Eigen::Index(entry)).transpose();
+  const Eigen::VectorXd q = x.lt * desired;
+  const double norm = q.norm(), d = (x.lt * m.weights - q).norm();
+  m.error = norm > 0.0 ? d / norm : (d > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+  return m;
 }
 
 }  // namespace biscale::gamut

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <string>
 
 #include "biscale/core/brdf_slice.hpp"
@@ -17,6 +16,8 @@ void PrintableOptions::validate() const {
     throw Error("printable weights: candidates must be 1 to 256, not " + std::to_string(candidates));
   if (max_sweeps < 0 || max_sweeps > 1000)
     throw Error("printable weights: max_sweeps must be 0 to 1000, not " + std::to_string(max_sweeps));
+  if (!(tolerance >= 0.0 && tolerance < 1.0))
+    throw Error("printable weights: tolerance must be at least 0 and below 1, not " + std::to_string(tolerance));
 }
 
 PrintableWeights one_ink_weights(const WeightNormalEquations& equations, const gamut::Gamut& gamut) {
@@ -37,7 +38,8 @@ PrintableWeights one_ink_weights(const WeightNormalEquations& equations, const g
 }
 
 PrintableWeights printable_weights(const WeightNormalEquations& equations, const Eigen::VectorXd& mapped,
-                                   const gamut::Gamut& gamut, const PrintableOptions& options) {
+                                   const gamut::Gamut& gamut, const PrintableOptions& options,
+                                   std::span<const int> start) {
   options.validate();
   const Eigen::Index terms = Eigen::Index(gamut.data().basis.size()), n = equations.rhs.size();
   if (mapped.size() != n || n % terms != 0 || equations.gram.rows() != n)
@@ -45,24 +47,52 @@ PrintableWeights printable_weights(const WeightNormalEquations& equations, const
                 std::to_string(n) + " do not hold whole facets of the gamut's " + std::to_string(terms) + " terms");
   const Eigen::Index facets = n / terms;
   const Eigen::MatrixXd& metric = gamut.gram();
-  // A facet's ink against its mapped weights, in the basis metric.
-  const auto against_mapped = [&](gamut::InkMatch m, Eigen::Index f) {
-    const Eigen::VectorXd want = mapped.segment(f * terms, terms), d = m.weights - want;
+  const Eigen::MatrixXd& table = gamut.lookup_weights();
+  // Facet f's ink, its error against the facet's mapped weights in the basis metric.
+  const auto match = [&](int entry, Eigen::Index f) {
+    const Eigen::VectorXd ink = table.row(entry).transpose(), want = mapped.segment(f * terms, terms), d = ink - want;
     const double norm = want.dot(metric * want), diff = d.dot(metric * d);
-    m.error = norm > 0.0 ? std::sqrt(std::max(0.0, diff) / norm) : (diff > 0.0 ? 1.0 : 0.0);
-    return m;
+    return gamut::InkMatch{entry, gamut.lookup_inks()[std::size_t(entry)], ink,
+                           norm > 0.0 ? std::sqrt(std::max(0.0, diff) / norm) : (diff > 0.0 ? 1.0 : 0.0)};
   };
+  const auto weights_of = [&](std::span<const int> entries) {
+    Eigen::VectorXd w(n);
+    for (Eigen::Index f = 0; f < facets; ++f)
+      w.segment(f * terms, terms) = table.row(entries[std::size_t(f)]).transpose();
+    return w;
+  };
+  // q(w) = w' G w / 2 - r' w: the squared error up to a scale and a constant.
+  const auto objective = [&](const Eigen::VectorXd& w) {
+    return 0.5 * w.dot(equations.gram * w) - equations.rhs.dot(w);
+  };
+  std::vector<int> entry;
+  for (Eigen::Index f = 0; f < facets; ++f)
+    entry.push_back(gamut.lookup().nearest_entries(mapped.segment(f * terms, terms), 1).front());
   PrintableWeights out;
-  out.weights.resize(n);
-  for (Eigen::Index f = 0; f < facets; ++f) {
-    out.facets.push_back(gamut.lookup().query(mapped.segment(f * terms, terms)));
-    out.weights.segment(f * terms, terms) = out.facets.back().weights;
+  out.weights = weights_of(entry);
+  if (!start.empty()) {
+    if (Eigen::Index(start.size()) != facets)
+      throw Error("printable weights: " + std::to_string(start.size()) + " starting inks for " +
+                  std::to_string(facets) + " facets");
+    for (int e : start)
+      if (e < 0 || std::size_t(e) >= gamut.lookup().size())
+        throw Error("printable weights: starting ink entry " + std::to_string(e) + " is not in the gamut's table of " +
+                    std::to_string(gamut.lookup().size()));
+    if (Eigen::VectorXd w = weights_of(start); objective(w) < objective(out.weights)) {
+      out.weights = std::move(w);
+      entry.assign(start.begin(), start.end());
+    }
   }
-  // Coordinate descent on q(w) = w' G w / 2 - r' w over each facet's inks;
-  // g is q's gradient, kept up to date.
+  // Coordinate descent on q over each facet's inks; g is q's gradient, kept
+  // up to date, and the error follows from q (weights_error's residual is 2 q + norm2).
   Eigen::VectorXd g = equations.gram * out.weights - equations.rhs;
+  const auto error_of = [&](double q) {
+    return equations.norm2 > 0.0 ? std::sqrt(std::max(0.0, 2.0 * q + equations.norm2) / equations.norm2) : 0.0;
+  };
+  double q = objective(out.weights);
   for (int sweep = 0; sweep < options.max_sweeps; ++sweep) {
     bool changed = false;
+    const double q_before = q;
     for (Eigen::Index f = 0; f < facets; ++f) {
       const auto block = equations.gram.block(f * terms, f * terms, terms, terms);
       const Eigen::VectorXd w = out.weights.segment(f * terms, terms);
@@ -70,23 +100,24 @@ PrintableWeights printable_weights(const WeightNormalEquations& equations, const
       // The facet's best weights with the others fixed (exact: few variables).
       const Eigen::VectorXd best = bounded_weights(block, block * w - gf);
       double best_change = -1e-15 * std::max(1.0, equations.norm2);
-      std::optional<gamut::InkMatch> pick;
-      for (gamut::InkMatch& m : gamut.lookup().nearest(best, options.candidates)) {
-        const Eigen::VectorXd d = m.weights - w;
+      int pick = -1;
+      for (int e : gamut.lookup().nearest_entries(best, options.candidates)) {
+        const Eigen::VectorXd d = table.row(e).transpose() - w;
         if (const double change = d.dot(gf) + 0.5 * d.dot(block * d); change < best_change) {
           best_change = change;
-          pick = std::move(m);
+          pick = e;
         }
       }
-      if (!pick) continue;
-      g.noalias() += equations.gram.middleCols(f * terms, terms) * (pick->weights - w);
-      out.weights.segment(f * terms, terms) = pick->weights;
-      out.facets[std::size_t(f)] = std::move(*pick);
+      if (pick < 0) continue;
+      q += best_change;
+      g.noalias() += equations.gram.middleCols(f * terms, terms) * (table.row(pick).transpose() - w);
+      out.weights.segment(f * terms, terms) = table.row(pick).transpose();
+      entry[std::size_t(f)] = pick;
       changed = true;
     }
-    if (!changed) break;
+    if (!changed || error_of(q_before) - error_of(q) < options.tolerance) break;
   }
-  for (Eigen::Index f = 0; f < facets; ++f) out.facets[std::size_t(f)] = against_mapped(out.facets[std::size_t(f)], f);
+  for (Eigen::Index f = 0; f < facets; ++f) out.facets.push_back(match(entry[std::size_t(f)], f));
   out.error = weights_error(equations, out.weights);
   return out;
 }

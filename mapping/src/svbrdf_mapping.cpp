@@ -332,18 +332,27 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
     for (std::size_t b : todo) {
       const std::size_t b0 = b * std::size_t(options.block_pixels),
                         b1 = std::min(list.size(), b0 + std::size_t(options.block_pixels));
-      // A pixel's inks, for the equations of the heights it keeps.
-      const auto finish = [&](const WeightNormalEquations& eq, PixelMapping& out) {
-        const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable);
+      // A pixel's inks, for the equations of the heights it keeps, from
+      // `start` (lookup entries) where that beats its nearest inks; returns
+      // the entries.
+      const auto finish = [&](const WeightNormalEquations& eq, PixelMapping& out, std::span<const int> start) {
+        const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable, start);
         out.printed_error = printed.error;
         out.inks.clear();
-        for (const gamut::InkMatch& m : printed.facets) out.inks.insert(out.inks.end(), m.ink.begin(), m.ink.end());
+        std::vector<int> entries;
+        for (const gamut::InkMatch& m : printed.facets) {
+          out.inks.insert(out.inks.end(), m.ink.begin(), m.ink.end());
+          entries.push_back(m.entry);
+        }
+        return entries;
       };
       // Chains of consecutive members (neighbours in the image, most alike),
-      // each refit warm-started at the one before; the chains in parallel.
+      // each refit and ink descent started at the one before; the chains in
+      // parallel.
       const std::size_t chains = (b1 - b0 + kChain - 1) / kChain;
       tbb::parallel_for(std::size_t(0), chains, [&](std::size_t chain) {
         Eigen::VectorXd warm = start;
+        std::vector<int> warm_inks;
         for (std::size_t i = b0 + chain * kChain; i < std::min(b1, b0 + (chain + 1) * kChain); ++i) {
           auto [eq, refit] = refit_of(target_of(list[i]), warm);
           warm = refit.weights;
@@ -352,7 +361,7 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
           out.cluster = label;
           out.weights = std::move(refit.weights);
           out.mapped_error = refit.error;
-          finish(eq, out);
+          warm_inks = finish(eq, out, warm_inks);
         }
       });
       // Height rounds for members past the margin, in pixel order: the first
@@ -387,7 +396,7 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
           out.own_heights = own.patch.field.heights();
           out.weights = own.patch.weights.transpose().reshaped();
           out.mapped_error = weights_error(eq, out.weights);
-          finish(eq, out);
+          finish(eq, out, {});
         });
         for (std::size_t k = next; k < end; ++k) {
           ++tried;

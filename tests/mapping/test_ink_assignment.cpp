@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "../common/mapping_fixtures.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
@@ -97,6 +98,59 @@ TEST(PrintableWeights, NeverWorseThanTheNearestInkAndExactOnPrintableWeights) {
   PrintableOptions bad;
   bad.candidates = 0;
   EXPECT_THROW(printable_weights(eq, off, sample_gamut(), bad), Error);
+  for (const double tolerance : {-1e-3, 1.0}) {
+    PrintableOptions wrong;
+    wrong.tolerance = tolerance;
+    EXPECT_NE(biscale::test::error_of([&] { printable_weights(eq, off, sample_gamut(), wrong); }).find("tolerance"),
+              std::string::npos);
+  }
+  // The sweeps stop where one gains less than the tolerance: with none they
+  // go on along the same path, so they can only end lower.
+  PrintableOptions exhaustive;
+  exhaustive.tolerance = 0.0;
+  EXPECT_LE(printable_weights(eq, off, sample_gamut(), exhaustive).error, p.error + 1e-15);
+}
+
+TEST(PrintableWeights, StartFromGivenInksWhereTheyBeatTheNearest) {
+  const BrdfMappingOptions o = quick_options();
+  const MappingDomains domains(o);
+  const BiscalePatch patch = random_material(5);
+  const FacetVisibility vis(patch.field, domains.error, {16});
+  const WeightNormalEquations eq =
+      weight_normal_equations(patch.field, vis, domains.error, basis(), target_of(patch, domains).error);
+  const Eigen::Index terms = Eigen::Index(basis().size()), facets = patch.field.facet_count();
+  const Eigen::VectorXd own = patch.weights.transpose().reshaped();
+  std::vector<int> own_inks;
+  for (Eigen::Index f = 0; f < facets; ++f)
+    own_inks.push_back(sample_gamut().lookup().query(own.segment(f * terms, terms)).entry);
+  // Mapped weights far from the patch's own: every facet's scaled up.
+  const Eigen::VectorXd off = 1.6 * own;
+  const PrintableWeights plain = printable_weights(eq, off, sample_gamut());
+  // The patch's own inks are the exact answer: started there, nothing moves.
+  PrintableOptions no_sweeps;
+  no_sweeps.max_sweeps = 0;
+  const PrintableWeights from_own = printable_weights(eq, off, sample_gamut(), no_sweeps, own_inks);
+  std::printf("from the nearest inks %.4f%%, from the patch's own inks %.2e\n", 100 * plain.error, from_own.error);
+  EXPECT_LT(from_own.error, 1e-7);
+  for (Eigen::Index f = 0; f < facets; ++f) EXPECT_EQ(from_own.facets[std::size_t(f)].entry, own_inks[std::size_t(f)]);
+  EXPECT_GT(plain.error, 10 * from_own.error);
+  // A worse start is not taken: the nearest inks' error still bounds the result.
+  Eigen::VectorXd nearest(off.size());
+  for (Eigen::Index f = 0; f < facets; ++f)
+    nearest.segment(f * terms, terms) = sample_gamut().lookup().query(off.segment(f * terms, terms)).weights;
+  const std::vector<int> dark(std::size_t(facets), 0);
+  EXPECT_LE(printable_weights(eq, off, sample_gamut(), no_sweeps, dark).error, weights_error(eq, nearest) + 1e-12);
+  // Starts that do not fit are refused.
+  EXPECT_NE(biscale::test::error_of([&] {
+              printable_weights(eq, off, sample_gamut(), {}, std::vector<int>(3, 0));
+            }).find("3 starting inks"),
+            std::string::npos);
+  std::vector<int> outside = own_inks;
+  outside[1] = int(sample_gamut().lookup().size());
+  EXPECT_NE(biscale::test::error_of([&] {
+              printable_weights(eq, off, sample_gamut(), {}, outside);
+            }).find("not in the gamut"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -33,10 +33,13 @@ class InkLookup {
   /// The `count` printable combinations nearest to `desired`, nearest first
   /// (fewer when the table is smaller).
   std::vector<InkMatch> nearest(const Eigen::VectorXd& desired, int count) const;
+  /// The entries of nearest(desired, count), nearest first.
+  std::vector<int> nearest_entries(const Eigen::VectorXd& desired, int count) const;
 
   std::size_t size() const;
 
  private:
+  InkMatch match(int entry, const Eigen::VectorXd& desired) const;
   struct Index;
   std::shared_ptr<const Index> index_;
 };

@@ -2,6 +2,7 @@
 // Ink quantization (paper Sec. 3, end of Sec. 5): every facet's basis weights
 // go to the printable ink combination nearest in BRDF through the gamut's
 // lookup table; the patch's error is reported before and after.
+#include <span>
 #include <vector>
 
 #include "biscale/core/image_io.hpp"
@@ -17,6 +18,8 @@ namespace biscale::mapping {
 struct PrintableOptions {
   int candidates = 8;    ///< inks tried per facet and sweep: the nearest to its best weights
   int max_sweeps = 100;  ///< most sweeps over the facets; they stop once one changes nothing
+  /// ... or lowers the patch's relative error by less than this (1e-5: a thousandth of a point)
+  double tolerance = 1e-5;
   void validate() const;
 };
 
@@ -27,12 +30,15 @@ struct PrintableWeights {
 };
 
 /// Starts every facet at the ink nearest its `mapped` weights (the gamut's
-/// lookup), then sweeps the facets in order: for each, the inks nearest the
-/// weights that would be best for it with the others fixed are tried, and
-/// the one that lowers the patch's error most is kept. The error never rises
-/// above that of the plain nearest-ink quantization.
+/// lookup), or at `start` (a lookup entry per facet, e.g. a neighbouring
+/// pixel's inks on the same heights) where that gives the lower error, then
+/// sweeps the facets in order: for each, the inks nearest the weights that
+/// would be best for it with the others fixed are tried, and the one that
+/// lowers the patch's error most is kept. The error never rises above that
+/// of the plain nearest-ink quantization.
 PrintableWeights printable_weights(const WeightNormalEquations& equations, const Eigen::VectorXd& mapped,
-                                   const gamut::Gamut& gamut, const PrintableOptions& options = {});
+                                   const gamut::Gamut& gamut, const PrintableOptions& options = {},
+                                   std::span<const int> start = {});
 
 /// One ink combination on every facet: the lookup table's entry whose
 /// weights, on all facets, give the patch the least error under the
