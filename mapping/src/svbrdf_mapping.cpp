@@ -333,10 +333,10 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
       const std::size_t b0 = b * std::size_t(options.block_pixels),
                         b1 = std::min(list.size(), b0 + std::size_t(options.block_pixels));
       // A pixel's inks, for the equations of the heights it keeps, from
-      // `start` (lookup entries) where that beats its nearest inks; returns
-      // the entries.
-      const auto finish = [&](const WeightNormalEquations& eq, PixelMapping& out, std::span<const int> start) {
-        const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable, start);
+      // `from_inks` (lookup entries) where they beat its nearest inks;
+      // returns the entries.
+      const auto finish = [&](const WeightNormalEquations& eq, PixelMapping& out, std::span<const int> from_inks) {
+        const PrintableWeights printed = printable_weights(eq, out.weights, gamut, options.printable, from_inks);
         out.printed_error = printed.error;
         out.inks.clear();
         std::vector<int> entries;
