@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <numeric>
 #include <random>
 
@@ -94,8 +95,11 @@ struct AclsResult {
   double objective = 0.0;
 };
 
+// `iteration_done` is called after each of the `iterations` (those that an
+// early stop skips, too), for progress.
+template <typename Step>
 AclsResult acls(const Tabulation& t, const std::vector<Eigen::Index>& cols, int terms, int iterations,
-                std::uint64_t seed) {
+                std::uint64_t seed, Step&& iteration_done) {
   std::mt19937_64 rng(seed);
   std::vector<Eigen::Index> pick = cols;
   std::shuffle(pick.begin(), pick.end(), rng);
@@ -104,12 +108,15 @@ AclsResult acls(const Tabulation& t, const std::vector<Eigen::Index>& cols, int 
   for (int m = 0; m < terms; ++m) r.basis.col(m) = t.y.col(pick[std::size_t(m)]);
   Eigen::MatrixXd w(terms, Eigen::Index(cols.size()));
   double previous = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < iterations; ++it) {
+  int it = 0;
+  for (; it < iterations; ++it) {
     r.objective = solve_weights(t, r.basis, cols, w);
     if (previous - r.objective < 1e-6 * previous) break;
     previous = r.objective;
     solve_basis(t, w, cols, r.basis);
+    iteration_done();
   }
+  for (; it < iterations; ++it) iteration_done();
   return r;
 }
 
@@ -384,13 +391,22 @@ FitState start_from_scratch(const Tabulation& t, const AngularDomain& domain, co
   std::shuffle(subset.begin(), subset.end(), std::mt19937_64(options.seed));
   subset.resize(std::min(subset.size(), std::size_t(512)));
   std::sort(subset.begin(), subset.end());
-  std::vector<Eigen::MatrixXd> starts = {successive_projection(t, terms)};
+  std::vector<Eigen::MatrixXd> starts(std::size_t(1 + options.restarts));
+  starts[0] = successive_projection(t, terms);
   FitState s;
-  for (int r = 0; r < options.restarts; ++r) {
-    AclsResult a = acls(t, subset, terms, options.acls_iterations, options.seed * 1000003u + std::uint64_t(r));
-    s.acls_error = std::min(s.acls_error, std::sqrt(a.objective / double(subset.size())));
-    starts.push_back(std::move(a.basis));
-  }
+  // The random starts are independent (each seeded by its index), so they run
+  // side by side; each of their iterations is a step.
+  std::vector<double> objective(std::size_t(options.restarts));
+  std::mutex progress;
+  tbb::parallel_for(0, options.restarts, [&](int r) {
+    AclsResult a = acls(t, subset, terms, options.acls_iterations, options.seed * 1000003u + std::uint64_t(r), [&] {
+      const std::lock_guard<std::mutex> lock(progress);
+      step();
+    });
+    objective[std::size_t(r)] = a.objective;
+    starts[std::size_t(r + 1)] = std::move(a.basis);
+  });
+  for (double o : objective) s.acls_error = std::min(s.acls_error, std::sqrt(o / double(subset.size())));
   for (std::size_t k = 0; k < starts.size(); ++k) {
     std::vector<CookTorrance> basis(static_cast<std::size_t>(terms));
     tbb::parallel_for(0, terms, [&](int m) { basis[std::size_t(m)] = fit_column(starts[k].col(m), domain); });
@@ -544,10 +560,12 @@ BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFit
   std::vector<Eigen::Index> all(static_cast<std::size_t>(count));
   std::iota(all.begin(), all.end(), Eigen::Index(0));
 
-  // Progress in steps: the first size's starts and rounds, then each later
-  // size's rounds; a size that converges early jumps to its end.
+  // Progress in steps: the first size's ACLS iterations, the conversion of
+  // each of its starts and its rounds, then each later size's rounds; a size
+  // that converges early jumps to its end.
   const int sizes = rule ? rule->max_terms - rule->min_terms + 1 : 1;
-  const std::size_t first_steps = std::size_t(1 + options.restarts + options.refine_rounds),
+  const std::size_t first_steps = std::size_t(options.restarts) * std::size_t(options.acls_iterations) +
+                                  std::size_t(1 + options.restarts + options.refine_rounds),
                     later_steps = std::size_t(options.refine_rounds),
                     total = first_steps + std::size_t(sizes - 1) * later_steps;
   std::size_t done = 0;
@@ -559,6 +577,7 @@ BasisFit fit_brdf_basis(const std::vector<BrdfSamples>& measured, const BasisFit
     if (options.progress) options.progress(done, total);
   };
 
+  jump(0);  // the bar, from the start
   FitState s = start_from_scratch(t, domain, all, options, rule ? rule->min_terms : options.terms, step);
   refine(t, domain, all, options.refine_rounds, s, step);
   jump(first_steps);

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <random>
 #include <string>
@@ -43,21 +44,13 @@ TEST(BasisFit, RecoversCombinationsOfAKnownBasis) {
   }
 }
 
-// Combinations of a known 3-term basis with the size chosen from the data:
-// sizes grow from 1 until one fits within 2%, each no worse than the last,
-// and the choice is the true size. Then the range's edges: a range that
-// ends below the truth never reaches 2% and says so, and one wider than the
-// combinations is narrowed to them.
-TEST(BasisFit, ChoosesTheSizeOfAKnownBasisFromTheData) {
+// 40 combinations (the three pure inks first) of a known 3-term basis,
+// sampled on the basis fit's domain for `o`.
+std::vector<BrdfSamples> known_three_term_combinations(const BasisFitOptions& o) {
   const std::vector<CookTorrance> truth = {{Rgb(0.25, 0.05, 0.02), Rgb(0.9, 0.9, 0.9), 0.04, 0.9},
                                            {Rgb(0.02, 0.20, 0.05), Rgb(0.5, 0.6, 0.9), 0.15, 0.6},
                                            {Rgb(0.05, 0.05, 0.30), Rgb(0.8, 0.4, 0.3), 0.45, 0.4}};
-  BasisFitOptions o;
-  o.restarts = 1;
-  o.grid = {6, 24};
-  o.size_rule = BasisSizeRule{.min_terms = 1, .max_terms = 6};
-  const AngularDomain domain = basis_fit_domain(o);
-  const Eigen::MatrixXd b = tabulate_basis(truth, domain);
+  const Eigen::MatrixXd b = tabulate_basis(truth, basis_fit_domain(o));
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<BrdfSamples> combos;
@@ -69,6 +62,20 @@ TEST(BasisFit, ChoosesTheSizeOfAKnownBasisFromTheData) {
     const Eigen::VectorXd mix = b * w;
     combos.push_back(Eigen::Map<const BrdfSamples>(mix.data(), mix.size() / 3, 3));
   }
+  return combos;
+}
+
+// Combinations of a known 3-term basis with the size chosen from the data:
+// sizes grow from 1 until one fits within 2%, each no worse than the last,
+// and the choice is the true size. Then the range's edges: a range that
+// ends below the truth never reaches 2% and says so, and one wider than the
+// combinations is narrowed to them.
+TEST(BasisFit, ChoosesTheSizeOfAKnownBasisFromTheData) {
+  BasisFitOptions o;
+  o.restarts = 1;
+  o.grid = {6, 24};
+  o.size_rule = BasisSizeRule{.min_terms = 1, .max_terms = 6};
+  const std::vector<BrdfSamples> combos = known_three_term_combinations(o);
   const BasisFit fit = fit_brdf_basis(combos, o);
   for (const BasisSizePoint& p : fit.summary.size_curve)
     std::printf("N_m %d: mean %.3f%%, 95th %.3f%%, max %.3f%%, rms %.4f%%, %d rounds\n", p.terms, 100 * p.mean_error,
@@ -96,6 +103,42 @@ TEST(BasisFit, ChoosesTheSizeOfAKnownBasisFromTheData) {
   EXPECT_EQ(narrowed.basis.size(), 3u);
   EXPECT_EQ(narrowed.summary.size_choice.rfind("range narrowed to 3 to 3 terms (3 combinations); ", 0), 0u)
       << narrowed.summary.size_choice;
+}
+
+// Progress starts at zero before the first ACLS run, never goes back, and
+// ends at its total; the random starts, run side by side, give the same fit
+// on one thread as on all of them.
+TEST(BasisFit, ProgressRunsFromZeroToTheEndAndTheFitIsTheSameOnAnyThreads) {
+  BasisFitOptions o;
+  o.restarts = 3;
+  o.acls_iterations = 40;
+  o.refine_rounds = 3;
+  o.grid = {6, 24};
+  o.terms = 3;
+  const std::vector<BrdfSamples> combos = known_three_term_combinations(o);
+  std::vector<std::size_t> done;
+  std::size_t total = 0;
+  o.progress = [&](std::size_t d, std::size_t t) {
+    done.push_back(d);
+    total = t;
+  };
+  const BasisFit all = fit_brdf_basis(combos, o);
+  ASSERT_GE(done.size(), std::size_t(3 * o.acls_iterations));  // a step per ACLS iteration, at least
+  EXPECT_EQ(done.front(), 0u);
+  EXPECT_EQ(done.back(), total);
+  for (std::size_t k = 1; k < done.size(); ++k) EXPECT_GE(done[k], done[k - 1]) << "step " << k;
+  o.progress = nullptr;
+  BasisFit one;
+  {
+    const tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    one = fit_brdf_basis(combos, o);
+  }
+  ASSERT_EQ(one.basis.size(), all.basis.size());
+  for (std::size_t m = 0; m < all.basis.size(); ++m)
+    EXPECT_EQ(tabulate_basis({one.basis[m]}, basis_fit_domain(o)), tabulate_basis({all.basis[m]}, basis_fit_domain(o)))
+        << "term " << m;
+  EXPECT_EQ(one.weights, all.weights);
+  EXPECT_EQ(one.summary.acls_error, all.summary.acls_error);
 }
 
 // Every field out of range is refused, by name; no restarts (the
