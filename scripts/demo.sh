@@ -28,8 +28,10 @@ done
 # determine it (--f0 shared reports how wide a range of f0 fits as well).
 "$B" reconstruct --session "$OUT/session" --chart "$OUT/chart/chart.json" --f0 0.661 --out "$OUT/measurements"
 # The basis size N_m from the data (--terms auto, the default; --terms 6 is
-# the paper's fixed size).
-"$B" gamut build --measurements "$OUT/measurements" --out "$OUT/inks.gamut"
+# the paper's fixed size), here among 4 to 8 terms to keep the demo short:
+# every mapping step's cost grows with N_m (its normal equations with its
+# square), and the default range goes up to 16.
+"$B" gamut build --measurements "$OUT/measurements" --terms-range 4..8 --out "$OUT/inks.gamut"
 "$B" gamut info "$OUT/inks.gamut"
 "$B" gamut plot "$OUT/inks.gamut" --out "$OUT/gamut_plots"
 # One BRDF onto one printable bi-scale patch with the new gamut.
