@@ -340,6 +340,27 @@ std::pair<mapping::ErrorDistribution, mapping::ErrorDistribution> write_stage(
   return {mapping::error_distribution(patches.mapped_error), mapping::error_distribution(patches.printed_error)};
 }
 
+// Pixels whose BRDF the gamut cannot come near (a mirror, a lobe sharper or
+// brighter than every ink's): mapping only gets as close as the inks and
+// heights allow, so a user is told, not left to find it in the error maps.
+void warn_out_of_reach(const std::string& stage, const mapping::PatchesFile& patches, const fs::path& stage_dir) {
+  constexpr double kFarOutside = 0.5;  // mapped error, a fraction
+  const std::vector<double>& e = patches.mapped_error;
+  if (e.empty()) return;
+  std::size_t count = 0;
+  for (double x : e) count += x >= kFarOutside ? 1 : 0;
+  if (count == 0) return;
+  const std::size_t worst = std::size_t(std::max_element(e.begin(), e.end()) - e.begin());
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "%s: %zu of %zu pixels map with an error of %.0f%% or more (the worst: pixel (%zu, %zu), %.1f%%); "
+                "their BRDFs lie far outside what this gamut's inks and heights reproduce (a near-mirror, or a lobe "
+                "sharper or brighter than every ink's); see %s",
+                stage.c_str(), count, e.size(), 100 * kFarOutside, worst % std::size_t(patches.width),
+                worst / std::size_t(patches.width), 100 * e[worst], (stage_dir / "error_mapped.png").string().c_str());
+  warn(line);
+}
+
 void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   struct Args {
     std::string svbrdf, gamut, out;
@@ -529,6 +550,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
           result.cluster_heights.size(), result.height_refits, result.own_heights, 100 * m.mean, 100 * m.p95,
           100 * m.max, 100 * pr.mean, 100 * pr.p95, 100 * pr.max, seconds, double(previous->pixel_count()) / seconds);
       info(g, "wrote " + stage_dir.string() + " (patches.bin, errors.exr, error_mapped.png, error_printed.png)");
+      warn_out_of_reach("stage " + std::to_string(s), *previous, stage_dir);
     }
     if (a->stages == 3 && !stage_done(run, out, 3)) {
       // Stage 3: the whole surface, from stage 2's file.
@@ -603,6 +625,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       info(g, "wrote " + stage_dir.string() +
                   " (surface.json, heights.exr, patches.bin, errors.exr, error_before.png, error_mapped.png, "
                   "error_printed.png)");
+      warn_out_of_reach("stage 3", patches, stage_dir);
     }
     fs::remove_all(out / "checkpoint");
   });

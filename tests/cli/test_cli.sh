@@ -378,9 +378,16 @@ expect 0 "svbrdf import for map" -- "$BISCALE" --quiet svbrdf import-pbr --set "
 MAP=(map --svbrdf "$WORK/sv8" --gamut "$G" --nh 3 --rounds 2 --block-pixels 8 --stages 1)
 expect 0 "map" -- "$BISCALE" --quiet --threads 2 "${MAP[@]}" --out "$WORK/run_a"
 check "map reports the stage" stdout_has "stage 1 (BRDF mapping): 8 x 8 pixels"
+check "map: bricks are within reach, no warning" bash -c "! grep -q 'far outside' '$WORK/err'"
 check "map files" test -s "$WORK/run_a/run.json" -a -s "$WORK/run_a/stage1/patches.bin" -a -s "$WORK/run_a/stage1/errors.exr" -a -s "$WORK/run_a/stage1/error_mapped.png" -a -s "$WORK/run_a/stage1/error_printed.png"
 check "map: no checkpoints left" test ! -e "$WORK/run_a/checkpoint"
 check "run.json: the stage's errors" bash -c "grep -q error_printed '$WORK/run_a/run.json' && grep -q '\"done\": true' '$WORK/run_a/run.json'"
+# The bundled Metal049A is polished metal (GGX alpha about 0.001): no ink
+# lobe comes near such a mirror, and the run says so.
+expect 0 "svbrdf import of a mirror" -- "$BISCALE" --quiet svbrdf import-pbr --set "$SAMPLES/ambientcg/Metal049A" --size 2x2 --out "$WORK/sv_mirror"
+expect 0 "map a mirror" -- "$BISCALE" --quiet map --svbrdf "$WORK/sv_mirror" --gamut "$G" --nh 2 --rounds 1 --stages 1 --out "$WORK/run_mirror"
+check "map a mirror: warned, with the count and the worst pixel" stderr_has "warning: stage 1: 4 of 4 pixels map with an error of 50% or more (the worst: pixel ("
+check "map a mirror: the warning says why and where to look" stderr_has "far outside what this gamut's inks and heights reproduce.*run_mirror/stage1/error_mapped.png"
 expect 0 "map, one thread" -- "$BISCALE" --quiet --threads 1 "${MAP[@]}" --out "$WORK/run_b"
 check "1 and 2 threads: byte-identical patches" cmp -s "$WORK/run_a/stage1/patches.bin" "$WORK/run_b/stage1/patches.bin"
 # Killed (SIGKILL) while it maps, twice (among the representatives, then
