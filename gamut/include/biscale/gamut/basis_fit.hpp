@@ -52,7 +52,9 @@ struct BasisFitOptions {
   int refine_rounds = 100;
   std::uint64_t seed = 1;
   ThetaPhiGrid grid = ThetaPhiGrid::paper();
-  ProgressCallback progress;  ///< over restarts, then refinement rounds
+  /// Over the random starts' ACLS iterations, then refinement rounds; called
+  /// from worker threads, one call at a time.
+  ProgressCallback progress;
 
   /// Throws biscale::Error naming the field and value that is out of range.
   void validate() const;
