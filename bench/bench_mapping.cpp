@@ -2,10 +2,11 @@
 // core, then the first stage of `biscale map` (every pixel's unrotated BRDF,
 // paper Sec. 4.1 with subsampling) on a whole SVBRDF: per-stage times,
 // clusters per tier, pixels per second, peak memory and the error
-// distribution; with `stages` 2 or more, stages 2 (shading frames) and 3
-// (the whole surface) after it; and, on `check` pixels drawn at random, the
+// distribution; with `stages` 2, stage 2 (shading frames) after it, with 3
+// also stage 3 (the whole surface); and, on `check` pixels drawn at random, the
 // fast path's errors against mapping each of them from scratch with the
-// defaults.
+// defaults, and with stages, on as many framed pixels, stage 2's shared
+// patches against each pixel's own rotated and refined patch.
 // Usage: bench_mapping GAMUT SVBRDF_DIR [check (default 64)] [seed] [stages (default 1)]
 // e.g. samples/gamut/virtual_inks.gamut DIR from
 // `biscale svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 400x400`.
@@ -24,6 +25,7 @@
 #include "biscale/core/svbrdf.hpp"
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
+#include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/svbrdf_mapping.hpp"
 #include "biscale/mapping/whole_surface.hpp"
 
@@ -114,9 +116,9 @@ int main(int argc, char** argv) {
                 100 * dp.max);
 
     if (stages >= 2) {
-      // Stage 2 (shading frames) from stage 1's result, then stage 3 (the
-      // whole surface: tiling, the 2 x 2 sweeps, the boundary weights against
-      // real neighbours).
+      // Stage 2 (shading frames) from stage 1's result; with stages 3, then
+      // stage 3 (the whole surface: tiling, the 2 x 2 sweeps, the boundary
+      // weights against real neighbours).
       mapping::SvbrdfMappingTimes t2;
       t0 = std::chrono::steady_clock::now();
       const mapping::SvbrdfMappingResult framed = mapping::map_shading_frames(svbrdf, g, r, options, progress, &t2);
@@ -139,27 +141,65 @@ int main(int argc, char** argv) {
                   framed.own_heights, t2.members);
       std::printf("| **stage 2 total** (%zu clusters, %.1f pixels/s) | **%.2f** |\n\n", framed.cluster_heights.size(),
                   double(pixels) / stage2, stage2);
-      t0 = std::chrono::steady_clock::now();
-      mapping::Surface surface =
-          mapping::tile_patches(framed, svbrdf.width, svbrdf.height, int(g.data().channels.size()));
-      mapping::WholeSurfaceOptions whole;
-      whole.brdf = options.brdf;
-      const mapping::SurfaceErrors e = mapping::map_whole_surface(surface, svbrdf, g, domains.error, whole);
-      const double stage3 = seconds_since(t0);
-      const mapping::SurfaceLimitsReport limits = mapping::check_limits(surface, options.brdf.limits);
-      std::printf(
-          "Whole surface (stage 3): %d x %d vertices, %.1f pixels/s, **%.2f s**; steepest facet %.1f deg (%zu "
-          "beyond the limit), widest patch relief %.3f mm (%zu beyond); %zu sweeps kept; peak memory %.2f GiB\n\n",
-          surface.columns(), surface.rows(), double(pixels) / stage3, stage3, limits.steepest_rad * 180 / kPi,
-          limits.steep_facets, limits.widest_relief_mm, limits.wide_patches, e.sweeps.empty() ? 0 : e.sweeps.size() - 1,
-          peak_rss_gib());
       std::printf("| error (10x40x10x40) | mean | median | p95 | max |\n|---|---|---|---|---|\n");
       row("stage 2 mapped (periodic patches)", mapping::error_distribution(m2));
       row("stage 2 printed (periodic patches)", mapping::error_distribution(p2));
-      row("stage 3 tiled, real neighbours", mapping::error_distribution(e.before));
-      row("stage 3 sweeps and boundary weights", mapping::error_distribution(e.mapped));
-      row("stage 3 printed", mapping::error_distribution(e.printed));
       std::printf("\n");
+
+      if (check > 0 && framed.pixels_mapped > 0) {
+        // Stage 2's sharing against the paper's per-pixel step: each drawn
+        // pixel's own stage-1 patch rotated into its frame and refined
+        // (map_shading_frame), as map_shading_frames does for a
+        // representative.
+        std::vector<std::size_t> candidates;
+        for (std::size_t p = 0; p < pixels; ++p)
+          if (mapping::is_framed(svbrdf, p)) candidates.push_back(p);
+        std::mt19937_64 draw(seed);
+        std::vector<std::size_t> picked;
+        for (std::size_t k = 0; k < std::min(check, candidates.size()); ++k)
+          picked.push_back(candidates[draw() % candidates.size()]);
+        std::vector<double> own2(picked.size());
+        t0 = std::chrono::steady_clock::now();
+        tbb::parallel_for(std::size_t(0), picked.size(), [&](std::size_t k) {
+          const RotatedBrdf target = mapping::shading_frame_target(svbrdf, picked[k]);
+          own2[k] = mapping::map_shading_frame(mapping::pixel_patch(r, picked[k]), target.frame(),
+                                               mapping::sample_target(target, domains), basis, options.brdf, domains)
+                        .error;
+        });
+        double mean2 = 0.0, worst2 = -1.0;
+        for (std::size_t k = 0; k < picked.size(); ++k) {
+          const double d = framed.pixels[picked[k]].mapped_error - own2[k];
+          mean2 += d / double(picked.size());
+          worst2 = std::max(worst2, d);
+        }
+        std::printf("%zu random framed pixels (seed %llu), each its own stage 2 in %.1f s:\n\n", picked.size(),
+                    static_cast<unsigned long long>(seed), seconds_since(t0));
+        std::printf("| figure | points |\n|---|---|\n");
+        std::printf("| stage 2 shared minus its own, mean | %+.3f |\n", 100 * mean2);
+        std::printf("| stage 2 shared minus its own, worst | %+.3f |\n\n", 100 * worst2);
+      }
+
+      if (stages >= 3) {
+        t0 = std::chrono::steady_clock::now();
+        mapping::Surface surface =
+            mapping::tile_patches(framed, svbrdf.width, svbrdf.height, int(g.data().channels.size()));
+        mapping::WholeSurfaceOptions whole;
+        whole.brdf = options.brdf;
+        const mapping::SurfaceErrors e = mapping::map_whole_surface(surface, svbrdf, g, domains.error, whole);
+        const double stage3 = seconds_since(t0);
+        const mapping::SurfaceLimitsReport limits = mapping::check_limits(surface, options.brdf.limits);
+        std::printf(
+            "Whole surface (stage 3): %d x %d vertices, %.1f pixels/s, **%.2f s**; steepest facet %.1f deg (%zu "
+            "beyond the limit), widest patch relief %.3f mm (%zu beyond); %zu sweeps kept; peak memory %.2f GiB\n\n",
+            surface.columns(), surface.rows(), double(pixels) / stage3, stage3, limits.steepest_rad * 180 / kPi,
+            limits.steep_facets, limits.widest_relief_mm, limits.wide_patches,
+            e.sweeps.empty() ? 0 : e.sweeps.size() - 1, peak_rss_gib());
+        std::printf("| error (10x40x10x40) | mean | median | p95 | max |\n|---|---|---|---|---|\n");
+        row("stage 3 tiled, real neighbours", mapping::error_distribution(e.before));
+        row("stage 3 sweeps and boundary weights", mapping::error_distribution(e.mapped));
+        row("stage 3 printed", mapping::error_distribution(e.printed));
+        std::printf("\n");
+      }
     }
 
     if (check == 0) return 0;

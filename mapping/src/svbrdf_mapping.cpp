@@ -421,11 +421,20 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
   result.pixels_mapped += n;
 }
 
-bool is_identity(const ShadingFrame& frame, bool isotropic) {
-  return frame.normal().z() > 1.0 - 1e-9 && (isotropic || frame.tangent().x() > 1.0 - 1e-9);
+}  // namespace
+
+bool is_framed(const Svbrdf& svbrdf, std::size_t pixel) {
+  const ShadingFrame frame =
+      svbrdf.frame_at(int(pixel % std::size_t(svbrdf.width)), int(pixel / std::size_t(svbrdf.width)));
+  return frame.normal().z() <= 1.0 - 1e-9 ||
+         (!pixel_brdf(svbrdf, pixel).isotropic() && frame.tangent().x() <= 1.0 - 1e-9);
 }
 
-}  // namespace
+RotatedBrdf shading_frame_target(const Svbrdf& svbrdf, std::size_t pixel) {
+  RotatedBrdf r =
+      svbrdf.rotated_brdf_at(int(pixel % std::size_t(svbrdf.width)), int(pixel / std::size_t(svbrdf.width)));
+  return r.brdf().isotropic() ? RotatedBrdf(r.brdf(), least_turned_frame(r.frame().normal())) : r;
+}
 
 SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
                                const SvbrdfProgress& progress, SvbrdfMappingTimes* times) {
@@ -488,9 +497,8 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
   const double max_tilt = options.brdf.limits.max_slope_rad;
   for (std::size_t p = 0; p < n; ++p) {
     const int x = int(p % std::size_t(svbrdf.width)), y = int(p / std::size_t(svbrdf.width));
-    const ShadingFrame frame = svbrdf.frame_at(x, y);
-    if (!is_identity(frame, pixel_brdf(svbrdf, p).isotropic())) {
-      const double tilt = std::acos(std::clamp(frame.normal().z(), -1.0, 1.0));
+    if (is_framed(svbrdf, p)) {
+      const double tilt = std::acos(std::clamp(svbrdf.frame_at(x, y).normal().z(), -1.0, 1.0));
       if (tilt > max_tilt)
         throw Error("shading-frame mapping: pixel (" + std::to_string(x) + ", " + std::to_string(y) +
                     "): its normal is tilted " + std::to_string(tilt * 180.0 / kPi) +
@@ -510,12 +518,7 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
     result.pixels[p].cluster = std::uint32_t(kept[c]);
     result.clusters.label[p] = std::uint32_t(kept[c]);
   }
-  // An isotropic lobe is the same in every frame of its normal: it takes the
-  // one that turns its patch least.
-  const auto target_of = [&](std::uint32_t p) {
-    RotatedBrdf r = svbrdf.rotated_brdf_at(int(p % std::uint32_t(svbrdf.width)), int(p / std::uint32_t(svbrdf.width)));
-    return r.brdf().isotropic() ? RotatedBrdf(r.brdf(), least_turned_frame(r.frame().normal())) : r;
-  };
+  const auto target_of = [&](std::uint32_t p) { return shading_frame_target(svbrdf, p); };
   // A rotated lobe is isotropic about +Z only in an untilted frame, which
   // leaves no framed pixel.
   const ShapeClusters clusters = cover_by_shape(

@@ -185,6 +185,7 @@ TEST(SvbrdfMapping, ShadingFramesMapTheTurnedPixelsAndKeepTheRest) {
   const std::vector<std::uint32_t> turned{1, 2, 4, 6};
   for (std::uint32_t p = 0; p < 8; ++p) {
     const bool framed = std::find(turned.begin(), turned.end(), p) != turned.end();
+    EXPECT_EQ(is_framed(s, p), framed) << "pixel " << p;
     const BiscalePatch before = pixel_patch(unrotated, p), after = pixel_patch(a, p);
     const RotatedBrdf target = s.rotated_brdf_at(int(p % 4), int(p / 4));
     const BrdfSamples want = sample_brdf(target, domains.error);

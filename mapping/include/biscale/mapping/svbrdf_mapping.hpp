@@ -126,6 +126,15 @@ std::size_t estimate_svbrdf_mapping_bytes(const Svbrdf& svbrdf, const gamut::Gam
 SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
                                const SvbrdfProgress& progress = {}, SvbrdfMappingTimes* times = nullptr);
 
+/// Whether shading-frame mapping maps pixel `pixel` (row-major): its normal
+/// is not +Z, or its BRDF is anisotropic and its tangent not +X.
+bool is_framed(const Svbrdf& svbrdf, std::size_t pixel);
+
+/// What shading-frame mapping fits for pixel `pixel`: its BRDF in its frame
+/// (Eq. 1); an isotropic BRDF, the same in every frame of its normal, in the
+/// one that turns its patch least (least_turned_frame).
+RotatedBrdf shading_frame_target(const Svbrdf& svbrdf, std::size_t pixel);
+
 /// Shading-frame mapping of every pixel not in the identity frame, from
 /// `unrotated` (map_svbrdf's result for the same SVBRDF and options); the
 /// other pixels keep theirs. The result holds the clusters still used, those
