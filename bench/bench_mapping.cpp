@@ -147,10 +147,9 @@ int main(int argc, char** argv) {
       std::printf("\n");
 
       if (check > 0 && framed.pixels_mapped > 0) {
-        // Stage 2's sharing against the paper's per-pixel step: each drawn
-        // pixel's own stage-1 patch rotated into its frame and refined
-        // (map_shading_frame), as map_shading_frames does for a
-        // representative.
+        // Stage 2's sharing and chained starts against the paper's per-pixel
+        // step: each drawn pixel's own stage-1 patch rotated into its frame
+        // and refined (map_shading_frame).
         std::vector<std::size_t> candidates;
         for (std::size_t p = 0; p < pixels; ++p)
           if (mapping::is_framed(svbrdf, p)) candidates.push_back(p);

@@ -19,7 +19,7 @@ using Vec2 = Eigen::Vector2d;
 // patch resamples onto its plane.
 class RotatedFacets {
  public:
-  RotatedFacets(const HeightField& field, const ShadingFrame& frame, const Vec2& plane_gradient)
+  RotatedFacets(const HeightField& field, const Mat3& rotation, const Vec2& plane_gradient)
       : gradient_(plane_gradient) {
     const int n = field.n();
     double mean = 0.0;
@@ -28,7 +28,7 @@ class RotatedFacets {
     const Vec3 centre(0.5 * field.size_mm(), 0.5 * field.size_mm(), mean);
     for (int f = 0; f < field.facet_count(); ++f) {
       std::array<Vec3, 3> v = field.facet_vertices(f);
-      for (Vec3& p : v) p = centre + frame.to_world(p - centre) - Vec3(0.0, 0.0, mean);
+      for (Vec3& p : v) p = centre + rotation * (p - centre) - Vec3(0.0, 0.0, mean);
       facets_.push_back(v);
     }
   }
@@ -112,14 +112,15 @@ ShadingFrame least_turned_frame(const Vec3& normal) {
   return ShadingFrame::from_rotation(rotation_about(axis.normalized(), std::atan2(axis.norm(), n.z())));
 }
 
-BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame) {
+BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame, const ShadingFrame& from) {
   const HeightField& field = patch.field;
   const int n = field.n();
   if (patch.weights.rows() != field.facet_count())
     throw Error("shading-frame mapping: the patch has weights for " + std::to_string(patch.weights.rows()) +
                 " facets, not its " + std::to_string(field.facet_count()));
   const Ramp ramp = frame_ramp(field.geometry(), frame.normal());
-  const RotatedFacets rotated(field, frame, Vec2(ramp.x_mm, ramp.y_mm) / field.size_mm());
+  const RotatedFacets rotated(field, frame.local_to_world() * from.local_to_world().transpose(),
+                              Vec2(ramp.x_mm, ramp.y_mm) / field.size_mm());
   const double p = field.pitch();
   // Relief above the frame's plane at each vertex, then the mean over the
   // vertices that tiling makes one.

@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -33,6 +34,10 @@ constexpr std::size_t kShapeChunk = 4096;
 // Members refit one after the other, each from its predecessor's weights (a
 // fixed length: the results do not depend on the thread count).
 constexpr std::size_t kChain = 16;
+// Shading-frame representatives start from a neighbour's finished patch
+// within square tiles of this many pixels a side (fixed by the input, not
+// the threads).
+constexpr int kFrameTile = 8;
 
 // ---- Checkpoint files: one per representative, one per block of members.
 constexpr std::uint32_t kCheckpointVersion = 1;
@@ -235,14 +240,16 @@ namespace {
 // One stage's two tiers (steps 1 and 2 above) over the pixels `mapped`,
 // clustered by `clusters` (labels and representatives index `mapped`):
 // `target_of(pixel)` is the BRDF a pixel's patch must reproduce, and
-// `rep_start(pixel, target)` a representative's patch. Appends the clusters
-// to `result` (their labels offset by the clusters it holds) and fills its
-// pixels of `mapped`.
+// `rep_start(pixel, target, before, before_pixel)` a representative's patch,
+// `before` the finished patch of the representative before it in its chain
+// (null for a chain's first). `chains` lists every cluster once; chains run
+// in parallel, each in its order. Appends the clusters to `result` (their
+// labels offset by the clusters it holds) and fills its pixels of `mapped`.
 template <typename TargetOf, typename RepStart>
-void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clusters, const TargetOf& target_of,
-               const RepStart& rep_start, const gamut::Gamut& gamut, const SvbrdfMappingOptions& options,
-               const MappingDomains& domains, const SvbrdfProgress& progress, SvbrdfMappingTimes& t,
-               SvbrdfMappingResult& result) {
+void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clusters,
+               std::span<const std::vector<std::size_t>> chains, const TargetOf& target_of, const RepStart& rep_start,
+               const gamut::Gamut& gamut, const SvbrdfMappingOptions& options, const MappingDomains& domains,
+               const SvbrdfProgress& progress, SvbrdfMappingTimes& t, SvbrdfMappingResult& result) {
   const auto& basis = gamut.data().basis;
   const int terms = int(basis.size());
   const std::size_t channels = gamut.data().channels.size();
@@ -271,16 +278,22 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
       progress(stage, d, total);
     }
   };
-  tbb::parallel_for(std::size_t(0), k, [&](std::size_t c) {
-    const std::filesystem::path file = dir.empty() ? std::filesystem::path() : rep_file(dir, c);
-    if (!file.empty() && std::filesystem::exists(file)) {
-      reps[c] = load_rep(file, options.brdf, terms);
-    } else {
+  tbb::parallel_for(std::size_t(0), chains.size(), [&](std::size_t chain) {
+    const BiscalePatch* before = nullptr;
+    std::uint32_t before_pixel = 0;
+    for (const std::size_t c : chains[chain]) {
+      const std::filesystem::path file = dir.empty() ? std::filesystem::path() : rep_file(dir, c);
       const std::uint32_t pixel = mapped[clusters.representative[c]];
-      reps[c] = rep_start(pixel, sample_target(target_of(pixel), domains));
-      if (!file.empty()) save_rep(file, reps[c]);
+      if (!file.empty() && std::filesystem::exists(file)) {
+        reps[c] = load_rep(file, options.brdf, terms);
+      } else {
+        reps[c] = rep_start(pixel, sample_target(target_of(pixel), domains), before, before_pixel);
+        if (!file.empty()) save_rep(file, reps[c]);
+      }
+      before = &reps[c];
+      before_pixel = pixel;
+      tick(0, k, 1);
     }
-    tick(0, k, 1);
   });
   for (const BiscalePatch& p : reps) result.cluster_heights.push_back(p.field);
   t.representatives += since(t0);
@@ -421,6 +434,33 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
   result.pixels_mapped += n;
 }
 
+// Stage 2's chains of representatives: those of one tile and one unrotated
+// cluster, in serpentine order over the tile, so that each starts from a
+// neighbour's refined patch turned into its own frame. That start lies far
+// closer to its optimum than its unrotated patch turned by the whole frame,
+// whose resampling loses most where the tangent spins.
+std::vector<std::vector<std::size_t>> frame_chains(const Svbrdf& svbrdf, std::span<const std::uint32_t> framed,
+                                                   const ShapeClusters& clusters,
+                                                   const SvbrdfMappingResult& unrotated) {
+  const int tiles_x = (svbrdf.width + kFrameTile - 1) / kFrameTile;
+  // (tile, unrotated cluster, serpentine place in the tile, cluster)
+  std::vector<std::array<std::int64_t, 4>> order;
+  for (std::size_t c = 0; c < clusters.representative.size(); ++c) {
+    const std::uint32_t p = framed[clusters.representative[c]];
+    const int x = int(p % std::size_t(svbrdf.width)), y = int(p / std::size_t(svbrdf.width));
+    const int row = y % kFrameTile, column = x % kFrameTile;
+    order.push_back({std::int64_t(y / kFrameTile) * tiles_x + x / kFrameTile, unrotated.pixels[p].cluster,
+                     row * kFrameTile + (row % 2 == 0 ? column : kFrameTile - 1 - column), std::int64_t(c)});
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<std::vector<std::size_t>> chains;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i == 0 || order[i][0] != order[i - 1][0] || order[i][1] != order[i - 1][1]) chains.emplace_back();
+    chains.back().push_back(std::size_t(order[i][3]));
+  }
+  return chains;
+}
+
 }  // namespace
 
 bool is_framed(const Svbrdf& svbrdf, std::size_t pixel) {
@@ -452,9 +492,14 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
   SvbrdfMappingResult result;
   result.clusters.label.resize(all.size());
   result.pixels.resize(all.size());
+  // Every representative from scratch: a chain of its own.
+  std::vector<std::vector<std::size_t>> chains(clusters.representative.size());
+  for (std::size_t c = 0; c < chains.size(); ++c) chains[c] = {c};
   map_tiers(
-      all, clusters, [&](std::uint32_t p) { return pixel_brdf(svbrdf, p); },
-      [&](std::uint32_t, const MappingTarget& target) { return map_brdf(target, basis, options.brdf, domains).patch; },
+      all, clusters, chains, [&](std::uint32_t p) { return pixel_brdf(svbrdf, p); },
+      [&](std::uint32_t, const MappingTarget& target, const BiscalePatch*, std::uint32_t) {
+        return map_brdf(target, basis, options.brdf, domains).patch;
+      },
       gamut, options, domains, progress, t, result);
   return result;
 }
@@ -524,10 +569,15 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
   const ShapeClusters clusters = cover_by_shape(
       framed.size(), [&](std::size_t k) { return target_of(framed[k]); }, [](std::size_t) { return false; }, options);
   t.clustering = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::vector<std::vector<std::size_t>> chains = frame_chains(svbrdf, framed, clusters, unrotated);
   map_tiers(
-      framed, clusters, target_of,
-      [&](std::uint32_t p, const MappingTarget& target) {
-        return map_shading_frame(pixel_patch(unrotated, p), target_of(p).frame(), target, basis, options.brdf, domains)
+      framed, clusters, chains, target_of,
+      [&](std::uint32_t p, const MappingTarget& target, const BiscalePatch* before, std::uint32_t before_pixel) {
+        const ShadingFrame frame = target_of(p).frame();
+        if (!before)
+          return map_shading_frame(pixel_patch(unrotated, p), frame, target, basis, options.brdf, domains).patch;
+        return refine_patch(rotate_patch(*before, frame, target_of(before_pixel).frame()), target, basis, options.brdf,
+                            domains)
             .patch;
       },
       gamut, options, domains, progress, t, result);

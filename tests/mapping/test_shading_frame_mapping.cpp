@@ -90,6 +90,29 @@ TEST(ShadingFrameMapping, AFlatPatchRotatesOntoItsFramesPlane) {
   EXPECT_THROW(rotate_patch(known, ShadingFrame::from_normal_tangent(Vec3(1.0, 0.0, -0.1), Vec3::UnitY())), Error);
 }
 
+// A patch already in one frame turns into another: a tilted flat patch onto
+// the other frame's plane, and a turn into its own frame changes nothing.
+TEST(ShadingFrameMapping, APatchInOneFrameTurnsIntoAnother) {
+  BiscalePatch flat{HeightField::flat({5, 0.14}), {}};
+  flat.weights = printable(31).replicate(flat.field.facet_count(), 1);
+  const ShadingFrame a = ShadingFrame::from_normal_tangent(Vec3(0.2, 0.1, 1.0).normalized(), Vec3(1.0, 0.3, 0.0)),
+                     b = ShadingFrame::from_normal_tangent(Vec3(-0.1, 0.25, 1.0).normalized(), Vec3(0.2, 1.0, 0.0));
+  const BiscalePatch in_b = rotate_patch(rotate_patch(flat, a), b, a);
+  const Ramp ramp = frame_ramp(in_b.field.geometry(), b.normal());
+  EXPECT_TRUE(in_b.field.is_periodic());
+  EXPECT_NEAR(in_b.field.ramp().x_mm, ramp.x_mm, 1e-12);
+  EXPECT_NEAR(in_b.field.ramp().y_mm, ramp.y_mm, 1e-12);
+  for (int f = 0; f < in_b.field.facet_count(); ++f)
+    EXPECT_LT((in_b.field.facet_normal(f) - b.normal()).norm(), 1e-12) << "facet " << f;
+  const BiscalePatch known = rotate_patch(random_material(5), a);
+  const BiscalePatch same = rotate_patch(known, a, a);
+  for (int j = 0; j <= 5; ++j)
+    for (int i = 0; i <= 5; ++i)
+      EXPECT_NEAR(same.field.height(i, j) - same.field.height(0, 0),
+                  known.field.height(i, j) - known.field.height(0, 0), 1e-12);
+  EXPECT_EQ(same.weights, known.weights);
+}
+
 // A quarter turn about the normal maps the grid onto itself: every vertex
 // takes the height of the vertex that turns onto it.
 TEST(ShadingFrameMapping, AQuarterTurnMovesVerticesOntoVertices) {

@@ -235,6 +235,32 @@ TEST(SvbrdfMapping, ShadingFramesMapTheTurnedPixelsAndKeepTheRest) {
   }
 }
 
+// Two neighbours of one lobe in frames a few degrees apart, each its own
+// cluster: the first representative is its stage-1 patch rotated and
+// refined, the second starts from the first's refined patch turned into its
+// frame.
+TEST(SvbrdfMapping, ShadingFrameRepresentativesStartFromTheirNeighbour) {
+  Svbrdf s = svbrdf_of(2, {{Rgb(0.20, 0.10, 0.05), 0.15, 0.15}, {Rgb(0.20, 0.10, 0.05), 0.15, 0.15}});
+  s.normals[0] = Eigen::Vector3f(0.30f, 0.10f, 1.0f).normalized();
+  s.normals[1] = Eigen::Vector3f(0.25f, 0.16f, 1.0f).normalized();
+  SvbrdfMappingOptions o = small_options();
+  o.shape_tolerance = 1e-4;
+  const MappingDomains domains(o.brdf);
+  const SvbrdfMappingResult unrotated = map_svbrdf(s, sample_gamut(), o);
+  ASSERT_EQ(unrotated.cluster_heights.size(), 1u);
+  const SvbrdfMappingResult framed = map_shading_frames(s, sample_gamut(), unrotated, o);
+  ASSERT_EQ(framed.cluster_heights.size(), 2u);
+  ASSERT_NE(framed.clusters.label[0], framed.clusters.label[1]);
+  const RotatedBrdf first = shading_frame_target(s, 0), second = shading_frame_target(s, 1);
+  const BiscalePatch start = map_shading_frame(pixel_patch(unrotated, 0), first.frame(), sample_target(first, domains),
+                                               basis(), o.brdf, domains)
+                                 .patch;
+  EXPECT_EQ(framed.cluster_heights[framed.clusters.label[0]].heights(), start.field.heights());
+  const BrdfMappingResult chained = refine_patch(rotate_patch(start, second.frame(), first.frame()),
+                                                 sample_target(second, domains), basis(), o.brdf, domains);
+  EXPECT_EQ(framed.cluster_heights[framed.clusters.label[1]].heights(), chained.patch.field.heights());
+}
+
 TEST(SvbrdfMapping, RefusesBadOptions) {
   SvbrdfMappingOptions o = small_options();
   o.shape_tolerance = 0.0;

@@ -23,17 +23,18 @@ Ramp frame_ramp(const PatchGeometry& geometry, const Vec3& normal);
 /// frame its patch turns least, so its resampling changes it least.
 ShadingFrame least_turned_frame(const Vec3& normal);
 
-/// Fig. 5 (a, b): `patch` rotated about its centre into `frame` (its x axis
-/// onto the tangent, its z axis onto the normal) and resampled on the
-/// axis-aligned grid. Each vertex takes the height of the topmost rotated
-/// facet above or below it; outside the rotated patch's projection, that of
-/// the nearest point of it (the paper's rule). Each facet takes the weights
-/// of the rotated facet under its centroid, found the same way. The
+/// Fig. 5 (a, b): `patch`, whose mean plane is the tangent plane of `from`
+/// (the identity for an unrotated patch), rotated about its centre into
+/// `frame` (from's axes onto frame's) and resampled on the axis-aligned
+/// grid. Each vertex takes the height of the topmost rotated facet above or
+/// below it; outside the rotated patch's projection, that of the nearest
+/// point of it (the paper's rule). Each facet takes the weights of the
+/// rotated facet under its centroid, found the same way. The
 /// resampled relief is then made to tile: vertices that the tiling makes one
 /// (opposite edges, the four corners) take their mean relief, on the frame's
 /// ramp. Throws biscale::Error when the frame's normal is not above the
 /// base plane (n_z >= 0.01).
-BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame);
+BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame, const ShadingFrame& from = {});
 
 /// Stage 2 for one pixel: rotate_patch of its unrotated patch, then
 /// refine_patch against `rotated_target`, the pixel's BRDF in its frame

@@ -21,15 +21,20 @@
 //
 // Shading-frame mapping (Sec. 4.2) of every pixel runs the same two tiers on
 // the pixels' rotated BRDFs (Eq. 1, normal and tangent maps): their lobes in
-// the global frame are clustered alike, a representative's patch is its
-// unrotated one rotated into its frame and refined (map_shading_frame), and
-// members refit their weights on it. Pixels in the identity frame (normal +Z,
-// tangent +X or an isotropic BRDF) keep their BRDF mapping.
+// the global frame are clustered alike, a representative's patch is refined
+// from a rotated start, and members refit their weights on it. The
+// representatives of one 8 x 8 pixel tile and one stage-1 cluster form a
+// chain, in serpentine order over the tile: each starts from the refined
+// patch of the one before it turned into its own frame (rotate_patch), the
+// first from its unrotated patch rotated (map_shading_frame). Pixels in the
+// identity frame (normal +Z, tangent +X or an isotropic BRDF) keep their
+// BRDF mapping.
 //
 // Every reported error is on the options' error grid with error_subdivisions
 // visibility points, exactly (the Gram of the final heights). The result of
-// a pixel depends on nothing but its target and its cluster, so it is the
-// same on any thread count and after any resume.
+// a pixel depends on nothing but its target, its cluster and, in stage 2,
+// the representatives before its own in their chain, all fixed by the input,
+// so it is the same on any thread count and after any resume.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
