@@ -120,6 +120,9 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
   cmd->add_option("--min-reduction", a->options.min_reduction,
                   "stop when 3 rounds in a row lower the error by less than this fraction")
       ->check(CLI::Range(0.0, 0.99));
+  cmd->add_option("--weights-tolerance", a->options.weights_tolerance,
+                  "a weights step stops when an iteration lowers its objective by less than this fraction")
+      ->check(CLI::Range(1e-15, 1e-3));
   cmd->add_option("--normal", a->normal,
                   "shading normal THETA,PHI, degrees (0,0: +Z); a tilted frame adds shading-frame mapping "
                   "(paper Sec. 4.2)");
@@ -247,6 +250,7 @@ json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::W
           {"min_reduction", b.min_reduction},
           {"rounds", b.max_rounds},
           {"height_iterations", b.height_iterations},
+          {"weights_tolerance", b.weights_tolerance},
           {"shape_tolerance", options.shape_tolerance},
           {"shape_grid", {options.shape_grid.n_theta, options.shape_grid.n_phi}},
           {"height_margin", std::isfinite(options.height_margin) ? json(options.height_margin) : json("inf")},
@@ -415,6 +419,11 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       ->capture_default_str();
   map.add_option("--member-rounds", o.member_rounds, "height rounds of such a member")
       ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  map.add_option("--weights-tolerance", o.brdf.weights_tolerance,
+                 "a weights step of a representative's alternation stops when an iteration lowers its objective by "
+                 "less than this fraction")
+      ->check(CLI::Range(1e-15, 1e-3))
       ->capture_default_str();
   map.add_option("--refit-tolerance", o.refit_tolerance,
                  "a weights-only refit stops when an iteration lowers its objective by less than this fraction")

@@ -181,14 +181,10 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) {
 }
 
 Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group,
-                                const Eigen::VectorXd& start) {
+                                const IterativeWeightsOptions& iterative) {
   const Eigen::Index n = rhs.size();
   if (group <= 0) group = n;
-  if (n > kExactBoundedWeightsLimit) {
-    IterativeWeightsOptions options;
-    options.start = start;
-    return bounded_weights_iterative(gram, rhs, group, options);
-  }
+  if (n > kExactBoundedWeightsLimit) return bounded_weights_iterative(gram, rhs, group, iterative);
   BISCALE_CHECK_EQ(n % group, 0);
   const Eigen::Index groups = n / group;
   const double tol = 1e-12 * (gram.cwiseAbs().maxCoeff() + rhs.cwiseAbs().maxCoeff());

@@ -151,6 +151,8 @@ void BrdfMappingOptions::validate() const {
     throw Error("BRDF mapping: the minimum error reduction must be in [0, 1)");
   if (max_rounds < 1) throw Error("BRDF mapping: at least one round is needed");
   if (height_iterations < 1) throw Error("BRDF mapping: at least one height iteration is needed");
+  if (!(weights_tolerance > 0.0 && weights_tolerance <= 1e-3))
+    throw Error("BRDF mapping: the weights tolerance must be in (0, 1e-3], not " + std::to_string(weights_tolerance));
   if (step_phi < 1 || step_phi > error_grid.n_phi)
     throw Error("BRDF mapping: step directions per theta row must be 1 to the error grid's " +
                 std::to_string(error_grid.n_phi) + ", not " + std::to_string(step_phi));
@@ -248,7 +250,12 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   };
   // The weights step: each facet its own weights, or one BRDF on all of them.
   const auto weights_step = [&](const WeightNormalEquations& ne) {
-    if (!options.one_brdf) return solve_facet_weights(ne, int(terms), weights.transpose().reshaped());
+    if (!options.one_brdf) {
+      IterativeWeightsOptions iterative;
+      iterative.tolerance = options.weights_tolerance;
+      iterative.start = weights.transpose().reshaped();
+      return solve_facet_weights(ne, int(terms), iterative);
+    }
     const FacetWeights shared = solve_facet_weights(shared_facet_equations(ne, int(terms)), int(terms));
     return FacetWeights{shared.weights.replicate(field.facet_count(), 1), shared.error};
   };

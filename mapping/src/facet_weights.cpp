@@ -190,14 +190,15 @@ WeightNormalEquations shared_facet_equations(const WeightNormalEquations& equati
   return shared;
 }
 
-FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms, const Eigen::VectorXd& start) {
+FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms,
+                                 const IterativeWeightsOptions& iterative) {
   const Eigen::Index n = equations.gram.rows();
   if (terms < 1 || n % terms != 0 || equations.gram.cols() != n || equations.rhs.size() != n)
     throw Error("facet weights: the normal equations (" + std::to_string(n) + " x " +
                 std::to_string(equations.gram.cols()) + ") do not hold whole facets of " + std::to_string(terms) +
                 " terms");
   FacetWeights out;
-  out.weights = bounded_weights(equations.gram, equations.rhs, terms, start);
+  out.weights = bounded_weights(equations.gram, equations.rhs, terms, iterative);
   out.error = weights_error(equations, out.weights);
   return out;
 }

@@ -294,8 +294,11 @@ Eigen::VectorXd SurfaceMapping::refit_boundary(const WeightNormalEquations& eq, 
   reduced.rhs = eq.rhs(free_vars_) - eq.gram(free_vars_, fixed_vars_) * fixed;
   reduced.norm2 =
       eq.norm2 - 2.0 * fixed.dot(eq.rhs(fixed_vars_)) + fixed.dot(eq.gram(fixed_vars_, fixed_vars_) * fixed);
+  IterativeWeightsOptions iterative;
+  iterative.tolerance = options_.brdf.weights_tolerance;
+  iterative.start = start(free_vars_);
   Eigen::VectorXd after = start;
-  after(free_vars_) = solve_facet_weights(reduced, s_.terms).weights;
+  after(free_vars_) = solve_facet_weights(reduced, s_.terms, iterative).weights;
   return weights_error(eq, after) < weights_error(eq, start) ? after : start;
 }
 

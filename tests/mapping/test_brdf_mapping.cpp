@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "../common/mapping_fixtures.hpp"
 #include "biscale/capture/virtual_inks.hpp"
@@ -176,6 +177,18 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   o = {};
   o.step_phi = 41;  // more than the 10 x 40 error grid's phi columns
   EXPECT_THROW(o.validate(), Error);
+  for (double tolerance : {0.0, -1e-9, 0.01, std::nan("")}) {
+    o = {};
+    o.weights_tolerance = tolerance;
+    EXPECT_PRED_FORMAT2(::testing::IsSubstring, "weights tolerance", [&] {
+      try {
+        o.validate();
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+      return std::string("accepted");
+    }());
+  }
   o = quick_options();
   const MappingDomains domains(o);
   BiscalePatch wrong{HeightField::flat({3, 0.14}), Eigen::MatrixXd::Zero(18, Eigen::Index(basis().size()))};

@@ -97,7 +97,10 @@ TEST(SvbrdfMapping, SameResultOnAnyThreadsAndAfterAResume) {
   const Eigen::Index terms = Eigen::Index(basis().size());
   for (const PixelMapping& p : a.pixels) {
     EXPECT_TRUE(std::isfinite(p.mapped_error) && p.mapped_error > 0.0);
-    EXPECT_GE(p.printed_error, p.mapped_error - 1e-9);
+    // Printing can only lose, up to the weights solver's stop: mapped weights
+    // end within the weights tolerance of their optimum, and a printed patch
+    // may land nearer it.
+    EXPECT_GE(p.printed_error, p.mapped_error - 1e-7);
     EXPECT_EQ(p.inks.size(), std::size_t(quick_options().geometry.n_h * quick_options().geometry.n_h * 2 * 4));
     for (Eigen::Index f = 0; f < p.weights.size() / terms; ++f) {
       EXPECT_GE(p.weights.segment(f * terms, terms).minCoeff(), -1e-12);
@@ -213,7 +216,7 @@ TEST(SvbrdfMapping, ShadingFramesMapTheTurnedPixelsAndKeepTheRest) {
       EXPECT_LT(error, unrotated.pixels[p].mapped_error + 0.05);
     else
       EXPECT_LT(error, 0.7 * left) << "pixel " << p;
-    EXPECT_GE(a.pixels[p].printed_error, a.pixels[p].mapped_error - 1e-9);
+    EXPECT_GE(a.pixels[p].printed_error, a.pixels[p].mapped_error - 1e-7);  // as above
   }
   // Equal on one thread, after a resume that lost some of the work, and
   // without checkpoints.

@@ -13,19 +13,6 @@ namespace biscale {
 /// symmetric positive semi-definite; the solution is exact up to round-off.
 Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs);
 
-/// argmin q(w) subject to w >= 0 and, for each consecutive block of `group`
-/// variables (all of them when group <= 0), sum <= 1: the basis weights of
-/// one BRDF, or of every facet of a patch at once (paper Eq. 6). The same
-/// active-set method holds the blocks whose bound binds on sum = 1 as
-/// equality constraints (their KKT multipliers say which).
-/// Up to kExactBoundedWeightsLimit variables the solution is exact; above it
-/// (a patch's facets: each held block restarts the active set, an O(n^3)
-/// solve per step) bounded_weights_iterative solves the same problem, from
-/// `start` where one is given (see IterativeWeightsOptions::start).
-Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group = 0,
-                                const Eigen::VectorXd& start = {});
-inline constexpr Eigen::Index kExactBoundedWeightsLimit = 64;
-
 struct IterativeWeightsOptions {
   double tolerance = 1e-12;  ///< stop when an iteration lowers q by less than this fraction of |q|
   int max_iterations = 20000;
@@ -41,6 +28,19 @@ struct IterativeWeightsOptions {
   /// Lipschitz constant.
   void validate() const;
 };
+
+/// argmin q(w) subject to w >= 0 and, for each consecutive block of `group`
+/// variables (all of them when group <= 0), sum <= 1: the basis weights of
+/// one BRDF, or of every facet of a patch at once (paper Eq. 6). The same
+/// active-set method holds the blocks whose bound binds on sum = 1 as
+/// equality constraints (their KKT multipliers say which).
+/// Up to kExactBoundedWeightsLimit variables the solution is exact; above it
+/// (a patch's facets: each held block restarts the active set, an O(n^3)
+/// solve per step) bounded_weights_iterative solves the same problem with
+/// `iterative`'s start and tolerance.
+Eigen::VectorXd bounded_weights(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs, Eigen::Index group = 0,
+                                const IterativeWeightsOptions& iterative = {});
+inline constexpr Eigen::Index kExactBoundedWeightsLimit = 64;
 
 /// The problem of bounded_weights by accelerated projected gradient (FISTA
 /// with adaptive restart; each block projected exactly onto w >= 0, sum <= 1).

@@ -67,6 +67,11 @@ struct BrdfMappingOptions {
   double min_reduction = 0.01;  ///< stop when 3 rounds in a row lower the best error by less than this fraction of it
   int max_rounds = 16;
   int height_iterations = 15;  ///< L-BFGS iterations per height step
+  /// A weights step of a patch's facets stops when an iteration lowers its
+  /// objective by less than this fraction: the objective is flat along
+  /// mixtures that trade one term for another, where tighter tolerances buy
+  /// many iterations and no error.
+  double weights_tolerance = 1e-9;
   /// Every facet carries the same weights: a height field of one homogeneous
   /// BRDF (paper Fig. 10's "D"), the heights alone shaping the lobe.
   bool one_brdf = false;

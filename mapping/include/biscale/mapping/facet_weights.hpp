@@ -9,6 +9,7 @@
 #include "biscale/core/angular_domain.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/brdf_models.hpp"
+#include "biscale/core/nnls.hpp"
 #include "biscale/mapping/visibility.hpp"
 
 namespace biscale::mapping {
@@ -43,11 +44,13 @@ struct FacetWeights {
   double error = 0.0;       ///< core relative error of the result against the target
 };
 
-/// The bounded solution for `terms` basis BRDFs per facet. `start` (stacked
-/// as FacetWeights::weights; empty: none) is where the iterative solver of a
-/// patch's many variables begins: the alternation's last weights, from which
-/// the next round's solution is a short way.
-FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms, const Eigen::VectorXd& start = {});
+/// The bounded solution for `terms` basis BRDFs per facet. The iterative
+/// solver of a patch's many variables begins at `iterative.start` (stacked as
+/// FacetWeights::weights; empty: at zero), e.g. the alternation's last
+/// weights, from which the next round's solution is a short way, and stops at
+/// `iterative.tolerance`.
+FacetWeights solve_facet_weights(const WeightNormalEquations& equations, int terms,
+                                 const IterativeWeightsOptions& iterative = {});
 
 /// The same equations with every facet's weights equal (one BRDF on the
 /// whole patch): for w_f = v on all facets, w' G w = v' (sum_fg G_fg) v and
