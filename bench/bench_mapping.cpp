@@ -1,8 +1,8 @@
 // Speed of BRDF mapping, printed as tables: one BRDF from scratch on one
-// core, then the first stage of `biscale map` (every pixel's unrotated BRDF,
-// paper Sec. 4.1 with subsampling) on a whole SVBRDF: per-stage times,
-// clusters per tier, pixels per second, peak memory and the error
-// distribution; with `stages` 2, stage 2 (shading frames) after it, with 3
+// core (median of three runs), then the first stage of `biscale map` (every
+// pixel's unrotated BRDF, paper Sec. 4.1 with subsampling) on a whole SVBRDF:
+// per-stage times, clusters per tier, pixels per second, peak memory and the
+// error distribution; with `stages` 2, stage 2 (shading frames) after it, with 3
 // also stage 3 (the whole surface); and, on `check` pixels drawn at random, the
 // fast path's errors against mapping each of them from scratch with the
 // defaults, and with stages, on as many framed pixels, stage 2's shared
@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <vector>
 
 #include "bench_util.hpp"
 #include "biscale/core/error.hpp"
@@ -62,19 +63,24 @@ int main(int argc, char** argv) {
       return svbrdf.brdf_at(int(p % std::size_t(svbrdf.width)), int(p / std::size_t(svbrdf.width)));
     };
 
-    // One BRDF from scratch, one core: the centre pixel.
+    // One BRDF from scratch, one core: the centre pixel, three times, since
+    // a shared machine's speed drifts between runs of a few seconds.
     const std::size_t centre =
         std::size_t(svbrdf.height / 2) * std::size_t(svbrdf.width) + std::size_t(svbrdf.width / 2);
-    auto t0 = std::chrono::steady_clock::now();
     mapping::BrdfMappingResult one;
+    std::vector<double> single;
     {
-      const tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
-      one = mapping::map_brdf(mapping::sample_target(brdf_of(centre), domains), basis, options.brdf, domains);
+      const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+      for (int run = 0; run < 3; ++run) {
+        const auto t = std::chrono::steady_clock::now();
+        one = mapping::map_brdf(mapping::sample_target(brdf_of(centre), domains), basis, options.brdf, domains);
+        single.push_back(seconds_since(t));
+      }
     }
-    const double single = seconds_since(t0);
+    std::sort(single.begin(), single.end());
 
     mapping::SvbrdfMappingTimes times;
-    t0 = std::chrono::steady_clock::now();
+    auto t0 = std::chrono::steady_clock::now();
     // Progress on stderr, a line per tenth of each stage (the run is long).
     int last_stage = -1, last_tenth = -1;
     const auto progress = [&](int s, std::size_t done, std::size_t total) {
@@ -96,8 +102,9 @@ int main(int argc, char** argv) {
                                      dp = mapping::error_distribution(printed);
     std::printf("BRDF mapping (stage 1), %s: %d x %d = %zu pixels\n\n", argv[2], svbrdf.width, svbrdf.height, pixels);
     std::printf("| step | seconds |\n|---|---|\n");
-    std::printf("| one BRDF from scratch, 1 thread (%d rounds, error %.2f%%) | %.2f |\n", one.rounds, 100 * one.error,
-                single);
+    std::printf(
+        "| one BRDF from scratch, 1 thread (%d rounds, error %.2f%%), median of 3 (min, max) | %.2f (%.2f, %.2f) |\n",
+        one.rounds, 100 * one.error, single[1], single[0], single[2]);
     std::printf("| clustering by lobe shape | %.2f |\n", times.clustering);
     std::printf("| representatives from scratch (%zu) | %.2f |\n", r.cluster_heights.size(), times.representatives);
     std::printf("| shared designs (%zu) | %.2f |\n", r.cluster_heights.size(), times.designs);
