@@ -9,7 +9,9 @@
 // patches against each pixel's own rotated and refined patch.
 // Usage: bench_mapping GAMUT SVBRDF_DIR [check (default 64)] [seed] [stages (default 1)]
 // e.g. samples/gamut/virtual_inks.gamut DIR from
-// `biscale svbrdf import-pbr --set samples/ambientcg/Bricks102 --size 400x400`.
+// `biscale svbrdf import-pbr --set samples/ambientcg/Bricks102_1K --size 400x400`
+// (or Metal049A_1K): the full-resolution sets, so that the input's pixels
+// differ as the texture's do.
 #include <sys/resource.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
