@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "biscale/core/check.hpp"
+#include "biscale/core/dense_products.hpp"
 #include "biscale/core/error.hpp"
 
 namespace biscale {
@@ -95,11 +96,12 @@ Eigen::VectorXd active_set(const Eigen::MatrixXd& gram, const Eigen::VectorXd& r
 }
 
 // Euclidean projection onto {w >= 0, sum w <= 1}: clip, and when the sum
-// still exceeds 1, project onto the simplex (sort-based threshold).
-void project_onto_capped_simplex(Eigen::Ref<Eigen::VectorXd> w) {
+// still exceeds 1, project onto the simplex (sort-based threshold). `v` is
+// scratch, kept by the caller across its many projections.
+void project_onto_capped_simplex(Eigen::Ref<Eigen::VectorXd> w, std::vector<double>& v) {
   w = w.cwiseMax(0.0);
   if (w.sum() <= 1.0) return;
-  std::vector<double> v(w.data(), w.data() + w.size());
+  v.assign(w.data(), w.data() + w.size());
   std::sort(v.begin(), v.end(), std::greater<>());
   double sum = 0.0, theta = 0.0;
   for (std::size_t k = 0; k < v.size(); ++k) {
@@ -141,20 +143,24 @@ Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eig
                 std::to_string(options.start.size()) + " do not fit together");
   const double lipschitz = options.lipschitz > 0.0 ? options.lipschitz : largest_eigenvalue(gram);
   if (!(lipschitz > 0.0)) return Eigen::VectorXd::Zero(n);
+  std::vector<double> scratch;
   const auto project = [&](Eigen::VectorXd& w) {
-    for (Eigen::Index g = 0; g < n / group; ++g) project_onto_capped_simplex(w.segment(g * group, group));
+    for (Eigen::Index g = 0; g < n / group; ++g) project_onto_capped_simplex(w.segment(g * group, group), scratch);
   };
   // FISTA (Beck & Teboulle 2009) with adaptive restart (O'Donoghue & Candes
   // 2015). The extrapolated point is linear in two iterates, so is its image
   // under G: one product with G per iteration serves gradient and objective.
+  // That product is nearly all of the time, hence BLIS's kernels for it.
   Eigen::VectorXd w = options.start.size() == n ? options.start : Eigen::VectorXd::Zero(n);
   project(w);
-  Eigen::VectorXd gw = gram * w, y = w, gy = gw, next(n), g_next(n);
+  Eigen::VectorXd gw(n), next(n), g_next(n);
+  multiply(gram, w, gw);
+  Eigen::VectorXd y = w, gy = gw;
   double t = 1.0, q = 0.5 * w.dot(gw) - rhs.dot(w);
   for (int k = 0; k < options.max_iterations; ++k) {
     next = y - (gy - rhs) / lipschitz;
     project(next);
-    g_next.noalias() = gram * next;
+    multiply(gram, next, g_next);
     const double q_next = 0.5 * next.dot(g_next) - rhs.dot(next);
     if (q_next > q) {  // momentum overshot: restart from the last iterate
       t = 1.0;

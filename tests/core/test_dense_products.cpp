@@ -34,6 +34,13 @@ TEST(DenseProducts, MatchTheirDefinitionOnBlocks) {
   const Eigen::MatrixXd c_want = Eigen::MatrixXd::Ones(61, 7) + a.transpose() * b;
   EXPECT_LT((c.block(2, 1, 61, 7) - c_want).cwiseAbs().maxCoeff(), 1e-12 * c_want.cwiseAbs().maxCoeff());
   EXPECT_EQ(c(0, 0), 1.0);  // outside the block
+  Eigen::VectorXd x = Eigen::VectorXd::Random(80), y = Eigen::VectorXd::Constant(530, 5.0);
+  multiply(a, x.segment(4, 61), y.segment(7, 500));
+  Eigen::VectorXd y_want(500);
+  for (Eigen::Index i = 0; i < 500; ++i) y_want[i] = a.row(i).dot(x.segment(4, 61));
+  EXPECT_LT((y.segment(7, 500) - y_want).cwiseAbs().maxCoeff(), 1e-12 * y_want.cwiseAbs().maxCoeff());
+  EXPECT_EQ(y[6], 5.0);  // outside the segment
+  EXPECT_EQ(y[507], 5.0);
   // No rows: nothing added.
   Eigen::MatrixXd none = Eigen::MatrixXd::Constant(4, 4, 3.0);
   add_gram_lower(Eigen::MatrixXd(0, 4), none);
@@ -41,22 +48,37 @@ TEST(DenseProducts, MatchTheirDefinitionOnBlocks) {
 }
 
 // The same bits whichever thread computes them and wherever the operands lie
-// in memory: the mapping's results must not depend on its thread count.
+// in memory (BLIS's kernels may start at an aligned boundary): the mapping's results must not depend on its thread
+// count.
 TEST(DenseProducts, TheSameBitsOnAnyThreadAndAlignment) {
   const Eigen::MatrixXd a = Eigen::MatrixXd::Random(1031, 97);
   Eigen::MatrixXd ref = Eigen::MatrixXd::Zero(97, 97);
   add_gram_lower(a, ref);
-  std::vector<int> differ(16, 0);
+  const Eigen::MatrixXd square = a.topRows(97);
+  const Eigen::VectorXd x = Eigen::VectorXd::Random(97);
+  Eigen::VectorXd y_ref(97);
+  multiply(square, x, y_ref);
+  std::vector<int> differ(16, 0), differ_y(16, 0);
   tbb::parallel_for(0, 16, [&](int k) {
-    // A copy offset by k doubles inside a larger buffer.
+    // Copies offset by k doubles inside larger buffers.
     std::vector<double> buffer(std::size_t(a.size() + 16));
     Eigen::Map<Eigen::MatrixXd> copy(buffer.data() + k, a.rows(), a.cols());
     copy = a;
     Eigen::MatrixXd g = Eigen::MatrixXd::Zero(97, 97);
     add_gram_lower(copy, g);
     differ[std::size_t(k)] = std::memcmp(g.data(), ref.data(), sizeof(double) * std::size_t(g.size())) != 0;
+    std::vector<double> vectors(std::size_t(3 * 97 + 16));
+    Eigen::Map<Eigen::MatrixXd> square_copy(buffer.data() + k, 97, 97);
+    square_copy = square;
+    Eigen::Map<Eigen::VectorXd> x_copy(vectors.data() + k, 97), y(vectors.data() + 97 + 2 * k, 97);
+    x_copy = x;
+    multiply(square_copy, x_copy, y);
+    differ_y[std::size_t(k)] = std::memcmp(y.data(), y_ref.data(), sizeof(double) * 97) != 0;
   });
-  for (int k = 0; k < 16; ++k) EXPECT_EQ(differ[std::size_t(k)], 0) << "offset " << k;
+  for (int k = 0; k < 16; ++k) {
+    EXPECT_EQ(differ[std::size_t(k)], 0) << "offset " << k;
+    EXPECT_EQ(differ_y[std::size_t(k)], 0) << "offset " << k;
+  }
 }
 
 TEST(DenseProducts, MismatchedShapesAreABug) {
@@ -64,6 +86,9 @@ TEST(DenseProducts, MismatchedShapesAreABug) {
   EXPECT_THROW(add_gram_lower(Eigen::MatrixXd::Zero(5, 4), g), InternalError);
   Eigen::MatrixXd c(4, 2);
   EXPECT_THROW(add_transposed_product(Eigen::MatrixXd::Zero(5, 4), Eigen::MatrixXd::Zero(6, 2), c), InternalError);
+  Eigen::VectorXd y(5);
+  EXPECT_THROW(multiply(Eigen::MatrixXd::Zero(5, 4), Eigen::VectorXd::Zero(3), y), InternalError);
+  EXPECT_THROW(multiply(Eigen::MatrixXd::Zero(4, 4), Eigen::VectorXd::Zero(4), y), InternalError);
 }
 
 }  // namespace
