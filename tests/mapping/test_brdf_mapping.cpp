@@ -40,10 +40,18 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   std::vector<BrdfMappingResult> results(kMaterials), framed(kMaterials);
   std::vector<InkAssignment> printed(kMaterials);
   std::vector<double> tilt(kMaterials);
+  // Seconds of each material's BRDF mapping and of its shading-frame mapping
+  // (the calls share the threads): reported, so that each part's cost is seen.
+  std::vector<double> mapping_s(kMaterials), framed_s(kMaterials);
+  const auto since = [](std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   tbb::parallel_for(0, kMaterials, [&](int k) {
     const BiscalePatch truth = random_material(100 + std::uint64_t(k));
     const MappingTarget target = target_of(truth, domains);
+    auto t0 = std::chrono::steady_clock::now();
     results[std::size_t(k)] = map_brdf(target, basis(), options, domains);
+    mapping_s[std::size_t(k)] = since(t0);
     printed[std::size_t(k)] = assign_inks(results[std::size_t(k)].patch, sample_gamut(), target.error, domains.error,
                                           options.error_subdivisions);
     std::mt19937_64 rng(500 + std::uint64_t(k));
@@ -55,8 +63,10 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
         ShadingFrame::from_normal_tangent(normal, rotation_about(normal, spin) * facet_frame(normal).tangent());
     const MappingTarget rotated{patch_brdf(truth, basis(), in_frame(domains.init, frame), 16),
                                 patch_brdf(truth, basis(), in_frame(domains.error, frame), 16)};
+    t0 = std::chrono::steady_clock::now();
     framed[std::size_t(k)] =
         map_shading_frame(results[std::size_t(k)].patch, frame, rotated, basis(), options, domains);
+    framed_s[std::size_t(k)] = since(t0);
     const HeightField& h = framed[std::size_t(k)].patch.field;
     EXPECT_TRUE(h.is_periodic());
     const Ramp want = frame_ramp(h.geometry(), normal);
@@ -71,9 +81,10 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
     const auto& f = framed[std::size_t(k)];
     std::printf(
         "material %2d: error %.2f%% (fit %.2f%%, start %.2f%%, %d rounds, %s), printed %.2f%%; tilted %4.1f deg: "
-        "%.2f%% (%d rounds)\n",
+        "%.2f%% (%d rounds); %.1f s + %.1f s\n",
         k, 100 * r.error, 100 * r.fit_error, 100 * r.initial_error, r.rounds, to_string(r.stop).c_str(),
-        100 * p.error_after, tilt[std::size_t(k)] * 180 / kPi, 100 * f.error, f.rounds);
+        100 * p.error_after, tilt[std::size_t(k)] * 180 / kPi, 100 * f.error, f.rounds, mapping_s[std::size_t(k)],
+        framed_s[std::size_t(k)]);
     mean += r.error / kMaterials;
     worst = std::max(worst, r.error);
     gap += (p.error_after - p.error_before) / kMaterials;
@@ -88,6 +99,15 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
       "known bi-scale materials (%d, 10x40x10x40): mean %.2f%%, max %.2f%% (paper 2.59%%, 4.18%%); printed "
       "minus mapped: mean %+.3f, worst %+.3f points; in local frames: mean %.2f%%, max %.2f%%\n",
       kMaterials, 100 * mean, 100 * worst, 100 * gap, 100 * worst_gap, 100 * framed_mean, 100 * framed_worst);
+  double mapping_total = 0.0, framed_total = 0.0;
+  for (int k = 0; k < kMaterials; ++k) {
+    mapping_total += mapping_s[std::size_t(k)];
+    framed_total += framed_s[std::size_t(k)];
+  }
+  std::printf(
+      "seconds of the calls, summed over the materials: BRDF mapping %.1f (at most %.1f a material), "
+      "shading frames %.1f\n",
+      mapping_total, *std::max_element(mapping_s.begin(), mapping_s.end()), framed_total);
   // The issues' targets.
   EXPECT_LE(mean, 0.03);
   EXPECT_LE(worst, 0.05);
