@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "biscale/core/check.hpp"
@@ -179,6 +180,50 @@ Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eig
     if (done && k > 10) break;
   }
   return w;
+}
+
+SharedGram::SharedGram(Eigen::MatrixXd gram) : gram_(std::move(gram)) {
+  if (gram_.rows() == 0 || gram_.rows() != gram_.cols())
+    throw Error("shared Gram: a Gram of " + std::to_string(gram_.rows()) + " x " + std::to_string(gram_.cols()) +
+                " is not square and non-empty");
+  lipschitz_ = largest_eigenvalue(gram_);
+  // A penalty well inside the spectrum: larger ones crawl like FISTA's step,
+  // smaller ones leave the split's two copies far apart.
+  rho_ = 1e-3 * lipschitz_;
+  const Eigen::Index n = gram_.rows();
+  if (rho_ > 0.0) step_ = (gram_ + rho_ * Eigen::MatrixXd::Identity(n, n)).llt().solve(Eigen::MatrixXd::Identity(n, n));
+}
+
+Eigen::VectorXd SharedGram::bounded_weights(const Eigen::VectorXd& rhs, Eigen::Index group,
+                                            const IterativeWeightsOptions& options, int approach) const {
+  options.validate();
+  const Eigen::Index n = gram_.rows();
+  if (group <= 0) group = n;
+  if (rhs.size() != n || n % group != 0 || (options.start.size() != 0 && options.start.size() != n) || approach < 0)
+    throw Error("bounded weights: a shared Gram of " + std::to_string(n) + " variables, " + std::to_string(rhs.size()) +
+                " right-hand sides, blocks of " + std::to_string(group) + ", a start of " +
+                std::to_string(options.start.size()) + ", " + std::to_string(approach) +
+                " ADMM iterations do not fit together");
+  if (!(lipschitz_ > 0.0)) return Eigen::VectorXd::Zero(n);
+  std::vector<double> scratch;
+  // z: the feasible copy; u: the scaled dual, from zero.
+  Eigen::VectorXd z = options.start.size() == n ? options.start : Eigen::VectorXd::Zero(n);
+  for (Eigen::Index g = 0; g < n / group; ++g) project_onto_capped_simplex(z.segment(g * group, group), scratch);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n), v(n), w(n);
+  constexpr double kRelaxation = 1.6;
+  for (int k = 0; k < approach; ++k) {
+    v = rhs + rho_ * (z - u);
+    multiply(step_, v, w);
+    w = kRelaxation * w + (1.0 - kRelaxation) * z;  // over-relaxed
+    v = w + u;
+    for (Eigen::Index g = 0; g < n / group; ++g) project_onto_capped_simplex(v.segment(g * group, group), scratch);
+    u += w - v;
+    z.swap(v);
+  }
+  IterativeWeightsOptions finish = options;
+  finish.start = std::move(z);
+  finish.lipschitz = lipschitz_;
+  return bounded_weights_iterative(gram_, rhs, group, finish);
 }
 
 Eigen::VectorXd nnls(const Eigen::MatrixXd& gram, const Eigen::VectorXd& rhs) {

@@ -44,20 +44,27 @@ PairClasses PairClasses::isotropic(const ThetaPhiGrid& grid) {
   return c;
 }
 
+namespace {
+
+// The Gram does not depend on the target.
+Eigen::MatrixXd gram_of(const HeightField& field, const FacetVisibility& visibility, const AngularDomain& domain,
+                        std::span<const CookTorrance> basis, const PairClasses& classes) {
+  if (basis.empty()) throw Error("shared weights: the ink basis is empty");
+  if (classes.of_pair.size() != domain.pair_count())
+    throw Error("shared weights: pair classes of " + std::to_string(classes.of_pair.size()) +
+                " pairs for a domain of " + std::to_string(domain.pair_count()));
+  return weight_normal_equations(field, visibility, domain, basis,
+                                 BrdfSamples::Zero(Eigen::Index(domain.pair_count()), 3))
+      .gram;
+}
+
+}  // namespace
+
 SharedWeightDesign::SharedWeightDesign(const HeightField& field, const FacetVisibility& visibility,
                                        const AngularDomain& domain, std::span<const CookTorrance> basis,
                                        PairClasses classes)
-    : classes_(std::move(classes)) {
-  if (basis.empty()) throw Error("shared weights: the ink basis is empty");
-  if (classes_.of_pair.size() != domain.pair_count())
-    throw Error("shared weights: pair classes of " + std::to_string(classes_.of_pair.size()) +
-                " pairs for a domain of " + std::to_string(domain.pair_count()));
+    : classes_(std::move(classes)), gram_(gram_of(field, visibility, domain, basis, classes_)) {
   const Eigen::Index facets = field.facet_count(), terms = Eigen::Index(basis.size());
-  // The Gram does not depend on the target.
-  gram_ =
-      weight_normal_equations(field, visibility, domain, basis, BrdfSamples::Zero(Eigen::Index(domain.pair_count()), 3))
-          .gram;
-  lipschitz_ = largest_eigenvalue(gram_);
   kd_.resize(3, terms);
   ks_.resize(3, terms);
   for (Eigen::Index m = 0; m < terms; ++m) {
@@ -94,7 +101,7 @@ WeightNormalEquations SharedWeightDesign::equations(const BrdfSamples& class_tar
   const Eigen::Index terms = kd_.cols(), facets = u_.cols();
   const Eigen::MatrixXd yd = class_target.matrix() * kd_, ys = class_target.matrix() * ks_;
   WeightNormalEquations out;
-  out.gram = gram_;
+  out.gram = gram_.gram();
   out.rhs.resize(facets * terms);
   const Eigen::MatrixXd ud = u_.transpose() * yd;  // facets x terms
   for (Eigen::Index f = 0; f < facets; ++f)
@@ -105,7 +112,8 @@ WeightNormalEquations SharedWeightDesign::equations(const BrdfSamples& class_tar
 
 std::size_t SharedWeightDesign::bytes_for(std::size_t classes, int facets, int terms) {
   const std::size_t n = std::size_t(facets) * std::size_t(terms);
-  return sizeof(double) * (classes * (std::size_t(facets) + n + 1) + 2 * n * n) + sizeof(std::uint32_t) * classes;
+  return sizeof(double) * (classes * (std::size_t(facets) + n + 1) + n * n) + SharedGram::bytes_for(Eigen::Index(n)) +
+         sizeof(std::uint32_t) * classes;
 }
 
 std::size_t SharedWeightDesign::bytes() const {
@@ -117,9 +125,8 @@ SharedRefit refit_weights(const SharedWeightDesign& design, const WeightNormalEq
   IterativeWeightsOptions options;
   options.tolerance = tolerance;
   options.start = start;
-  options.lipschitz = design.lipschitz();
   SharedRefit out;
-  out.weights = bounded_weights_iterative(equations.gram, equations.rhs, design.terms(), options);
+  out.weights = design.shared_gram().bounded_weights(equations.rhs, design.terms(), options);
   out.error = weights_error(equations, out.weights);
   return out;
 }

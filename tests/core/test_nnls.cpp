@@ -1,9 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "../common/test_util.hpp"
+#include "biscale/core/error.hpp"
 #include "biscale/core/nnls.hpp"
 
 namespace biscale {
@@ -172,6 +175,68 @@ TEST(Nnls, IterativeBoundedWeightsMatchTheExactSolution) {
   }
   std::printf("iterative bounded weights: worst relative objective excess %.2e\n", worst);
   EXPECT_LT(worst, 1e-6);
+}
+
+// A shared Gram's solves (ADMM, then FISTA to the tolerance) reach the exact
+// solution as bounded_weights_iterative does, from zero and from a nearby
+// problem's solution, also on a Gram of low rank whose eigenvalues fall over
+// many decades, as a patch's do (columns that nearly repeat one another).
+TEST(SharedGram, BoundedWeightsMatchTheExactSolution) {
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> normal;
+  double worst = 0.0, worst_fista = 0.0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const int group = 6, n = 60, rows = 3 * n;
+    const bool low_rank = trial % 2 == 1;
+    Eigen::MatrixXd a(rows, n);
+    Eigen::VectorXd b(rows);
+    for (int i = 0; i < rows; ++i) {
+      b[i] = 2.0 * (normal(rng) + 1.0);
+      for (int j = 0; j < n; ++j) a(i, j) = std::abs(normal(rng)) * 0.3;
+    }
+    if (low_rank)  // every column near a mixture of the first 12, at scales 1e-1 to 1e-7
+      for (int j = 12; j < n; ++j)
+        a.col(j) =
+            a.leftCols(12) * Eigen::VectorXd::Random(12).cwiseAbs() / 6.0 + std::pow(10.0, -1.0 - (j % 7)) * a.col(j);
+    const Eigen::MatrixXd g = a.transpose() * a;
+    const Eigen::VectorXd r = a.transpose() * b;
+    const Eigen::VectorXd exact = bounded_weights(g, r, group);
+    const SharedGram shared(g);
+    EXPECT_EQ(shared.gram(), g);
+    EXPECT_NEAR(shared.lipschitz(), largest_eigenvalue(g), 1e-12 * shared.lipschitz());
+    IterativeWeightsOptions warm;
+    warm.start = bounded_weights(g, 1.1 * r, group);
+    const double q_exact = objective(g, r, exact);
+    for (const IterativeWeightsOptions& options : {IterativeWeightsOptions{}, warm}) {
+      const Eigen::VectorXd w = shared.bounded_weights(r, group, options);
+      EXPECT_GE(w.minCoeff(), 0.0);
+      for (int q = 0; q < n / group; ++q) EXPECT_LE(w.segment(q * group, group).sum(), 1.0 + 1e-12);
+      worst = std::max(worst, (objective(g, r, w) - q_exact) / std::abs(q_exact));
+      worst_fista = std::max(worst_fista, (objective(g, r, bounded_weights_iterative(g, r, group, options)) - q_exact) /
+                                              std::abs(q_exact));
+    }
+  }
+  std::printf("shared Gram bounded weights: worst relative objective excess %.2e (FISTA alone %.2e)\n", worst,
+              worst_fista);
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(SharedGram, RefusesProblemsThatDoNotFit) {
+  EXPECT_THROW(SharedGram(Eigen::MatrixXd(0, 0)), Error);
+  EXPECT_THROW(SharedGram(Eigen::MatrixXd::Identity(3, 4)), Error);
+  const SharedGram shared(Eigen::MatrixXd::Identity(4, 4));
+  EXPECT_THROW(shared.bounded_weights(Eigen::VectorXd::Ones(3), 2), Error);
+  EXPECT_THROW(shared.bounded_weights(Eigen::VectorXd::Ones(4), 3), Error);
+  IterativeWeightsOptions start;
+  start.start = Eigen::VectorXd::Zero(5);
+  EXPECT_THROW(shared.bounded_weights(Eigen::VectorXd::Ones(4), 2, start), Error);
+  EXPECT_THROW(shared.bounded_weights(Eigen::VectorXd::Ones(4), 2, {}, -1), Error);
+  // A zero Gram has no curvature to follow: zero weights, as the iterative solve gives.
+  EXPECT_EQ(SharedGram(Eigen::MatrixXd::Zero(4, 4)).bounded_weights(Eigen::VectorXd::Ones(4), 2),
+            Eigen::VectorXd::Zero(4));
+  // Identity Gram, sums bounded per pair: the projection of the right-hand side.
+  const Eigen::VectorXd w = shared.bounded_weights((Eigen::VectorXd(4) << 0.2, 0.3, 2.0, 0.0).finished(), 2);
+  EXPECT_LT((w - (Eigen::VectorXd(4) << 0.2, 0.3, 1.0, 0.0).finished()).norm(), 1e-9);
 }
 
 TEST(Nnls, RecoversAnExactNonNegativeMixture) {

@@ -6,6 +6,7 @@
 // constant for G = A'A, r = A'b: callers that solve many problems with one
 // matrix A form G once.
 #include <Eigen/Core>
+#include <cstddef>
 
 namespace biscale {
 
@@ -49,5 +50,32 @@ Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eig
 
 /// The largest eigenvalue of a symmetric positive semi-definite matrix.
 double largest_eigenvalue(const Eigen::MatrixXd& gram);
+
+/// One Gram shared by many problems of bounded_weights_iterative (the members
+/// of a cluster on its heights): its largest eigenvalue, and the step of ADMM
+/// on the split w = z, (G + rho I)^-1, factored once. A patch's Gram has
+/// eigenvalues over many decades, where FISTA spends its iterations on the
+/// small ones; ADMM's factored step takes them all at once.
+class SharedGram {
+ public:
+  /// gram: symmetric positive semi-definite, not empty.
+  explicit SharedGram(Eigen::MatrixXd gram);
+
+  /// The problem of bounded_weights_iterative on this Gram: over-relaxed ADMM
+  /// (Boyd et al. 2011, Sec. 3.4.3) from options.start for `approach`
+  /// iterations, then FISTA from its point to options.tolerance, so that the
+  /// result meets bounded_weights_iterative's own stopping rule.
+  Eigen::VectorXd bounded_weights(const Eigen::VectorXd& rhs, Eigen::Index group,
+                                  const IterativeWeightsOptions& options = {}, int approach = 200) const;
+
+  const Eigen::MatrixXd& gram() const { return gram_; }
+  double lipschitz() const { return lipschitz_; }
+  /// Bytes a SharedGram of n variables holds, for memory estimates.
+  static std::size_t bytes_for(Eigen::Index n) { return 2 * sizeof(double) * std::size_t(n) * std::size_t(n); }
+
+ private:
+  Eigen::MatrixXd gram_, step_;
+  double lipschitz_ = 0.0, rho_ = 0.0;
+};
 
 }  // namespace biscale

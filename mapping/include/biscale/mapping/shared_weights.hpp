@@ -19,6 +19,7 @@
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/brdf_error.hpp"
 #include "biscale/core/brdf_models.hpp"
+#include "biscale/core/nnls.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/visibility.hpp"
 
@@ -64,9 +65,10 @@ class SharedWeightDesign {
   /// exactly weight_normal_equations' for the same target on the whole domain.
   WeightNormalEquations equations(const BrdfSamples& class_target) const;
 
-  const Eigen::MatrixXd& gram() const { return gram_; }
-  /// The Gram's largest eigenvalue, the step of every iterative solve on it.
-  double lipschitz() const { return lipschitz_; }
+  const Eigen::MatrixXd& gram() const { return gram_.gram(); }
+  /// The Gram with what every bounded solve on it shares (its largest
+  /// eigenvalue, ADMM's factored step).
+  const SharedGram& shared_gram() const { return gram_; }
   const PairClasses& classes() const { return classes_; }
   int terms() const { return int(kd_.cols()); }
   /// Bytes held, for memory estimates.
@@ -76,8 +78,7 @@ class SharedWeightDesign {
 
  private:
   PairClasses classes_;
-  Eigen::MatrixXd gram_;
-  double lipschitz_ = 0.0;
+  SharedGram gram_;
   Eigen::MatrixXd u_;         // classes x facets: class sums of sqrt(w) t_f (facet_weights.cpp's u)
   Eigen::MatrixXd v_;         // classes x facets * terms: the same times sigma_m
   Eigen::Matrix3Xd kd_, ks_;  // per term, kd / pi and ks
@@ -89,8 +90,9 @@ struct SharedRefit {
   double error = 0.0;       ///< core relative error on the design's domain
 };
 
-/// The bounded weights of `equations` (from `design`), by FISTA from `start`
-/// (e.g. the representative's weights) to `tolerance`.
+/// The bounded weights of `equations` (from `design`), from `start` (e.g. the
+/// representative's weights) by the design's SharedGram::bounded_weights to
+/// `tolerance`.
 SharedRefit refit_weights(const SharedWeightDesign& design, const WeightNormalEquations& equations,
                           const Eigen::VectorXd& start, double tolerance);
 
