@@ -257,6 +257,7 @@ json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::W
           {"height_probes", options.height_probes},
           {"member_rounds", options.member_rounds},
           {"refit_tolerance", options.refit_tolerance},
+          {"refit_admm_iterations", options.refit_admm_iterations},
           {"ink_candidates", options.printable.candidates},
           {"ink_sweeps", options.printable.max_sweeps},
           {"ink_tolerance", options.printable.tolerance},
@@ -428,6 +429,10 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   map.add_option("--refit-tolerance", o.refit_tolerance,
                  "a weights-only refit stops when an iteration lowers its objective by less than this fraction")
       ->check(CLI::Range(1e-15, 1e-3))
+      ->capture_default_str();
+  map.add_option("--refit-admm-iterations", o.refit_admm_iterations,
+                 "ADMM iterations that bring a weights-only refit near its solution before FISTA finishes it")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   map.add_option("--neighbours", a->surface.neighbours,
                  "stage 3: pixels on each side whose relief a pixel's visibility is cast against")

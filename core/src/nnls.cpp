@@ -195,14 +195,15 @@ SharedGram::SharedGram(Eigen::MatrixXd gram) : gram_(std::move(gram)) {
 }
 
 Eigen::VectorXd SharedGram::bounded_weights(const Eigen::VectorXd& rhs, Eigen::Index group,
-                                            const IterativeWeightsOptions& options, int approach) const {
+                                            const IterativeWeightsOptions& options, int admm_iterations) const {
   options.validate();
   const Eigen::Index n = gram_.rows();
   if (group <= 0) group = n;
-  if (rhs.size() != n || n % group != 0 || (options.start.size() != 0 && options.start.size() != n) || approach < 0)
+  if (rhs.size() != n || n % group != 0 || (options.start.size() != 0 && options.start.size() != n) ||
+      admm_iterations < 0)
     throw Error("bounded weights: a shared Gram of " + std::to_string(n) + " variables, " + std::to_string(rhs.size()) +
                 " right-hand sides, blocks of " + std::to_string(group) + ", a start of " +
-                std::to_string(options.start.size()) + ", " + std::to_string(approach) +
+                std::to_string(options.start.size()) + ", " + std::to_string(admm_iterations) +
                 " ADMM iterations do not fit together");
   if (!(lipschitz_ > 0.0)) return Eigen::VectorXd::Zero(n);
   std::vector<double> scratch;
@@ -211,7 +212,7 @@ Eigen::VectorXd SharedGram::bounded_weights(const Eigen::VectorXd& rhs, Eigen::I
   for (Eigen::Index g = 0; g < n / group; ++g) project_onto_capped_simplex(z.segment(g * group, group), scratch);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(n), v(n), w(n);
   constexpr double kRelaxation = 1.6;
-  for (int k = 0; k < approach; ++k) {
+  for (int k = 0; k < admm_iterations; ++k) {
     v = rhs + rho_ * (z - u);
     multiply(step_, v, w);
     w = kRelaxation * w + (1.0 - kRelaxation) * z;  // over-relaxed

@@ -121,12 +121,12 @@ std::size_t SharedWeightDesign::bytes() const {
 }
 
 SharedRefit refit_weights(const SharedWeightDesign& design, const WeightNormalEquations& equations,
-                          const Eigen::VectorXd& start, double tolerance) {
+                          const Eigen::VectorXd& start, double tolerance, int admm_iterations) {
   IterativeWeightsOptions options;
   options.tolerance = tolerance;
   options.start = start;
   SharedRefit out;
-  out.weights = design.shared_gram().bounded_weights(equations.rhs, design.terms(), options);
+  out.weights = design.shared_gram().bounded_weights(equations.rhs, design.terms(), options, admm_iterations);
   out.error = weights_error(equations, out.weights);
   return out;
 }

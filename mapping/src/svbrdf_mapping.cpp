@@ -131,6 +131,9 @@ void SvbrdfMappingOptions::validate() const {
     throw Error("SVBRDF mapping: member rounds must be 1 to 1000, not " + std::to_string(member_rounds));
   if (!(refit_tolerance > 0.0 && refit_tolerance <= 1e-3))
     throw Error("SVBRDF mapping: the refit tolerance must be in (0, 1e-3], not " + std::to_string(refit_tolerance));
+  if (refit_admm_iterations < 0 || refit_admm_iterations > 100000)
+    throw Error("SVBRDF mapping: refit ADMM iterations must be 0 to 100000, not " +
+                std::to_string(refit_admm_iterations));
   printable.validate();
   if (block_pixels < 1 || block_pixels > (1 << 20))
     throw Error("SVBRDF mapping: block pixels must be 1 to 1048576, not " + std::to_string(block_pixels));
@@ -336,7 +339,7 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
     const Eigen::VectorXd start = reps[c].weights.transpose().reshaped();
     const auto refit_of = [&](const auto& brdf, const Eigen::VectorXd& warm) {
       const WeightNormalEquations eq = design.equations(sample_classes(brdf, domains.error, design.classes()));
-      return std::pair(eq, refit_weights(design, eq, warm, options.refit_tolerance));
+      return std::pair(eq, refit_weights(design, eq, warm, options.refit_tolerance, options.refit_admm_iterations));
     };
     // The representative's own refit: what members are measured against.
     const double rep_error = refit_of(target_of(rep_pixel), start).second.error;

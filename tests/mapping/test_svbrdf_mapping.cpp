@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "../common/mapping_fixtures.hpp"
+#include "../common/test_util.hpp"
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
@@ -271,6 +272,10 @@ TEST(SvbrdfMapping, RefusesBadOptions) {
   o = small_options();
   o.refit_tolerance = 0.5;
   EXPECT_THROW(o.validate(), Error);
+  o = small_options();
+  o.refit_admm_iterations = -1;
+  EXPECT_PRED_FORMAT2(::testing::IsSubstring, "refit ADMM iterations must be 0 to 100000, not -1",
+                      biscale::test::error_of([&] { o.validate(); }));
   o = small_options();
   o.block_pixels = 0;
   EXPECT_THROW(o.validate(), Error);

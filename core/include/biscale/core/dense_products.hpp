@@ -1,8 +1,10 @@
 #pragma once
 // The dense products that assemble normal equations (A'A and A'B over many
-// rows) and that iterative solvers repeat on them (A x), by BLIS: it picks its kernels for the CPU it runs on (wide
-// vectors, fused multiply-add) while biscale itself is built for any x86-64, and its sums do not depend on the calling
-// thread or on where the data lie in memory, so that results stay the same on any thread count.
+// rows) and that iterative solvers repeat on them (A x), by BLIS: it picks
+// its kernels for the CPU it runs on (wide vectors, fused multiply-add) while
+// biscale itself is built for any x86-64, and its sums do not depend on the
+// calling thread or on where the data lie in memory, so that results stay
+// the same on any thread count.
 #include <Eigen/Core>
 
 namespace biscale {

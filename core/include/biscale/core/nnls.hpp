@@ -51,6 +51,10 @@ Eigen::VectorXd bounded_weights_iterative(const Eigen::MatrixXd& gram, const Eig
 /// The largest eigenvalue of a symmetric positive semi-definite matrix.
 double largest_eigenvalue(const Eigen::MatrixXd& gram);
 
+/// ADMM iterations before FISTA finishes a SharedGram solve: enough that the
+/// finish is short from a neighbour's start.
+inline constexpr int kAdmmIterations = 200;
+
 /// One Gram shared by many problems of bounded_weights_iterative (the members
 /// of a cluster on its heights): its largest eigenvalue, and the step of ADMM
 /// on the split w = z, (G + rho I)^-1, factored once. A patch's Gram has
@@ -62,11 +66,12 @@ class SharedGram {
   explicit SharedGram(Eigen::MatrixXd gram);
 
   /// The problem of bounded_weights_iterative on this Gram: over-relaxed ADMM
-  /// (Boyd et al. 2011, Sec. 3.4.3) from options.start for `approach`
-  /// iterations, then FISTA from its point to options.tolerance, so that the
-  /// result meets bounded_weights_iterative's own stopping rule.
+  /// (Boyd et al. 2011, Sec. 3.4.3) from options.start for `admm_iterations`,
+  /// then FISTA from its point to options.tolerance, so that the result meets
+  /// bounded_weights_iterative's own stopping rule.
   Eigen::VectorXd bounded_weights(const Eigen::VectorXd& rhs, Eigen::Index group,
-                                  const IterativeWeightsOptions& options = {}, int approach = 200) const;
+                                  const IterativeWeightsOptions& options = {},
+                                  int admm_iterations = kAdmmIterations) const;
 
   const Eigen::MatrixXd& gram() const { return gram_; }
   double lipschitz() const { return lipschitz_; }

@@ -91,9 +91,9 @@ struct SharedRefit {
 };
 
 /// The bounded weights of `equations` (from `design`), from `start` (e.g. the
-/// representative's weights) by the design's SharedGram::bounded_weights to
-/// `tolerance`.
+/// representative's weights) by the design's SharedGram::bounded_weights:
+/// `admm_iterations` of ADMM, then FISTA to `tolerance`.
 SharedRefit refit_weights(const SharedWeightDesign& design, const WeightNormalEquations& equations,
-                          const Eigen::VectorXd& start, double tolerance);
+                          const Eigen::VectorXd& start, double tolerance, int admm_iterations = kAdmmIterations);
 
 }  // namespace biscale::mapping

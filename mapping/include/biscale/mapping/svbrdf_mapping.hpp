@@ -64,6 +64,10 @@ struct SvbrdfMappingOptions {
   int height_probes = 3;
   int member_rounds = 2;
   double refit_tolerance = 1e-9;  ///< FISTA's relative objective decrease at which a refit stops
+  /// ADMM iterations that bring a refit near its solution before FISTA
+  /// finishes it (refit_weights); they change its speed, and its result only
+  /// within the tolerance.
+  int refit_admm_iterations = kAdmmIterations;
   PrintableOptions printable;
   int block_pixels = 1024;  ///< pixels per checkpointed block of a cluster's members
   /// Where finished representatives and blocks are kept (empty: nowhere);
