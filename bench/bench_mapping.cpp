@@ -123,6 +123,22 @@ int main(int argc, char** argv) {
                 100 * dm.max);
     std::printf("| printed | %.2f%% | %.2f%% | %.2f%% | %.2f%% |\n\n", 100 * dp.mean, 100 * dp.median, 100 * dp.p95,
                 100 * dp.max);
+    // Where printing loses most, so that the pixel can be looked at.
+    std::size_t worst_gap = 0, worst_printed = 0;
+    for (std::size_t p = 0; p < pixels; ++p) {
+      const auto gap = [&](std::size_t q) { return r.pixels[q].printed_error - r.pixels[q].mapped_error; };
+      if (gap(p) > gap(worst_gap)) worst_gap = p;
+      if (r.pixels[p].printed_error > r.pixels[worst_printed].printed_error) worst_printed = p;
+    }
+    std::printf("| pixel (x, y) | mapped | printed |\n|---|---|---|\n");
+    for (const auto& [what, p] :
+         {std::pair("largest printed minus mapped", worst_gap), std::pair("largest printed error", worst_printed)})
+      std::printf("| %s: (%zu, %zu) | %.2f%% | %.2f%% |\n", what, p % std::size_t(svbrdf.width),
+                  p / std::size_t(svbrdf.width), 100 * r.pixels[p].mapped_error, 100 * r.pixels[p].printed_error);
+    std::printf("\n");
+    // Each stage's figures are written as they come: a run stopped during
+    // later work keeps them.
+    std::fflush(stdout);
 
     if (stages >= 2) {
       // Stage 2 (shading frames) from stage 1's result; with stages 3, then
@@ -154,6 +170,7 @@ int main(int argc, char** argv) {
       row("stage 2 mapped (periodic patches)", mapping::error_distribution(m2));
       row("stage 2 printed (periodic patches)", mapping::error_distribution(p2));
       std::printf("\n");
+      std::fflush(stdout);
 
       if (check > 0 && framed.pixels_mapped > 0) {
         // Stage 2's sharing and chained starts against the paper's per-pixel
@@ -185,6 +202,7 @@ int main(int argc, char** argv) {
         std::printf("| figure | points |\n|---|---|\n");
         std::printf("| stage 2 shared minus its own, mean | %+.3f |\n", 100 * mean2);
         std::printf("| stage 2 shared minus its own, worst | %+.3f |\n\n", 100 * worst2);
+        std::fflush(stdout);
       }
 
       if (stages >= 3) {
@@ -207,6 +225,7 @@ int main(int argc, char** argv) {
         row("stage 3 sweeps and boundary weights", mapping::error_distribution(e.mapped));
         row("stage 3 printed", mapping::error_distribution(e.printed));
         std::printf("\n");
+        std::fflush(stdout);
       }
     }
 
