@@ -83,39 +83,63 @@ PrintableWeights printable_weights(const WeightNormalEquations& equations, const
       entry.assign(start.begin(), start.end());
     }
   }
-  // Coordinate descent on q over each facet's inks; g is q's gradient, kept
-  // up to date, and the error follows from q (weights_error's residual is 2 q + norm2).
-  Eigen::VectorXd g = equations.gram * out.weights - equations.rhs;
+  // Coordinate descent on q over each facet's inks from `w` (the facets'
+  // `entries`); g is q's gradient, kept up to date, and the error follows
+  // from q (weights_error's residual is 2 q + norm2).
   const auto error_of = [&](double q) {
     return equations.norm2 > 0.0 ? std::sqrt(std::max(0.0, 2.0 * q + equations.norm2) / equations.norm2) : 0.0;
   };
-  double q = objective(out.weights);
-  for (int sweep = 0; sweep < options.max_sweeps; ++sweep) {
-    bool changed = false;
-    const double q_before = q;
-    for (Eigen::Index f = 0; f < facets; ++f) {
-      const auto block = equations.gram.block(f * terms, f * terms, terms, terms);
-      const Eigen::VectorXd w = out.weights.segment(f * terms, terms);
-      const Eigen::VectorXd gf = g.segment(f * terms, terms);
-      // The facet's best weights with the others fixed (exact: few variables).
-      const Eigen::VectorXd best = bounded_weights(block, block * w - gf);
-      double best_change = -1e-15 * std::max(1.0, equations.norm2);
-      int pick = -1;
-      for (int e : gamut.lookup().nearest_entries(best, options.candidates)) {
-        const Eigen::VectorXd d = table.row(e).transpose() - w;
-        if (const double change = d.dot(gf) + 0.5 * d.dot(block * d); change < best_change) {
-          best_change = change;
-          pick = e;
+  const auto descend = [&](Eigen::VectorXd& w, std::vector<int>& entries) {
+    Eigen::VectorXd g = equations.gram * w - equations.rhs;
+    double q = objective(w);
+    for (int sweep = 0; sweep < options.max_sweeps; ++sweep) {
+      bool changed = false;
+      const double q_before = q;
+      for (Eigen::Index f = 0; f < facets; ++f) {
+        const auto block = equations.gram.block(f * terms, f * terms, terms, terms);
+        const Eigen::VectorXd wf = w.segment(f * terms, terms);
+        const Eigen::VectorXd gf = g.segment(f * terms, terms);
+        // The facet's best weights with the others fixed (exact: few variables).
+        const Eigen::VectorXd best = bounded_weights(block, block * wf - gf);
+        double best_change = -1e-15 * std::max(1.0, equations.norm2);
+        int pick = -1;
+        for (int e : gamut.lookup().nearest_entries(best, options.candidates)) {
+          const Eigen::VectorXd d = table.row(e).transpose() - wf;
+          if (const double change = d.dot(gf) + 0.5 * d.dot(block * d); change < best_change) {
+            best_change = change;
+            pick = e;
+          }
         }
+        if (pick < 0) continue;
+        q += best_change;
+        g.noalias() += equations.gram.middleCols(f * terms, terms) * (table.row(pick).transpose() - wf);
+        w.segment(f * terms, terms) = table.row(pick).transpose();
+        entries[std::size_t(f)] = pick;
+        changed = true;
       }
-      if (pick < 0) continue;
-      q += best_change;
-      g.noalias() += equations.gram.middleCols(f * terms, terms) * (table.row(pick).transpose() - w);
-      out.weights.segment(f * terms, terms) = table.row(pick).transpose();
-      entry[std::size_t(f)] = pick;
-      changed = true;
+      if (!changed || error_of(q_before) - error_of(q) < options.tolerance) break;
     }
-    if (!changed || error_of(q_before) - error_of(q) < options.tolerance) break;
+    return q;
+  };
+  const double q = descend(out.weights, entry);
+  // A target that no ink's facets can approach (darker or duller than every
+  // ink, say) has best weights whose nearest inks are far off, and the
+  // descent from them can end above one ink on every facet: then it also
+  // descends from that one ink and keeps the lower. Lookup entries are valid
+  // weights (w >= 0, sum <= 1), so no one ink beats the best valid weights
+  // shared by all facets: only where those beat the descent (with a margin
+  // for rounding) is the table searched.
+  const WeightNormalEquations shared = shared_facet_equations(equations, int(terms));
+  if (facets > 0 && weights_error(shared, bounded_weights(shared.gram, shared.rhs)) < error_of(q) + 1e-6) {
+    const PrintableWeights one = one_ink_weights(equations, gamut);
+    if (one.error < error_of(q)) {
+      Eigen::VectorXd w = one.weights;
+      std::vector<int> entries(std::size_t(facets), one.facets.front().entry);
+      if (descend(w, entries) < q) {
+        out.weights = std::move(w);
+        entry = std::move(entries);
+      }
+    }
   }
   for (Eigen::Index f = 0; f < facets; ++f) out.facets.push_back(match(entry[std::size_t(f)], f));
   out.error = weights_error(equations, out.weights);

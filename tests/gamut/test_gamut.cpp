@@ -162,6 +162,9 @@ TEST(Gamut, VirtualInkSetBasisInterpolationAndLookup) {
   }
   EXPECT_EQ(hits, (g.lookup().size() + 6) / 7);
   EXPECT_EQ(g.lookup().size(), 65536u + 4096u - 16u);  // the 8- and 16-level grids share their 2^4 corners
+  // Every entry's weights are valid (mapping bounds one-ink patches by it).
+  EXPECT_GE(g.lookup_weights().minCoeff(), 0.0);
+  EXPECT_LE(g.lookup_weights().rowwise().sum().maxCoeff(), 1.0 + 1e-12);
   // Any request, printable or not, goes to the nearest entry in the metric:
   // checked against a brute-force search.
   std::mt19937_64 rng(9);

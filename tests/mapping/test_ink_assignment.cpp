@@ -111,6 +111,28 @@ TEST(PrintableWeights, NeverWorseThanTheNearestInkAndExactOnPrintableWeights) {
   EXPECT_LE(printable_weights(eq, off, sample_gamut(), exhaustive).error, p.error + 1e-15);
 }
 
+TEST(PrintableWeights, NeverWorseThanOneInkOnEveryFacet) {
+  // A target darker and duller than any ink (the mortar of Bricks102: GGX,
+  // kd about 0.03, alpha 0.69): its best weights lie below every ink, their
+  // nearest inks are bright ones, and descending from those ends above what
+  // the darkest suitable ink on every facet gives.
+  const BrdfMappingOptions o = quick_options();
+  const MappingDomains domains(o);
+  const Brdf dark = GgxMicrofacet{Rgb(0.0334, 0.0273, 0.0087), Rgb::Constant(0.04), 0.69, 0.69};
+  const BrdfSamples target = sample_brdf(dark, domains.error);
+  for (const std::uint64_t seed : {5, 6, 7}) {
+    const BiscalePatch patch = random_material(seed);
+    const WeightNormalEquations eq = weight_normal_equations(
+        patch.field, FacetVisibility(patch.field, domains.error, {8}), domains.error, basis(), target);
+    const FacetWeights mapped = solve_facet_weights(eq, int(basis().size()));
+    const PrintableWeights one = one_ink_weights(eq, sample_gamut());
+    const PrintableWeights p = printable_weights(eq, mapped.weights, sample_gamut());
+    std::printf("heights %llu: mapped %.2f%%, one ink %.2f%%, printable weights %.2f%%\n",
+                static_cast<unsigned long long>(seed), 100 * mapped.error, 100 * one.error, 100 * p.error);
+    EXPECT_LE(p.error, one.error + 1e-12);
+  }
+}
+
 TEST(PrintableWeights, StartFromGivenInksWhereTheyBeatTheNearest) {
   const BrdfMappingOptions o = quick_options();
   const MappingDomains domains(o);

@@ -66,6 +66,8 @@ class Gamut {
   const InkInterpolation& interpolation() const { return interpolation_; }
   const InkLookup& lookup() const { return lookup_; }
   const std::vector<InkValues>& lookup_inks() const { return lookup_inks_; }
+  /// Each lookup entry's basis weights (entries x terms), every row valid
+  /// weights (w >= 0, sum <= 1: the interpolation projects them there).
   const Eigen::MatrixXd& lookup_weights() const { return lookup_weights_; }
 
   /// Basis weights of any ink combination (values 0..255 per channel).

@@ -34,8 +34,10 @@ struct PrintableWeights {
 /// pixel's inks on the same heights) where that gives the lower error, then
 /// sweeps the facets in order: for each, the inks nearest the weights that
 /// would be best for it with the others fixed are tried, and the one that
-/// lowers the patch's error most is kept. The error never rises above that
-/// of the plain nearest-ink quantization.
+/// lowers the patch's error most is kept; where one ink on every facet
+/// (one_ink_weights) ends lower, the sweeps also run from it, and the lower
+/// result is kept. The error never rises above that of the plain nearest-ink
+/// quantization, nor above that of one_ink_weights.
 PrintableWeights printable_weights(const WeightNormalEquations& equations, const Eigen::VectorXd& mapped,
                                    const gamut::Gamut& gamut, const PrintableOptions& options = {},
                                    std::span<const int> start = {});
