@@ -4,9 +4,9 @@
 // alone (a height field of one ink combination) and as bi-scale patches
 // (mapping/printing_gamut.hpp), with the default mapping options; prints
 // every target's printed errors, the area each mode reproduces below the
-// bound, and writes the plane as a picture (orange: inks reach it, dark blue:
-// heights, light blue: bi-scale only, grey: none; roughness to the right,
-// albedo upwards).
+// bound, and writes the plane as a picture (mapping::plot_printing_gamut:
+// orange where inks reach a target, dark blue heights, light blue bi-scale
+// only, grey none; each cell labelled with its bi-scale error).
 // Usage: bench_printing_gamut GAMUT OUT.png [R_MIN R_MAX R_COUNT A_MIN A_MAX A_COUNT [KD [KS_COLOUR]]]
 // (default 0.1 0.8 8 0.05 0.35 7 0.05, grey), KD and KS_COLOUR a value or
 // R,G,B (e.g. the virtual ink set's base coat: 0.0652,0.0579,0.041 and
@@ -93,22 +93,7 @@ int main(int argc, char** argv) {
     }
     std::printf("\n%.1f s, %.1f s per target (all three modes)\n", seconds, seconds / double(r.targets.size()));
 
-    const int cell = 48, nr = int(o.roughness.size()), na = int(o.albedo.size());
-    ImageF picture(nr * cell, na * cell, 3);
-    for (int a = 0; a < na; ++a)
-      for (int k = 0; k < nr; ++k) {
-        const auto& e = r.targets[std::size_t(a * nr + k)].error;
-        const Rgb colour = e[0] < o.bound   ? Rgb(1.0, 0.35, 0.03)
-                           : e[1] < o.bound ? Rgb(0.02, 0.06, 0.4)
-                           : e[2] < o.bound ? Rgb(0.3, 0.55, 1.0)
-                                            : Rgb(0.8, 0.8, 0.8);
-        for (int y = 0; y < cell; ++y)
-          for (int x = 0; x < cell; ++x) {
-            const bool edge = x == 0 || y == 0;
-            for (int c = 0; c < 3; ++c)
-              picture.at(k * cell + x, (na - 1 - a) * cell + y, c) = edge ? 1.0f : float(colour[c]);
-          }
-      }
+    const ImageF picture = mapping::plot_printing_gamut(r, o);
     write_png(argv[2], picture);
     std::printf("wrote %s\n", argv[2]);
   } catch (const Error& e) {

@@ -20,5 +20,5 @@ add_library(biscale_mapping
 target_include_directories(biscale_mapping PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(biscale_mapping
   PUBLIC biscale_gamut biscale_charts biscale_core
-  PRIVATE TBB::tbb Ceres::ceres opencv_core ZLIB::ZLIB lib3mf::lib3mf)
+  PRIVATE TBB::tbb Ceres::ceres opencv_core opencv_imgproc ZLIB::ZLIB lib3mf::lib3mf)
 biscale_fuzz_feedback(src/patches_file.cpp src/whole_surface.cpp)

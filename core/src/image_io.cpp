@@ -8,6 +8,7 @@
 #include <ImfStringAttribute.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -394,6 +395,14 @@ ImageF resize_image(const ImageF& image, int width, int height) {
 
 double srgb_to_linear(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
 double linear_to_srgb(double v) { return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055; }
+
+ImageF srgb8_to_linear(const ImageU8& srgb) {
+  std::array<float, 256> table;
+  for (int v = 0; v < 256; ++v) table[std::size_t(v)] = float(srgb_to_linear(v / 255.0));
+  ImageF out(srgb.width, srgb.height, srgb.channels);
+  for (std::size_t k = 0; k < srgb.data.size(); ++k) out.data[k] = table[srgb.data[k]];
+  return out;
+}
 
 ImageU8 detector_grey(const ImageF& image) {
   std::vector<float> luminance(std::size_t(image.width) * std::size_t(image.height));

@@ -14,13 +14,10 @@ namespace {
 // Drawing happens in 8-bit display (sRGB) values; the result is returned in
 // linear light like every image of the core.
 ImageF to_linear(const cv::Mat& bgr) {
-  ImageF out(bgr.cols, bgr.rows, 3);
-  for (int y = 0; y < bgr.rows; ++y)
-    for (int x = 0; x < bgr.cols; ++x) {
-      const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
-      for (int c = 0; c < 3; ++c) out.at(x, y, c) = float(srgb_to_linear(p[2 - c] / 255.0));
-    }
-  return out;
+  ImageU8 rgb(bgr.cols, bgr.rows, 3);
+  cv::Mat view(rgb.height, rgb.width, CV_8UC3, rgb.data.data());
+  cv::cvtColor(bgr, view, cv::COLOR_BGR2RGB);
+  return srgb8_to_linear(rgb);
 }
 
 cv::Scalar display_colour(const Rgb& linear) {
@@ -175,9 +172,8 @@ ImageF plot_basis(const Gamut& gamut, int cell) {
     cv::putText(overlay, buf, cv::Point(int(m) * cell + 6, 17), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                 cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
-  for (int y = 0; y < label; ++y)
-    for (int x = 0; x < out.width; ++x)
-      for (int c = 0; c < 3; ++c) out.at(x, y, c) = float(srgb_to_linear(overlay.at<cv::Vec3b>(y, x)[2 - c] / 255.0));
+  const ImageF labels = to_linear(overlay(cv::Rect(0, 0, out.width, label)));
+  std::copy(labels.data.begin(), labels.data.end(), out.data.begin());
   return out;
 }
 

@@ -3,10 +3,13 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <mutex>
+#include <opencv2/imgproc.hpp>
 #include <string>
+#include <vector>
 
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/facet_weights.hpp"
@@ -112,6 +115,106 @@ PrintingGamut printing_gamut(const gamut::Gamut& gamut, const PrintingGamutOptio
         out.area[m] += cell;
       }
   return out;
+}
+
+namespace {
+
+cv::Scalar class_colour(std::size_t c) {
+  const auto& rgb = kPrintingGamutColours[c];
+  return {double(rgb[0]), double(rgb[1]), double(rgb[2])};  // the canvas holds RGB
+}
+const std::array<const char*, 4> kClassNames{"inks alone", "heights alone (one ink)", "bi-scale only", "none"};
+
+void put(cv::Mat& canvas, const std::string& s, cv::Point at, double scale, const cv::Scalar& colour) {
+  cv::putText(canvas, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
+}
+
+cv::Size text_size(const std::string& s, double scale) {
+  int baseline = 0;
+  return cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline);
+}
+
+std::string printf_text(const char* format, double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+}  // namespace
+
+ImageF plot_printing_gamut(const PrintingGamut& gamut, const PrintingGamutOptions& options, int cell) {
+  const int nr = int(options.roughness.size()), na = int(options.albedo.size());
+  if (nr < 1 || na < 1 || gamut.targets.size() != std::size_t(nr) * std::size_t(na))
+    throw Error("printing gamut: " + std::to_string(gamut.targets.size()) + " targets do not fill the options' " +
+                std::to_string(nr) + " x " + std::to_string(na) + " grid");
+  if (cell < 24) throw Error("printing gamut: a picture's cells need at least 24 pixels, not " + std::to_string(cell));
+  const cv::Scalar ink(20, 20, 20);
+  char summary[256];
+  std::snprintf(
+      summary, sizeof summary, "below %.0f%%: inks %d (area %.4f), heights %d (%.4f), bi-scale %d (%.4f)%s",
+      100 * options.bound, gamut.reproduced[0], gamut.area[0], gamut.reproduced[1], gamut.area[1], gamut.reproduced[2],
+      gamut.area[2],
+      gamut.area[0] > 0.0 ? (", " + printf_text("%.2f", gamut.area[2] / gamut.area[0]) + "x the inks").c_str() : "");
+  const int left = 78, right = 16, top = 62, bottom = 50;
+  int legend_width = 0;
+  for (const char* name : kClassNames) legend_width += 22 + text_size(name, 0.42).width + 18;
+  const int width = std::max({left + nr * cell + right, 16 + text_size(summary, 0.45).width + 16, legend_width + 32});
+  const std::string y_title = "specular albedo (mean of ks f0)";
+  const cv::Size ys = text_size(y_title, 0.45);
+  // Tall enough for the albedo axis' title, upright beside its values.
+  const int height = top + std::max(na * cell, ys.width + 8) + bottom;
+  // The cells, centred beside that title when it is the taller.
+  const int plot_top = top + std::max(0, ys.width + 8 - na * cell) / 2;
+  ImageU8 pixels(width, height, 3, 250);
+  cv::Mat canvas(height, width, CV_8UC3, pixels.data.data());
+
+  put(canvas, summary, cv::Point(16, 22), 0.45, ink);
+  int x = 16;
+  for (std::size_t c = 0; c < kClassNames.size(); ++c) {
+    cv::rectangle(canvas, cv::Rect(x, 34, 16, 16), class_colour(c), cv::FILLED);
+    cv::rectangle(canvas, cv::Rect(x, 34, 16, 16), cv::Scalar(120, 120, 120));
+    put(canvas, kClassNames[c], cv::Point(x + 22, 47), 0.42, ink);
+    x += 22 + text_size(kClassNames[c], 0.42).width + 18;
+  }
+  // Every other value on an axis whose labels would touch.
+  const int r_every = text_size("0.000", 0.38).width + 6 > cell ? 2 : 1;
+  for (int a = 0; a < na; ++a)
+    for (int k = 0; k < nr; ++k) {
+      const PrintingGamutTarget& t = gamut.targets[std::size_t(a * nr + k)];
+      std::size_t c = 3;
+      for (std::size_t m = 0; m < kPrintModes.size() && c == 3; ++m)
+        if (t.error[m] < options.bound) c = m;
+      const cv::Rect box(left + k * cell, plot_top + (na - 1 - a) * cell, cell, cell);
+      cv::rectangle(canvas, box, class_colour(c), cv::FILLED);
+      cv::rectangle(canvas, box, cv::Scalar(255, 255, 255));
+      const double percent = 100 * t.error[2];
+      const std::string e = percent < 99.995  ? printf_text("%.2f", percent)
+                            : percent < 999.5 ? printf_text("%.0f", percent)
+                                              : std::string(">999");
+      const cv::Size s = text_size(e, 0.36);
+      if (s.width + 4 <= cell)
+        put(canvas, e, cv::Point(box.x + (cell - s.width) / 2, box.y + (cell + s.height) / 2), 0.36,
+            c == 1 ? cv::Scalar(255, 255, 255) : ink);
+    }
+  for (int k = 0; k < nr; k += r_every) {
+    const std::string v = printf_text("%.3f", options.roughness[std::size_t(k)]);
+    put(canvas, v, cv::Point(left + k * cell + (cell - text_size(v, 0.38).width) / 2, plot_top + na * cell + 16), 0.38,
+        ink);
+  }
+  for (int a = 0; a < na; ++a) {
+    const std::string v = printf_text("%.3f", options.albedo[std::size_t(a)]);
+    put(canvas, v, cv::Point(left - 8 - text_size(v, 0.38).width, plot_top + (na - 1 - a) * cell + cell / 2 + 4), 0.38,
+        ink);
+  }
+  const std::string x_title = "specular roughness (Cook-Torrance alpha)";
+  put(canvas, x_title,
+      cv::Point(left + std::max(0, (nr * cell - text_size(x_title, 0.45).width) / 2), plot_top + na * cell + 40), 0.45,
+      ink);
+  cv::Mat label(ys.height + 8, ys.width + 4, CV_8UC3, cv::Scalar(250, 250, 250)), upright;
+  put(label, y_title, cv::Point(2, ys.height + 2), 0.45, ink);
+  cv::rotate(label, upright, cv::ROTATE_90_COUNTERCLOCKWISE);
+  upright.copyTo(canvas(cv::Rect(4, plot_top + (na * cell - upright.rows) / 2, upright.cols, upright.rows)));
+  return srgb8_to_linear(pixels);
 }
 
 }  // namespace biscale::mapping

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <array>
 #include <cmath>
 
 #include "../common/mapping_fixtures.hpp"
@@ -65,6 +66,50 @@ TEST(PrintingGamut, TargetsInTheBaseCoatsColourAreWithinTheInksReach) {
   EXPECT_LT(tinted.targets[0].error[0], 0.5 * grey.targets[0].error[0]);
   o.albedo = {0.6};  // its peak channel, 0.6 / f0 x 0.952 / 0.763, beyond 1
   EXPECT_THROW(printing_gamut(g, o), Error);
+}
+
+TEST(PrintingGamut, PictureColoursEachTargetByTheFirstModeThatReproducesIt) {
+  // Ten targets: four reached by inks (and so by every mode), three by
+  // bi-scale only, one by heights but not inks, two by none. Each class's
+  // colour then covers its cells and its legend swatch, so the pixels of
+  // exactly that colour rank the classes by their counts.
+  PrintingGamutOptions o;
+  o.roughness = {0.2, 0.3, 0.4, 0.5, 0.6};
+  o.albedo = {0.1, 0.2};
+  const std::array<std::array<double, 3>, 10> errors{{{0.01, 0.01, 0.01},
+                                                      {0.02, 0.09, 0.02},
+                                                      {0.03, 0.03, 0.01},
+                                                      {0.04, 0.02, 0.02},
+                                                      {0.08, 0.07, 0.04},
+                                                      {0.09, 0.08, 0.03},
+                                                      {0.12, 0.20, 0.049},
+                                                      {0.07, 0.03, 0.03},
+                                                      {0.30, 0.25, 0.06},
+                                                      {20.0, 15.0, 12.0}}};
+  PrintingGamut g;
+  for (std::size_t t = 0; t < errors.size(); ++t) g.targets.push_back({o.roughness[t % 5], o.albedo[t / 5], errors[t]});
+  const ImageF picture = plot_printing_gamut(g, o, 40);
+  EXPECT_GE(picture.width, 5 * 40);
+  EXPECT_GE(picture.height, 2 * 40);
+  std::array<int, 4> pixels{};
+  for (int y = 0; y < picture.height; ++y)
+    for (int x = 0; x < picture.width; ++x)
+      for (std::size_t c = 0; c < 4; ++c) {
+        bool same = true;
+        for (int k = 0; k < 3; ++k)
+          same = same && picture.at(x, y, k) == float(srgb_to_linear(kPrintingGamutColours[c][std::size_t(k)] / 255.0));
+        pixels[c] += same;
+      }
+  std::printf("pixels of each class: inks %d, heights %d, bi-scale only %d, none %d\n", pixels[0], pixels[1], pixels[2],
+              pixels[3]);
+  EXPECT_GT(pixels[1], 16 * 16 / 2);  // one cell and the swatch
+  EXPECT_GT(pixels[3], pixels[1] + 40 * 40 / 2);
+  EXPECT_GT(pixels[2], pixels[3] + 40 * 40 / 2);
+  EXPECT_GT(pixels[0], pixels[2] + 40 * 40 / 2);
+  EXPECT_EQ(plot_printing_gamut(g, o, 40), picture);  // deterministic
+  EXPECT_THROW(plot_printing_gamut(g, o, 20), Error);
+  g.targets.pop_back();
+  EXPECT_THROW(plot_printing_gamut(g, o), Error);
 }
 
 }  // namespace

@@ -69,6 +69,10 @@ ImageF resize_image(const ImageF& image, int width, int height);
 double srgb_to_linear(double v);
 double linear_to_srgb(double v);
 
+/// An 8-bit sRGB picture (any channels) in linear light, for write_png:
+/// what drawing in display values (plots, labels) hands back to the core.
+ImageF srgb8_to_linear(const ImageU8& srgb);
+
 /// 8-bit grey for feature detectors (chart fiducials, calibration boards):
 /// the luminance of a linear image (its one channel, or Rec. 709 weights of
 /// RGB), scaled so that its 99th percentile is white whatever the exposure;

@@ -14,9 +14,11 @@
 // (gamut_plot.hpp); every error is the printed patch's, on the mapping's
 // error grid with exact visibility.
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
+#include "biscale/core/image_io.hpp"
 #include "biscale/gamut/gamut.hpp"
 #include "biscale/mapping/brdf_mapping.hpp"
 #include "biscale/mapping/ink_assignment.hpp"
@@ -62,5 +64,19 @@ struct PrintingGamut {
 /// thread count. `progress` is called with (done, total) targets.
 PrintingGamut printing_gamut(const gamut::Gamut& gamut, const PrintingGamutOptions& options,
                              const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+/// The picture's display (sRGB) colour of each class: the paper's orange
+/// where inks alone reproduce a target, dark blue for its "D" (heights
+/// alone), light blue for bi-scale only, grey where no mode does.
+inline constexpr std::array<std::array<std::uint8_t, 3>, 4> kPrintingGamutColours{
+    {{255, 150, 40}, {30, 60, 160}, {140, 190, 255}, {225, 225, 225}}};
+
+/// The plane as a picture like paper Fig. 10: each target a cell of `cell`
+/// pixels, coloured by the first mode that reproduces it (inks alone, else
+/// heights alone, else bi-scale only; grey: none) and labelled with its
+/// bi-scale error in percent, under the axes' values, a legend and the
+/// modes' counts and areas. Linear RGB, for write_png. Throws biscale::Error
+/// when `gamut` does not hold the options' grid or `cell` is under 24.
+ImageF plot_printing_gamut(const PrintingGamut& gamut, const PrintingGamutOptions& options, int cell = 56);
 
 }  // namespace biscale::mapping
