@@ -90,10 +90,12 @@ PrintingGamut printing_gamut(const gamut::Gamut& gamut, const PrintingGamutOptio
     };
     // Inks alone: a flat patch, one ink combination.
     r.error[0] = one_ink_weights(equations(HeightField::flat(options.mapping.geometry)), gamut).error;
-    // Heights alone: one BRDF on every facet while mapping, then one ink.
+    // Heights alone: one BRDF on every facet while mapping, then one ink;
+    // the flat patch is such a height field too, so the better.
     BrdfMappingOptions one = options.mapping;
     one.one_brdf = true;
-    r.error[1] = one_ink_weights(equations(map_brdf(target, basis, one, domains).patch.field), gamut).error;
+    r.error[1] = std::min(one_ink_weights(equations(map_brdf(target, basis, one, domains).patch.field), gamut).error,
+                          r.error[0]);
     // Bi-scale: heights and a BRDF per facet, then each facet's ink; the
     // patches of the other two modes are bi-scale patches too, so the best.
     const BrdfMappingResult mapped = map_brdf(target, basis, options.mapping, domains);

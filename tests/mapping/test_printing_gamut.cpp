@@ -27,6 +27,10 @@ TEST(PrintingGamut, AreasCountTheTargetsBelowTheBoundOnAnyThreads) {
   ASSERT_EQ(a.targets.size(), 2u);
   for (std::size_t t = 0; t < 2; ++t) {
     EXPECT_EQ(a.targets[t].error, b.targets[t].error);
+    // Each mode's patches include the one before's: a flat patch is a height
+    // field of one ink, and that a bi-scale patch.
+    EXPECT_LE(a.targets[t].error[1], a.targets[t].error[0]);
+    EXPECT_LE(a.targets[t].error[2], a.targets[t].error[1]);
     std::printf("roughness %.2f: inks %.2f%%, heights %.2f%%, bi-scale %.2f%%\n", a.targets[t].roughness,
                 100 * a.targets[t].error[0], 100 * a.targets[t].error[1], 100 * a.targets[t].error[2]);
   }

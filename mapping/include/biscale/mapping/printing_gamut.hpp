@@ -4,7 +4,8 @@
 //
 //   inks     a flat patch of one ink combination (the inks alone),
 //   heights  a height field of one ink combination (Fig. 10's "D": the
-//            facets' orientations alone shape the lobe),
+//            facets' orientations alone shape the lobe; the better of BRDF
+//            mapping's with one BRDF on every facet and the flat patch),
 //   biscale  a bi-scale patch: heights and an ink combination per facet
 //            (the best of BRDF mapping's patch and the other two modes',
 //            which are bi-scale patches too).
