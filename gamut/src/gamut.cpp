@@ -180,6 +180,12 @@ Gamut::Gamut(GamutData data)
       lookup_weights_(lookup_weights_of(lookup_inks_, interpolation_, Eigen::Index(data_.basis.size()))),
       lookup_(lookup_inks_, lookup_weights_, gram_) {}
 
+bool InkOrder::operator()(const InkValues& a, const InkValues& b) const {
+  for (std::size_t k = 0; k < std::min(a.size(), b.size()); ++k)
+    if (a[k] != b[k]) return a[k] < b[k];
+  return a.size() < b.size();
+}
+
 InterpolatedWeights Gamut::weights_of(const InkValues& ink) const {
   if (ink.size() != data_.channels.size())
     throw Error("gamut: " + std::to_string(ink.size()) + " ink values given, the gamut has " +

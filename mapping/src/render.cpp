@@ -146,7 +146,7 @@ ImageF render_surface(const Surface& s, const gamut::Gamut& gamut, const Lightin
   const int facets = s.geometry.facet_count(), terms = s.terms;
   const std::size_t nc = std::size_t(s.channels);
   // Each ink combination's basis weights, interpolated once: prints use few.
-  std::map<gamut::InkValues, Eigen::VectorXd> ink_weights;
+  std::map<gamut::InkValues, Eigen::VectorXd, gamut::InkOrder> ink_weights;
   for (std::size_t f = 0; f + nc <= s.inks.size(); f += nc) {
     gamut::InkValues ink(s.inks.begin() + std::ptrdiff_t(f), s.inks.begin() + std::ptrdiff_t(f + nc));
     if (!ink_weights.contains(ink)) ink_weights.emplace(ink, gamut.weights_of(ink).weights);

@@ -17,6 +17,13 @@ namespace biscale::gamut {
 
 using InkValues = std::vector<std::uint8_t>;  ///< per channel, 0..255
 
+/// Ink combinations in lexicographic order, for maps keyed by them. Out of
+/// line: GCC 12 inlines std::less on byte vectors into a memcmp whose bound
+/// it cannot prove, and warns (-Wstringop-overread) at every map.
+struct InkOrder {
+  bool operator()(const InkValues& a, const InkValues& b) const;
+};
+
 struct GamutOptions {
   BasisFitOptions basis;
   InterpolationOptions interpolation;

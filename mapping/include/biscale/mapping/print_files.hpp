@@ -68,7 +68,7 @@ class InkColours {
 
  private:
   const gamut::Gamut& gamut_;
-  std::map<std::vector<std::uint8_t>, Rgb> known_;
+  std::map<gamut::InkValues, Rgb, gamut::InkOrder> known_;
 };
 
 struct StlSummary {
