@@ -462,5 +462,13 @@ TEST(Gamut, ReadsTheMeasurementsFileOfReconstruct) {
             std::string::npos);
 }
 
+TEST(Gamut, InkOrderIsLexicographicWithPrefixesFirst) {
+  const InkOrder less;
+  const std::vector<InkValues> sorted{{}, {0}, {0, 0, 0, 255}, {0, 1}, {200, 120, 30, 220}, {200, 121}, {255}};
+  for (std::size_t a = 0; a < sorted.size(); ++a)
+    for (std::size_t b = 0; b < sorted.size(); ++b)
+      EXPECT_EQ(less(sorted[a], sorted[b]), a < b) << a << " against " << b;
+}
+
 }  // namespace
 }  // namespace biscale::gamut
