@@ -118,8 +118,10 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
       ->check(CLI::Range(1, 4096));
   cmd->add_option("--rounds", a->options.max_rounds, "most rounds of the alternation")->check(CLI::Range(1, 1000));
   cmd->add_option("--min-reduction", a->options.min_reduction,
-                  "stop when 3 rounds in a row lower the error by less than this fraction")
+                  "a round that lowers the error by less than this fraction stalls")
       ->check(CLI::Range(0.0, 0.99));
+  cmd->add_option("--patience", a->options.patience, "stop after this many stalled rounds in a row")
+      ->check(CLI::Range(1, 1000));
   cmd->add_option("--weights-tolerance", a->options.weights_tolerance,
                   "a weights step stops when an iteration lowers its objective by less than this fraction")
       ->check(CLI::Range(1e-15, 1e-3));
@@ -249,6 +251,7 @@ json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::W
           {"error_subdivisions", b.error_subdivisions},
           {"min_reduction", b.min_reduction},
           {"rounds", b.max_rounds},
+          {"patience", b.patience},
           {"height_iterations", b.height_iterations},
           {"weights_tolerance", b.weights_tolerance},
           {"shape_tolerance", options.shape_tolerance},
@@ -402,6 +405,9 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       ->check(CLI::Range(1.0, 89.0))
       ->capture_default_str();
   map.add_option("--rounds", o.brdf.max_rounds, "most rounds of a representative's alternation")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  map.add_option("--patience", o.brdf.patience, "a representative stops after this many stalled rounds in a row")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   map.add_option("--shape-tolerance", o.shape_tolerance,

@@ -116,9 +116,6 @@ void convex_starts(int k, std::span<const double> levels, std::vector<double>& p
     }
 }
 
-// Rounds in a row without a reduction of min_reduction before the alternation stops.
-constexpr int kPatience = 3;
-
 void check_basis(std::span<const CookTorrance> basis) {
   if (basis.empty()) throw Error("BRDF mapping: the ink basis is empty");
 }
@@ -150,6 +147,8 @@ void BrdfMappingOptions::validate() const {
   if (!(min_reduction >= 0.0 && min_reduction < 1.0))
     throw Error("BRDF mapping: the minimum error reduction must be in [0, 1)");
   if (max_rounds < 1) throw Error("BRDF mapping: at least one round is needed");
+  if (patience < 1)
+    throw Error("BRDF mapping: the patience must be at least one stalled round, not " + std::to_string(patience));
   if (height_iterations < 1) throw Error("BRDF mapping: at least one height iteration is needed");
   if (!(weights_tolerance > 0.0 && weights_tolerance <= 1e-3))
     throw Error("BRDF mapping: the weights tolerance must be in (0, 1e-3], not " + std::to_string(weights_tolerance));
@@ -306,7 +305,7 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
     result.round_errors.push_back(e);
     if (options.on_round) options.on_round(round, options.max_rounds);
     stalled = best < before * (1.0 - options.min_reduction) ? 0 : stalled + 1;
-    if (stalled == kPatience) {
+    if (stalled == options.patience) {
       result.stop = best < result.initial_error ? MappingStop::converged : MappingStop::no_progress;
       break;
     }

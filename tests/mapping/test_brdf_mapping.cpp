@@ -187,6 +187,23 @@ TEST(BrdfMapping, SameResultWithAnyThreadCount) {
   EXPECT_NE(map_brdf(target, basis(), reseeded, domains).patch.field.heights(), a.patch.field.heights());
 }
 
+// Every round stalls when none may lower the error by 99%: the alternation
+// then stops after exactly `patience` rounds.
+TEST(BrdfMapping, StopsAfterPatienceStalledRounds) {
+  BrdfMappingOptions o = quick_options();
+  o.max_rounds = 6;
+  o.min_reduction = 0.99;
+  const MappingDomains domains(o);
+  const MappingTarget target = target_of(random_material(4), domains);
+  const BiscalePatch start = initial_patch(target, basis(), o, domains);
+  for (int patience : {1, 2, 3}) {
+    o.patience = patience;
+    const BrdfMappingResult r = refine_patch(start, target, basis(), o, domains);
+    EXPECT_EQ(r.rounds, patience);
+    EXPECT_NE(r.stop, MappingStop::max_rounds);
+  }
+}
+
 TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   BrdfMappingOptions o;
   o.limits.max_slope_rad = 2.0;
@@ -196,6 +213,9 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   EXPECT_THROW(o.validate(), Error);
   o = {};
   o.step_phi = 41;  // more than the 10 x 40 error grid's phi columns
+  EXPECT_THROW(o.validate(), Error);
+  o = {};
+  o.patience = 0;
   EXPECT_THROW(o.validate(), Error);
   for (double tolerance : {0.0, -1e-9, 0.01, std::nan("")}) {
     o = {};

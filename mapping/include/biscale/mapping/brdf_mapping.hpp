@@ -21,8 +21,8 @@
 //     per theta row): a patch fitted on one fixed sparse grid also fits that
 //     grid's gaps. Each round ends with the exact error-grid error of its
 //     patch, read off the next weights step's normal equations; the best
-//     patch is kept, and the alternation stops when three rounds in a row
-//     lower the best error by less than `min_reduction` of itself. Weights
+//     patch is kept, and the alternation stops when `patience` rounds in a
+//     row lower the best error by less than `min_reduction` of itself. Weights
 //     fitted on the heights' drawn subset instead fit that subset better
 //     and the whole grid worse (docs/architecture.md, "mapping
 //     in brief", has the measurements).
@@ -64,7 +64,11 @@ struct BrdfMappingOptions {
   std::uint64_t seed = 1;       ///< for the draws of step directions
   int fit_subdivisions = 10;    ///< visibility sample points per facet edge during the fit
   int error_subdivisions = 16;  ///< and for the reported error (16 x 16 points per facet)
-  double min_reduction = 0.01;  ///< stop when 3 rounds in a row lower the best error by less than this fraction of it
+  double min_reduction = 0.01;  ///< a round that lowers the best error by less than this fraction of it stalls
+  /// Stop after this many stalled rounds in a row. The paper stops at the
+  /// first; a later round can still find a better basin, while each round
+  /// costs a full-grid Gram.
+  int patience = 2;
   int max_rounds = 16;
   int height_iterations = 15;  ///< L-BFGS iterations per height step
   /// A weights step of a patch's facets stops when an iteration lowers its
@@ -105,7 +109,7 @@ struct BiscalePatch {
   Eigen::MatrixXd weights;
 };
 
-/// converged: three rounds in a row below min_reduction; no_progress: the
+/// converged: `patience` rounds in a row below min_reduction; no_progress: the
 /// same, and no round improved on the start.
 enum class MappingStop { converged, max_rounds, no_progress };
 std::string to_string(MappingStop stop);
