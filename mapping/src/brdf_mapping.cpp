@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 
+#include "alternation.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/nnls.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
@@ -208,8 +210,9 @@ BiscalePatch initial_patch(const MappingTarget& target, std::span<const CookTorr
   return patch;
 }
 
-BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, std::span<const CookTorrance> basis,
-                               const BrdfMappingOptions& options, const MappingDomains& domains) {
+BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& target,
+                                    std::span<const CookTorrance> basis, const BrdfMappingOptions& options,
+                                    const MappingDomains& domains) {
   options.validate();
   check_basis(basis);
   const Eigen::Index terms = Eigen::Index(basis.size());
@@ -289,9 +292,11 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
         new detail::HeightStep(options.geometry, ramp, options.limits, vis, step.domain, basis, weights, step.target),
         x, options.height_iterations);
     HeightField candidate = detail::within_limits(detail::field_from(options.geometry, x, ramp), options.limits);
+    bool moved = false;
     for (int attempt = 0; attempt < 3; ++attempt) {
       if (exact_error(candidate, weights, step.domain, step.target) < step_start) {
         field = candidate;
+        moved = true;
         break;
       }
       // The exact error (visibility recomputed) rejects the step: halve it.
@@ -299,7 +304,8 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
       for (std::size_t v = 0; v < half.size(); ++v) half[v] = 0.5 * (field.heights()[v] + candidate.heights()[v]);
       candidate = HeightField(options.geometry, std::move(half));
     }
-    equations = equations_for(field);
+    // Heights that did not move keep their equations.
+    if (moved) equations = equations_for(field);
     const double e = error_of(equations, weights);
     keep_if_best(e);
     result.round_errors.push_back(e);
@@ -315,6 +321,13 @@ BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, 
   weights = weights_matrix(fw.weights, terms);
   keep_if_best(fw.error);
   result.fit_error = best;
+  result.error = std::numeric_limits<double>::quiet_NaN();
+  return result;
+}
+
+BrdfMappingResult refine_patch(BiscalePatch start, const MappingTarget& target, std::span<const CookTorrance> basis,
+                               const BrdfMappingOptions& options, const MappingDomains& domains) {
+  BrdfMappingResult result = detail::alternate(std::move(start), target, basis, options, domains);
   result.error = patch_error(result.patch, basis, target.error, domains.error, options.error_subdivisions);
   return result;
 }

@@ -64,6 +64,19 @@ SharedWeightDesign::SharedWeightDesign(const HeightField& field, const FacetVisi
                                        const AngularDomain& domain, std::span<const CookTorrance> basis,
                                        PairClasses classes)
     : classes_(std::move(classes)), gram_(gram_of(field, visibility, domain, basis, classes_)) {
+  sum_classes(field, visibility, domain, basis);
+}
+
+void SharedWeightDesign::rebuild(const HeightField& field, const FacetVisibility& visibility,
+                                 const AngularDomain& domain, std::span<const CookTorrance> basis,
+                                 PairClasses classes) {
+  classes_ = std::move(classes);
+  gram_ = SharedGram(gram_of(field, visibility, domain, basis, classes_));
+  sum_classes(field, visibility, domain, basis);
+}
+
+void SharedWeightDesign::sum_classes(const HeightField& field, const FacetVisibility& visibility,
+                                     const AngularDomain& domain, std::span<const CookTorrance> basis) {
   const Eigen::Index facets = field.facet_count(), terms = Eigen::Index(basis.size());
   kd_.resize(3, terms);
   ks_.resize(3, terms);
@@ -76,8 +89,8 @@ SharedWeightDesign::SharedWeightDesign(const HeightField& field, const FacetVisi
   // pairs are summed in pair order: the same sums on any threads.
   const std::vector<double> area = projected_area(field, visibility, domain);
   const Eigen::VectorXd w = detail::pair_weights(domain);
-  u_ = Eigen::MatrixXd::Zero(Eigen::Index(classes_.count()), facets);
-  v_ = Eigen::MatrixXd::Zero(Eigen::Index(classes_.count()), facets * terms);
+  u_.setZero(Eigen::Index(classes_.count()), facets);
+  v_.setZero(Eigen::Index(classes_.count()), facets * terms);
   tbb::parallel_for(Eigen::Index(0), facets, [&](Eigen::Index f) {
     detail::PairGeometryBlock pairs;
     std::vector<Eigen::Index> class_of;

@@ -11,9 +11,11 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 
+#include "alternation.hpp"
 #include "biscale/core/atomic_file.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/facet_weights.hpp"
@@ -312,6 +314,8 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
   const std::size_t height_count = std::size_t((options.brdf.geometry.n_h + 1) * (options.brdf.geometry.n_h + 1));
   const VisibilityOptions reported{options.brdf.error_subdivisions};
   done = 0;
+  // One design's memory for every cluster (SharedWeightDesign::rebuild).
+  std::optional<SharedWeightDesign> design;
   for (std::size_t c = 0; c < k; ++c) {
     const auto& list = members[c];
     const std::uint32_t label = offset + std::uint32_t(c);
@@ -334,12 +338,16 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
     if (todo.empty()) continue;
     auto td = clock();
     const HeightField& field = reps[c].field;
-    const SharedWeightDesign design(field, FacetVisibility(field, domains.error, reported), domains.error, basis,
-                                    clusters.isotropic[c] ? isotropic : PairClasses::identity(domains.error));
+    const FacetVisibility visibility(field, domains.error, reported);
+    PairClasses classes = clusters.isotropic[c] ? isotropic : PairClasses::identity(domains.error);
+    if (design)
+      design->rebuild(field, visibility, domains.error, basis, std::move(classes));
+    else
+      design.emplace(field, visibility, domains.error, basis, std::move(classes));
     const Eigen::VectorXd start = reps[c].weights.transpose().reshaped();
     const auto refit_of = [&](const auto& brdf, const Eigen::VectorXd& warm) {
-      const WeightNormalEquations eq = design.equations(sample_classes(brdf, domains.error, design.classes()));
-      return std::pair(eq, refit_weights(design, eq, warm, options.refit_tolerance, options.refit_admm_iterations));
+      const WeightNormalEquations eq = design->equations(sample_classes(brdf, domains.error, design->classes()));
+      return std::pair(eq, refit_weights(*design, eq, warm, options.refit_tolerance, options.refit_admm_iterations));
     };
     // The representative's own refit: what members are measured against.
     const double rep_error = refit_of(target_of(rep_pixel), start).second.error;
@@ -501,7 +509,9 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
   map_tiers(
       all, clusters, chains, [&](std::uint32_t p) { return pixel_brdf(svbrdf, p); },
       [&](std::uint32_t, const MappingTarget& target, const BiscalePatch*, std::uint32_t) {
-        return map_brdf(target, basis, options.brdf, domains).patch;
+        return detail::alternate(initial_patch(target, basis, options.brdf, domains), target, basis, options.brdf,
+                                 domains)
+            .patch;
       },
       gamut, options, domains, progress, t, result);
   return result;
@@ -577,10 +587,9 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
       framed, clusters, chains, target_of,
       [&](std::uint32_t p, const MappingTarget& target, const BiscalePatch* before, std::uint32_t before_pixel) {
         const ShadingFrame frame = target_of(p).frame();
-        if (!before)
-          return map_shading_frame(pixel_patch(unrotated, p), frame, target, basis, options.brdf, domains).patch;
-        return refine_patch(rotate_patch(*before, frame, target_of(before_pixel).frame()), target, basis, options.brdf,
-                            domains)
+        return detail::alternate(before ? rotate_patch(*before, frame, target_of(before_pixel).frame())
+                                        : rotate_patch(pixel_patch(unrotated, p), frame),
+                                 target, basis, options.brdf, domains)
             .patch;
       },
       gamut, options, domains, progress, t, result);

@@ -69,6 +69,31 @@ TEST(SharedWeightDesign, EqualsTheNormalEquationsOfTheWholeDomain) {
   }
 }
 
+// A design rebuilt in place for another height field (in the memory of the
+// last, or resized for other classes) is the fresh design of that field.
+TEST(SharedWeightDesign, RebuiltInPlaceEqualsAFreshDesign) {
+  const ThetaPhiGrid grid{5, 12};
+  const AngularDomain domain = AngularDomain::from_grid(grid);
+  const BiscalePatch a = random_material(23), b = random_material(24);
+  const FacetVisibility vis_a(a.field, domain, {6}), vis_b(b.field, domain, {6});
+  const Brdf target = ggx(0.1, 0.4);
+  SharedWeightDesign design(a.field, vis_a, domain, basis(), PairClasses::identity(domain));
+  const WeightNormalEquations of_a = design.equations(sample_classes(target, domain, design.classes()));
+  for (const bool isotropic : {false, true}) {
+    const auto classes = [&] { return isotropic ? PairClasses::isotropic(grid) : PairClasses::identity(domain); };
+    design.rebuild(b.field, vis_b, domain, basis(), classes());
+    const SharedWeightDesign fresh(b.field, vis_b, domain, basis(), classes());
+    const WeightNormalEquations rebuilt = design.equations(sample_classes(target, domain, design.classes()));
+    const WeightNormalEquations want = fresh.equations(sample_classes(target, domain, fresh.classes()));
+    EXPECT_EQ(design.classes().count(), fresh.classes().count());
+    EXPECT_EQ((rebuilt.gram - want.gram).norm(), 0.0) << (isotropic ? "isotropic" : "every pair");
+    EXPECT_EQ((rebuilt.rhs - want.rhs).norm(), 0.0) << (isotropic ? "isotropic" : "every pair");
+    EXPECT_EQ(rebuilt.norm2, want.norm2);
+    EXPECT_EQ(design.shared_gram().lipschitz(), fresh.shared_gram().lipschitz());
+    EXPECT_GT((rebuilt.rhs - of_a.rhs).norm(), 1e-6 * want.rhs.norm());  // b's design, not a's
+  }
+}
+
 // On the paper's grid: the shared design serves a member in milliseconds (printed, not asserted).
 TEST(SharedWeightDesign, PaperGridMemberRefit) {
   const AngularDomain domain = AngularDomain::paper();

@@ -60,6 +60,11 @@ class SharedWeightDesign {
   /// classes or the visibility do not belong to the domain.
   SharedWeightDesign(const HeightField& field, const FacetVisibility& visibility, const AngularDomain& domain,
                      std::span<const CookTorrance> basis, PairClasses classes);
+  /// Another height field's design, as the constructor's, in this one's
+  /// memory where the sizes agree: a design of every pair holds hundreds of
+  /// MB, whose fresh pages can cost more to touch than to fill.
+  void rebuild(const HeightField& field, const FacetVisibility& visibility, const AngularDomain& domain,
+               std::span<const CookTorrance> basis, PairClasses classes);
 
   /// The normal equations of a target given on the classes (sample_classes):
   /// exactly weight_normal_equations' for the same target on the whole domain.
@@ -77,6 +82,10 @@ class SharedWeightDesign {
   static std::size_t bytes_for(std::size_t classes, int facets, int terms);
 
  private:
+  // The class sums, into u_ and v_ (resized, their memory kept where it fits).
+  void sum_classes(const HeightField& field, const FacetVisibility& visibility, const AngularDomain& domain,
+                   std::span<const CookTorrance> basis);
+
   PairClasses classes_;
   SharedGram gram_;
   Eigen::MatrixXd u_;         // classes x facets: class sums of sqrt(w) t_f (facet_weights.cpp's u)
