@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "bench_util.hpp"
+#include "biscale/core/dense_products.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/core/svbrdf.hpp"
 #include "biscale/gamut/gamut.hpp"
@@ -102,7 +103,8 @@ int main(int argc, char** argv) {
     }
     const mapping::ErrorDistribution dm = mapping::error_distribution(mapped),
                                      dp = mapping::error_distribution(printed);
-    std::printf("BRDF mapping (stage 1), %s: %d x %d = %zu pixels\n\n", argv[2], svbrdf.width, svbrdf.height, pixels);
+    std::printf("BRDF mapping (stage 1), %s: %d x %d = %zu pixels; dense products on BLIS's %s kernels\n\n", argv[2],
+                svbrdf.width, svbrdf.height, pixels, dense_kernels().c_str());
     std::printf("| step | seconds |\n|---|---|\n");
     std::printf(
         "| one BRDF from scratch, 1 thread (%d rounds, error %.2f%%), median of 3 (min, max) | %.2f (%.2f, %.2f) |\n",

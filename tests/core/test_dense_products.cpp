@@ -2,7 +2,9 @@
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Dense>
+#include <cstdio>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "biscale/core/check.hpp"
@@ -79,6 +81,18 @@ TEST(DenseProducts, TheSameBitsOnAnyThreadAndAlignment) {
     EXPECT_EQ(differ[std::size_t(k)], 0) << "offset " << k;
     EXPECT_EQ(differ_y[std::size_t(k)], 0) << "offset " << k;
   }
+}
+
+// BLIS's reference kernels do not vectorise. A CPU with AVX2 and FMA runs
+// vector kernels, whatever its model (BLIS 0.9 does not know the newest).
+TEST(DenseProducts, VectorKernelsWhereTheCpuHasThem) {
+  const std::string kernels = dense_kernels();
+  std::printf("BLIS kernels: %s\n", kernels.c_str());
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    EXPECT_NE(kernels, "generic");
+  }
+#endif
 }
 
 TEST(DenseProducts, MismatchedShapesAreABug) {

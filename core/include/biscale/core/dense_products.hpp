@@ -6,6 +6,7 @@
 // calling thread or on where the data lie in memory, so that results stay
 // the same on any thread count.
 #include <Eigen/Core>
+#include <string>
 
 namespace biscale {
 
@@ -16,6 +17,10 @@ void add_gram_lower(const Eigen::Ref<const Eigen::MatrixXd>& a, Eigen::Ref<Eigen
 /// c += a' b. a and b must have the same rows, c be a.cols() x b.cols().
 void add_transposed_product(const Eigen::Ref<const Eigen::MatrixXd>& a, const Eigen::Ref<const Eigen::MatrixXd>& b,
                             Eigen::Ref<Eigen::MatrixXd> c);
+
+/// The name of the BLIS kernel set the products run on (e.g. "skx",
+/// "haswell"; "generic": its reference kernels), for reports.
+std::string dense_kernels();
 
 /// y = a x. y must have a.rows() entries, x a.cols(), and must not alias.
 void multiply(const Eigen::Ref<const Eigen::MatrixXd>& a, const Eigen::Ref<const Eigen::VectorXd>& x,
