@@ -63,13 +63,15 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
   }
   const auto vec = [](const Vec3& v) { return std::vector<double>{v.x(), v.y(), v.z()}; };
   const mapping::Ramp ramp = r.patch.field.ramp();
+  std::vector<int> diagonals;
+  for (mapping::Diagonal d : r.patch.field.diagonals()) diagonals.push_back(int(d));
   json doc = {
       {"format", "biscale-patch"},
-      {"version", 1},
+      {"version", 2},
       {"geometry",
        {{"n_h", options.geometry.n_h},
         {"pitch_mm", options.geometry.pitch_mm},
-        {"diagonal", "(i,j)-(i+1,j+1)"},
+        {"diagonals", diagonals},
         {"heights_mm", r.patch.field.heights()},
         {"ramp_mm", {ramp.x_mm, ramp.y_mm}}}},
       {"frame", {{"normal", vec(frame.normal())}, {"tangent", vec(frame.tangent())}}},

@@ -239,7 +239,7 @@ BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& tar
     throw Error("BRDF mapping: the start patch does not tile (opposite edges must differ by one ramp)");
   const Ramp ramp = start.field.ramp();
   HeightField field = detail::field_from(
-      options.geometry, detail::free_heights_of(detail::within_limits(start.field, options.limits)), ramp);
+      start.field, detail::free_heights_of(detail::within_limits(start.field, options.limits)), ramp);
   Eigen::MatrixXd weights = start.weights;
   // The weights step's normal equations on the whole error grid for the
   // current heights; they also give any weights' exact error there.
@@ -289,9 +289,9 @@ BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& tar
         relative_brdf_error(step.target, effective_brdf(field, vis, step.domain, basis, weights), step.domain);
     std::vector<double> x = detail::free_heights_of(field);
     detail::minimize_heights(
-        new detail::HeightStep(options.geometry, ramp, options.limits, vis, step.domain, basis, weights, step.target),
+        new detail::HeightStep(field, ramp, options.limits, vis, step.domain, basis, weights, step.target),
         x, options.height_iterations);
-    HeightField candidate = detail::within_limits(detail::field_from(options.geometry, x, ramp), options.limits);
+    HeightField candidate = detail::within_limits(detail::field_from(field, x, ramp), options.limits);
     bool moved = false;
     for (int attempt = 0; attempt < 3; ++attempt) {
       if (exact_error(candidate, weights, step.domain, step.target) < step_start) {
@@ -302,7 +302,7 @@ BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& tar
       // The exact error (visibility recomputed) rejects the step: halve it.
       std::vector<double> half(field.heights().size());
       for (std::size_t v = 0; v < half.size(); ++v) half[v] = 0.5 * (field.heights()[v] + candidate.heights()[v]);
-      candidate = HeightField(options.geometry, std::move(half));
+      candidate = field.with_heights(std::move(half));
     }
     // Heights that did not move keep their equations.
     if (moved) equations = equations_for(field);

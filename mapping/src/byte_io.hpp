@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "biscale/core/error.hpp"
+#include "biscale/mapping/height_field.hpp"
 
 namespace biscale::mapping::detail {
 
@@ -80,6 +81,18 @@ class ByteReader {
     std::vector<T> v(count);
     get_into(std::span<T>(v));
     return v;
+  }
+  /// `count` cell diagonals, a byte each (Diagonal's values).
+  std::vector<Diagonal> get_diagonals(std::size_t count) {
+    std::vector<std::uint8_t> b(count);
+    get_into(std::span<std::uint8_t>(b));
+    std::vector<Diagonal> d;
+    d.reserve(count);
+    for (std::uint8_t v : b) {
+      if (v > std::uint8_t(Diagonal::falling)) fail("a cell diagonal of " + std::to_string(v) + ", not 0 or 1");
+      d.push_back(Diagonal(v));
+    }
+    return d;
   }
   std::string get_bytes(std::size_t count) {
     need(count, "a text");

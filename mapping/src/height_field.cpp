@@ -8,8 +8,27 @@
 
 namespace biscale::mapping {
 
-HeightField::HeightField(PatchGeometry geometry, std::vector<double> heights)
-    : geometry_(geometry), heights_(std::move(heights)) {
+std::array<std::array<int, 2>, 3> cell_facet_corners(Diagonal d, int k) {
+  if (d == Diagonal::rising) {
+    if (k == 0) return {{{0, 0}, {1, 0}, {1, 1}}};
+    return {{{0, 0}, {1, 1}, {0, 1}}};
+  }
+  if (k == 0) return {{{0, 0}, {1, 0}, {0, 1}}};
+  return {{{1, 0}, {1, 1}, {0, 1}}};
+}
+
+int cell_facet_at(Diagonal d, double u, double v) {
+  if (d == Diagonal::rising) return u >= v ? 0 : 1;
+  return u + v <= 1.0 ? 0 : 1;
+}
+
+HeightField::HeightField(PatchGeometry geometry, std::vector<double> heights, Diagonal diagonal)
+    : HeightField(geometry, std::move(heights),
+                  std::vector<Diagonal>(std::size_t(std::clamp(geometry.n_h, 0, 64) * std::clamp(geometry.n_h, 0, 64)),
+                                        diagonal)) {}
+
+HeightField::HeightField(PatchGeometry geometry, std::vector<double> heights, std::vector<Diagonal> diagonals)
+    : geometry_(geometry), heights_(std::move(heights)), diagonals_(std::move(diagonals)) {
   if (geometry.n_h < 1 || geometry.n_h > 64)
     throw Error("height field: N_h must be 1 to 64, not " + std::to_string(geometry.n_h));
   if (!(geometry.pitch_mm > 0.0) || !std::isfinite(geometry.pitch_mm))
@@ -20,10 +39,19 @@ HeightField::HeightField(PatchGeometry geometry, std::vector<double> heights)
                 " heights for N_h = " + std::to_string(geometry.n_h) + ", expected " + std::to_string(want));
   for (double h : heights_)
     if (!std::isfinite(h)) throw Error("height field: heights must be finite");
+  if (diagonals_.size() != std::size_t(geometry.n_h * geometry.n_h))
+    throw Error("height field: " + std::to_string(diagonals_.size()) + " cell diagonals for N_h = " +
+                std::to_string(geometry.n_h) + ", expected " + std::to_string(geometry.n_h * geometry.n_h));
+  for (Diagonal d : diagonals_)
+    if (d != Diagonal::rising && d != Diagonal::falling) throw Error("height field: a cell diagonal is neither rising nor falling");
 }
 
-HeightField HeightField::flat(PatchGeometry geometry) {
-  return {geometry, std::vector<double>(std::size_t((geometry.n_h + 1) * (geometry.n_h + 1)), 0.0)};
+HeightField HeightField::flat(PatchGeometry geometry, Diagonal diagonal) {
+  return {geometry, std::vector<double>(std::size_t((geometry.n_h + 1) * (geometry.n_h + 1)), 0.0), diagonal};
+}
+
+HeightField HeightField::with_heights(std::vector<double> heights) const {
+  return {geometry_, std::move(heights), diagonals_};
 }
 
 double HeightField::max_height() const { return *std::max_element(heights_.begin(), heights_.end()); }
@@ -66,8 +94,9 @@ double HeightField::min_relief() const {
 
 std::array<std::array<int, 2>, 3> HeightField::facet_vertex_indices(int facet) const {
   const int cell = facet / 2, i = cell % n(), j = cell / n();
-  if (facet % 2 == 0) return {{{i, j}, {i + 1, j}, {i + 1, j + 1}}};
-  return {{{i, j}, {i + 1, j + 1}, {i, j + 1}}};
+  auto corners = cell_facet_corners(diagonals_[std::size_t(cell)], facet % 2);
+  for (auto& c : corners) c = {i + c[0], j + c[1]};
+  return corners;
 }
 
 std::array<Vec3, 3> HeightField::facet_vertices(int facet) const {

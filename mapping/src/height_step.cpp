@@ -34,8 +34,8 @@ void add_facet_normal_gradient(const HeightField& field, int f, const Vec3& d_no
 
 }  // namespace
 
-HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights, const Ramp& ramp) {
-  const int n = g.n_h;
+HeightField field_from(const HeightField& cells, std::span<const double> free_heights, const Ramp& ramp) {
+  const int n = cells.n();
   std::vector<double> h(std::size_t((n + 1) * (n + 1)));
   for (int b = 0; b <= n; ++b)
     for (int a = 0; a <= n; ++a) {
@@ -43,7 +43,7 @@ HeightField field_from(const PatchGeometry& g, std::span<const double> free_heig
       h[std::size_t(b * (n + 1) + a)] =
           (u == 0 ? 0.0 : free_heights[std::size_t(u - 1)]) + (a == n ? ramp.x_mm : 0.0) + (b == n ? ramp.y_mm : 0.0);
     }
-  return {g, std::move(h)};
+  return cells.with_heights(std::move(h));
 }
 
 std::vector<double> free_heights_of(const HeightField& field) {
@@ -75,7 +75,7 @@ HeightField within_limits(const HeightField& field, const ManufacturingLimits& l
     const std::vector<double>& h = field.heights();
     std::vector<double> scaled(h.size());
     for (std::size_t k = 0; k < h.size(); ++k) scaled[k] = h[k] - (1.0 - s) * r[k];
-    const HeightField f(field.geometry(), std::move(scaled));
+    const HeightField f = field.with_heights(std::move(scaled));
     for (int k = 0; k < f.facet_count(); ++k) t = std::max(t, facet_slope_tan(f, k));
     return t;
   };
@@ -103,7 +103,7 @@ HeightField within_limits(const HeightField& field, const ManufacturingLimits& l
   const std::vector<double>& h = field.heights();
   std::vector<double> out(h.size());
   for (std::size_t k = 0; k < h.size(); ++k) out[k] = h[k] - r[k] + mean + s * (r[k] - mean);
-  return {field.geometry(), std::move(out)};
+  return field.with_heights(std::move(out));
 }
 
 double limit_penalty(const HeightField& field, const ManufacturingLimits& limits, std::span<double> d_heights) {
@@ -135,10 +135,10 @@ double limit_penalty(const HeightField& field, const ManufacturingLimits& limits
   return p;
 }
 
-HeightStep::HeightStep(const PatchGeometry& geometry, const Ramp& ramp, const ManufacturingLimits& limits,
+HeightStep::HeightStep(const HeightField& cells, const Ramp& ramp, const ManufacturingLimits& limits,
                        const FacetVisibility& vis, const AngularDomain& domain, std::span<const CookTorrance> basis,
                        const Eigen::MatrixXd& weights, const BrdfSamples& target)
-    : geometry_(geometry),
+    : cells_(cells),
       ramp_(ramp),
       limits_(limits),
       vis_(vis),
@@ -173,8 +173,8 @@ HeightStep::HeightStep(const PatchGeometry& geometry, const Ramp& ramp, const Ma
 }
 
 bool HeightStep::Evaluate(const double* x, double* cost, double* gradient) const {
-  const int n = geometry_.n_h;
-  const HeightField field = field_from(geometry_, std::span<const double>(x, std::size_t(NumParameters())), ramp_);
+  const int n = cells_.n();
+  const HeightField field = field_from(cells_, std::span<const double>(x, std::size_t(NumParameters())), ramp_);
   if (gradient == nullptr) {
     *cost = evaluate(field);
     return true;

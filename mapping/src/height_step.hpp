@@ -20,7 +20,8 @@ namespace biscale::mapping::detail {
 /// u(0, 0) = 0 fixed and vertex (a, b) at u(a mod N_h, b mod N_h), raised by
 /// `ramp` on the far edges (a = N_h, b = N_h); the free heights are u in the
 /// order j N_h + i, from 1. The ramp is the patch's tilt, not a variable.
-HeightField field_from(const PatchGeometry& g, std::span<const double> free_heights, const Ramp& ramp = {});
+/// The field has the grid and cell diagonals of `cells`.
+HeightField field_from(const HeightField& cells, std::span<const double> free_heights, const Ramp& ramp = {});
 std::vector<double> free_heights_of(const HeightField& field);
 
 /// The field's relief scaled about its mean just enough to meet both limits
@@ -39,11 +40,12 @@ double limit_penalty(const HeightField& field, const ManufacturingLimits& limits
 /// normal and area only, and those with its three vertex heights.
 class HeightStep final : public ceres::FirstOrderFunction {
  public:
-  HeightStep(const PatchGeometry& geometry, const Ramp& ramp, const ManufacturingLimits& limits,
+  /// Over fields with the grid and cell diagonals of `cells`.
+  HeightStep(const HeightField& cells, const Ramp& ramp, const ManufacturingLimits& limits,
              const FacetVisibility& vis, const AngularDomain& domain, std::span<const CookTorrance> basis,
              const Eigen::MatrixXd& weights, const BrdfSamples& target);
 
-  int NumParameters() const override { return geometry_.n_h * geometry_.n_h - 1; }
+  int NumParameters() const override { return cells_.n() * cells_.n() - 1; }
   bool Evaluate(const double* x, double* cost, double* gradient) const override;
 
   /// The objective at `field` (any heights of the geometry's grid, periodic
@@ -86,7 +88,7 @@ class HeightStep final : public ceres::FirstOrderFunction {
   double loss(const BrdfSamples& sum, const std::vector<double>& area, BrdfSamples* d_sum = nullptr,
               std::vector<double>* d_area = nullptr) const;
 
-  PatchGeometry geometry_;
+  HeightField cells_;
   Ramp ramp_;
   ManufacturingLimits limits_;
   const FacetVisibility& vis_;

@@ -16,7 +16,9 @@ namespace {
 
 constexpr char kMagic[] = "biscale-patches\n";  // 16 bytes
 constexpr std::size_t kMagicSize = sizeof kMagic - 1;
-constexpr int kVersion = 1;
+// Version 2 added each patch's cell diagonals; a version 1 file's cells are
+// all split along the rising diagonal.
+constexpr int kVersion = 2;
 // A header is a few kilobytes; anything larger is not one of ours.
 constexpr std::uint64_t kMaxHeader = 1 << 20;
 constexpr int kMaxSide = 16384;  // the SVBRDF format's limit
@@ -46,7 +48,7 @@ PatchesFile patches_from(const SvbrdfMappingResult& result, int width, int heigh
       f.patch_of.push_back(p.cluster);
     } else {
       f.patch_of.push_back(std::uint32_t(f.patches.size()));
-      f.patches.emplace_back(f.geometry, p.own_heights);
+      f.patches.push_back(result.cluster_heights.at(p.cluster).with_heights(p.own_heights));
     }
     f.cluster.push_back(p.cluster);
     f.height_rounds.push_back(p.height_rounds ? 1 : 0);
@@ -84,7 +86,12 @@ SvbrdfMappingResult mapping_from(const PatchesFile& f, const Svbrdf& svbrdf) {
     PixelMapping& m = r.pixels[p];
     m.cluster = c;
     m.height_rounds = f.height_rounds[p] != 0;
-    if (f.patch_of[p] != c) m.own_heights = f.patches[f.patch_of[p]].heights();
+    if (f.patch_of[p] != c) {
+      if (f.patches[f.patch_of[p]].diagonals() != f.patches[c].diagonals())
+        throw Error("patches file: pixel " + std::to_string(p) + "'s own heights split their cells otherwise than cluster " +
+                    std::to_string(c) + "'s");
+      m.own_heights = f.patches[f.patch_of[p]].heights();
+    }
     m.weights = Eigen::Map<const Eigen::VectorXf>(f.weights.data() + p * weights, Eigen::Index(weights)).cast<double>();
     m.inks.assign(f.inks.begin() + std::ptrdiff_t(p * inks), f.inks.begin() + std::ptrdiff_t((p + 1) * inks));
     m.mapped_error = f.mapped_error[p];
@@ -107,7 +114,7 @@ void write_patches(const std::filesystem::path& path, const PatchesFile& f) {
       {"height", f.height},
       {"n_h", f.geometry.n_h},
       {"pitch_mm", f.geometry.pitch_mm},
-      {"diagonal", "(i,j)-(i+1,j+1)"},
+      {"diagonals", "per patch after its heights, a byte per cell: 0 (i,j)-(i+1,j+1), 1 (i+1,j)-(i,j+1)"},
       {"limits", {{"max_height_range_mm", f.limits.max_height_range_mm}, {"max_slope_rad", f.limits.max_slope_rad}}},
       {"error_grid", {f.error_grid.n_theta, f.error_grid.n_phi}},
       {"error_subdivisions", f.error_subdivisions},
@@ -120,7 +127,10 @@ void write_patches(const std::filesystem::path& path, const PatchesFile& f) {
   const std::string text = header.dump();
   w.put<std::uint64_t>(text.size());
   w.put_bytes(text);
-  for (const HeightField& h : f.patches) w.put_span(std::span<const double>(h.heights()));
+  for (const HeightField& h : f.patches) {
+    w.put_span(std::span<const double>(h.heights()));
+    w.put_span(std::span<const Diagonal>(h.diagonals()));
+  }
   w.put_span(std::span<const std::uint32_t>(f.patch_of));
   w.put_span(std::span<const std::uint32_t>(f.cluster));
   w.put_span(std::span<const std::uint8_t>(f.height_rounds));
@@ -141,6 +151,7 @@ PatchesFile read_patches(const std::filesystem::path& path) {
   if (header_size > kMaxHeader || header_size > r.remaining()) r.fail("header length " + std::to_string(header_size));
   const nlohmann::json h = json_util::parse_text(r.get_bytes(std::size_t(header_size)), where);
   json_util::require_format(h, "biscale-patches", kVersion, where);
+  const bool has_diagonals = h["version"].get<long long>() >= 2;
   const std::string& all = r.bytes();
   std::uint32_t stored;
   std::memcpy(&stored, all.data() + all.size() - sizeof stored, sizeof stored);
@@ -174,15 +185,20 @@ PatchesFile read_patches(const std::filesystem::path& path) {
   const std::uint64_t patches = std::uint64_t(get_integer(h, "patches", where, 1, 2LL * kMaxSide * kMaxSide));
   const std::size_t pixels = f.pixel_count(), facets = std::size_t(f.facet_count());
   const std::size_t heights = std::size_t((f.geometry.n_h + 1) * (f.geometry.n_h + 1));
+  const std::size_t cells = has_diagonals ? std::size_t(f.geometry.n_h * f.geometry.n_h) : 0;
   // Every section's size from the header, checked against the bytes there.
   const std::size_t per_pixel = 2 * sizeof(std::uint32_t) + 1 + 2 * sizeof(double) +
                                 facets * std::size_t(f.terms) * sizeof(float) + facets * f.channels.size();
-  if (patches > pixels + pixels || r.remaining() != patches * heights * sizeof(double) + pixels * per_pixel + 4)
+  if (patches > pixels + pixels ||
+      r.remaining() != patches * (heights * sizeof(double) + cells) + pixels * per_pixel + 4)
     r.fail("sections' sizes (" + std::to_string(patches) + " patches, " + std::to_string(pixels) + " pixels)");
   for (std::uint64_t p = 0; p < patches; ++p) {
     std::vector<double> v(heights);
     r.get_into(std::span<double>(v));
-    f.patches.emplace_back(f.geometry, std::move(v));
+    if (has_diagonals)
+      f.patches.emplace_back(f.geometry, std::move(v), r.get_diagonals(cells));
+    else
+      f.patches.emplace_back(f.geometry, std::move(v), Diagonal::rising);
   }
   const auto read = [&](auto& v, std::size_t count) {
     v.resize(count);

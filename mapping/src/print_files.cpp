@@ -94,6 +94,7 @@ void PrintOptions::validate() const {
 
 PrintLayout print_layout(const Surface& s, const PrintOptions& options) {
   options.validate();
+  s.validate();
   PrintLayout l;
   const double p = s.geometry.pitch_mm, px = 25.4 / options.vernier.dpi;
   l.pixel_mm = px;
@@ -140,19 +141,25 @@ void for_each_print_triangle(const Surface& s, const PrintOptions& options, cons
     visit(a, b, c, none);
     visit(a, c, d, none);
   };
-  // Top: the height field's facets (height_field.hpp's diagonal).
+  // Top: the height field's facets, each cell split along its diagonal
+  // (height_field.hpp); the flat base around the surface along the rising one.
   for (int j = 0; j + 1 < rows; ++j)
     for (int i = 0; i + 1 < columns; ++i) {
       const int si = i - l.cells_left, sj = j - l.cells_below;
-      std::span<const std::uint8_t> below = none, above = none;
+      std::array<std::span<const std::uint8_t>, 2> ink = {none, none};
+      Diagonal diagonal = Diagonal::rising;
       if (si >= 0 && sj >= 0 && si + 1 < s.columns() && sj + 1 < s.rows()) {
         const std::size_t pixel = std::size_t(sj / n) * std::size_t(s.width) + std::size_t(si / n);
         const std::size_t facet = pixel * std::size_t(facets) + std::size_t(2 * ((sj % n) * n + si % n));
-        below = std::span(s.inks).subspan(facet * std::size_t(nc), std::size_t(nc));
-        above = std::span(s.inks).subspan((facet + 1) * std::size_t(nc), std::size_t(nc));
+        for (std::size_t k = 0; k < 2; ++k)
+          ink[k] = std::span(s.inks).subspan((facet + k) * std::size_t(nc), std::size_t(nc));
+        diagonal = s.diagonal_at(si, sj);
       }
-      visit(top(i, j), top(i + 1, j), top(i + 1, j + 1), below);
-      visit(top(i, j), top(i + 1, j + 1), top(i, j + 1), above);
+      for (int k = 0; k < 2; ++k) {
+        const auto c = cell_facet_corners(diagonal, k);
+        visit(top(i + c[0][0], j + c[0][1]), top(i + c[1][0], j + c[1][1]), top(i + c[2][0], j + c[2][1]),
+              ink[std::size_t(k)]);
+      }
     }
   // Walls.
   for (int i = 0; i + 1 < columns; ++i) {
@@ -312,8 +319,7 @@ charts::InkImage print_ink_image(const Surface& s, const std::vector<std::string
       const double u = (l.x_min + (c + 0.5) * l.pixel_mm) / p, w = (l.y_max - (r + 0.5) * l.pixel_mm) / p;
       const int ci = int(std::floor(u)), cj = int(std::floor(w));
       if (u < 0.0 || w < 0.0 || ci >= s.columns() - 1 || cj >= s.rows() - 1) continue;
-      // Below the cell's diagonal (i, j)-(i+1, j+1) lies its first facet.
-      const int facet = 2 * ((cj % n) * n + ci % n) + (u - ci >= w - cj ? 0 : 1);
+      const int facet = 2 * ((cj % n) * n + ci % n) + cell_facet_at(s.diagonal_at(ci, cj), u - ci, w - cj);
       const std::size_t pixel = std::size_t(cj / n) * std::size_t(s.width) + std::size_t(ci / n);
       const std::uint8_t* ink = s.inks.data() + (pixel * std::size_t(facets) + std::size_t(facet)) * std::size_t(nc);
       std::copy(ink, ink + nc, &image.coverage.at(c, r, 0));

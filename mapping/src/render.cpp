@@ -137,6 +137,7 @@ ImageF render_surface(const Surface& s, const gamut::Gamut& gamut, const Lightin
                       const RenderOptions& options, const RenderProgress& progress) {
   lighting.validate();
   options.validate();
+  s.validate();
   const auto& basis = gamut.data().basis;
   if (s.terms != int(basis.size()) || s.channels != int(gamut.data().channels.size()))
     throw Error("render: the surface's " + std::to_string(s.terms) + " terms and " + std::to_string(s.channels) +

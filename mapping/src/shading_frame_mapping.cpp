@@ -16,7 +16,8 @@ using Vec2 = Eigen::Vector2d;
 // plane: the topmost facet whose projection holds it, else the facet whose
 // projection comes nearest (the paper's rule for points outside the patch),
 // whose relief above the frame's plane the point then takes, so that a flat
-// patch resamples onto its plane.
+// patch resamples onto its plane. Also each cell's diagonal, rotated and
+// projected on the base plane.
 class RotatedFacets {
  public:
   RotatedFacets(const HeightField& field, const Mat3& rotation, const Vec2& plane_gradient)
@@ -31,7 +32,18 @@ class RotatedFacets {
       for (Vec3& p : v) p = centre + rotation * (p - centre) - Vec3(0.0, 0.0, mean);
       facets_.push_back(v);
     }
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const bool rising = field.diagonal(i, j) == Diagonal::rising;
+        const Vec3 from(i * field.pitch(), (rising ? j : j + 1) * field.pitch(), field.height(i, rising ? j : j + 1));
+        const Vec3 to((i + 1) * field.pitch(), (rising ? j + 1 : j) * field.pitch(),
+                      field.height(i + 1, rising ? j + 1 : j));
+        diagonals_.push_back((rotation * (to - from)).head<2>());
+      }
   }
+
+  /// The rotated diagonal of the cell that holds `facet`, on the base plane.
+  const Vec2& cell_diagonal(int facet) const { return diagonals_[std::size_t(facet / 2)]; }
 
   struct Hit {
     int facet = -1;
@@ -93,6 +105,7 @@ class RotatedFacets {
 
   Vec2 gradient_;
   std::vector<std::array<Vec3, 3>> facets_;
+  std::vector<Vec2> diagonals_;
 };
 
 }  // namespace
@@ -138,7 +151,15 @@ BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame, 
       const std::size_t u = std::size_t((j % n) * n + i % n);
       heights.push_back(sum[u] / count[u] + (i * ramp.x_mm + j * ramp.y_mm) / n);
     }
-  BiscalePatch out{HeightField(field.geometry(), std::move(heights)),
+  // Each cell is split along the diagonal nearer in direction to the rotated
+  // diagonal above its centre: a quarter turn then resamples a patch exactly.
+  std::vector<Diagonal> diagonals;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const Vec2& d = rotated.cell_diagonal(rotated.at(Vec2((i + 0.5) * p, (j + 0.5) * p)).facet);
+      diagonals.push_back(std::abs(d.x() + d.y()) >= std::abs(d.x() - d.y()) ? Diagonal::rising : Diagonal::falling);
+    }
+  BiscalePatch out{HeightField(field.geometry(), std::move(heights), std::move(diagonals)),
                    Eigen::MatrixXd(patch.weights.rows(), patch.weights.cols())};
   for (int f = 0; f < out.field.facet_count(); ++f) {
     Vec2 centroid = Vec2::Zero();

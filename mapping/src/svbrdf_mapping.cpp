@@ -17,6 +17,7 @@
 
 #include "alternation.hpp"
 #include "biscale/core/atomic_file.hpp"
+#include "biscale/core/check.hpp"
 #include "biscale/core/error.hpp"
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
@@ -42,7 +43,7 @@ constexpr std::size_t kChain = 16;
 constexpr int kFrameTile = 8;
 
 // ---- Checkpoint files: one per representative, one per block of members.
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;
 
 std::filesystem::path rep_file(const std::filesystem::path& dir, std::size_t c) {
   return dir / ("rep-" + std::to_string(c) + ".bin");
@@ -57,6 +58,7 @@ void save_rep(const std::filesystem::path& path, const BiscalePatch& patch) {
   w.put<std::int32_t>(patch.field.n());
   w.put<double>(patch.field.pitch());
   w.put_vector(patch.field.heights());
+  w.put_span(std::span<const Diagonal>(patch.field.diagonals()));
   w.put<std::int64_t>(patch.weights.rows());
   w.put<std::int64_t>(patch.weights.cols());
   w.put_span(std::span<const double>(patch.weights.data(), std::size_t(patch.weights.size())));
@@ -69,7 +71,8 @@ BiscalePatch load_rep(const std::filesystem::path& path, const BrdfMappingOption
   const int n = r.get<std::int32_t>();
   const double pitch = r.get<double>();
   if (n != options.geometry.n_h || pitch != options.geometry.pitch_mm) r.fail("patch geometry (another run's options)");
-  HeightField field({n, pitch}, r.get_vector<double>(std::size_t((n + 1) * (n + 1))));
+  std::vector<double> heights = r.get_vector<double>(std::size_t((n + 1) * (n + 1)));
+  HeightField field({n, pitch}, std::move(heights), r.get_diagonals(std::size_t(n * n)));
   const auto rows = r.get<std::int64_t>(), cols = r.get<std::int64_t>();
   if (rows != field.facet_count() || cols != terms) r.fail("weights' shape");
   Eigen::MatrixXd weights(rows, cols);
@@ -417,6 +420,7 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
           const WeightNormalEquations eq =
               weight_normal_equations(own.patch.field, FacetVisibility(own.patch.field, domains.error, reported),
                                       domains.error, basis, target.error);
+          BISCALE_CHECK(own.patch.field.diagonals() == reps[c].field.diagonals());  // own heights: the cluster's cells
           out.own_heights = own.patch.field.heights();
           out.weights = own.patch.weights.transpose().reshaped();
           out.mapped_error = weights_error(eq, out.weights);
@@ -521,7 +525,7 @@ BiscalePatch pixel_patch(const SvbrdfMappingResult& result, std::size_t pixel) {
   const PixelMapping& p = result.pixels.at(pixel);
   HeightField field = p.own_heights.empty()
                           ? result.cluster_heights.at(p.cluster)
-                          : HeightField(result.cluster_heights.at(p.cluster).geometry(), p.own_heights);
+                          : result.cluster_heights.at(p.cluster).with_heights(p.own_heights);
   const Eigen::Index facets = field.facet_count();
   if (facets == 0 || p.weights.size() % facets != 0)
     throw Error("SVBRDF mapping: pixel " + std::to_string(pixel) + " has " + std::to_string(p.weights.size()) +

@@ -32,13 +32,51 @@ constexpr int kSurfaceVersion = 1;
 
 }  // namespace
 
+namespace {
+
+// Every pixel's cells' diagonals laid out as Surface::diagonals.
+template <typename PatchOf>
+std::vector<Diagonal> surface_diagonals(int width, int height, int n, const PatchOf& patch_of) {
+  const std::size_t cells_x = std::size_t(width) * std::size_t(n);
+  std::vector<Diagonal> d(cells_x * std::size_t(height) * std::size_t(n));
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const HeightField& f = patch_of(std::size_t(y) * std::size_t(width) + std::size_t(x));
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          d[std::size_t(y * n + j) * cells_x + std::size_t(x * n + i)] = f.diagonal(i, j);
+    }
+  return d;
+}
+
+}  // namespace
+
+void Surface::validate() const {
+  const auto expect = [](const char* what, std::size_t have, std::size_t want) {
+    if (have != want)
+      throw Error(std::string("surface: ") + std::to_string(have) + " " + what + ", not the grid's " +
+                  std::to_string(want));
+  };
+  if (width < 1 || height < 1) throw Error("surface: it has no pixels");
+  HeightField::flat(geometry);  // checks N_h and the pitch
+  const std::size_t pixels = std::size_t(width) * std::size_t(height), facets = std::size_t(geometry.facet_count());
+  expect("heights", heights.size(), std::size_t(columns()) * std::size_t(rows()));
+  expect("cell diagonals", diagonals.size(), std::size_t(columns() - 1) * std::size_t(rows() - 1));
+  expect("facet weights", weights.size(), pixels * facets * std::size_t(std::max(terms, 0)));
+  expect("facet inks", inks.size(), pixels * facets * std::size_t(std::max(channels, 0)));
+}
+
 HeightField Surface::patch_field(int x, int y) const {
   const int n = geometry.n_h;
   std::vector<double> h;
   h.reserve(std::size_t((n + 1) * (n + 1)));
   for (int j = 0; j <= n; ++j)
     for (int i = 0; i <= n; ++i) h.push_back(height_at(x * n + i, y * n + j));
-  return {geometry, std::move(h)};
+  std::vector<Diagonal> d;
+  d.reserve(std::size_t(n * n));
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) d.push_back(diagonal_at(x * n + i, y * n + j));
+  return {geometry, std::move(h), std::move(d)};
 }
 
 double Surface::beyond_print_mm() const { return *std::min_element(heights.begin(), heights.end()) - 1.0; }
@@ -52,7 +90,16 @@ Surroundings Surface::surroundings(int x, int y, int neighbours, double beyond_m
       const int gi = (x - k) * n + i, gj = (y - k) * n + j;
       window.push_back(gi >= 0 && gj >= 0 && gi < columns() && gj < rows() ? height_at(gi, gj) : beyond_mm);
     }
-  return {HeightField({side, geometry.pitch_mm}, std::move(window)), k * n, k * n};
+  // Cells beyond the print lie below it all; their diagonal does not matter.
+  std::vector<Diagonal> cells;
+  cells.reserve(std::size_t(side * side));
+  for (int j = 0; j < side; ++j)
+    for (int i = 0; i < side; ++i) {
+      const int gi = (x - k) * n + i, gj = (y - k) * n + j;
+      cells.push_back(gi >= 0 && gj >= 0 && gi + 1 < columns() && gj + 1 < rows() ? diagonal_at(gi, gj)
+                                                                                  : Diagonal::rising);
+    }
+  return {HeightField({side, geometry.pitch_mm}, std::move(window), std::move(cells)), k * n, k * n};
 }
 
 Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, int channels) {
@@ -119,6 +166,7 @@ Surface tile_patches(const SvbrdfMappingResult& mapping, int width, int height, 
     }
   s.heights.resize(sum.size());
   for (std::size_t v = 0; v < sum.size(); ++v) s.heights[v] = double(float(sum[v] / count[v]));
+  s.diagonals = surface_diagonals(width, height, n, [&](std::size_t p) -> const HeightField& { return patches[p].field; });
   for (std::size_t p = 0; p < n_pixels; ++p) {
     const Eigen::MatrixXd& w = patches[p].weights;
     for (Eigen::Index f = 0; f < w.rows(); ++f)
@@ -162,6 +210,7 @@ PatchLimits patch_limits(const HeightField& f) {
 }  // namespace
 
 SurfaceLimitsReport check_limits(const Surface& s, const ManufacturingLimits& limits) {
+  s.validate();
   SurfaceLimitsReport r;
   for (int y = 0; y < s.height; ++y)
     for (int x = 0; x < s.width; ++x) {
@@ -212,13 +261,13 @@ class SurfaceMapping {
         n_pixels_(std::size_t(s.width) * std::size_t(s.height)),
         per_weights_(std::size_t(s.geometry.facet_count() * s.terms)),
         per_inks_(std::size_t(s.geometry.facet_count() * s.channels)) {
-    // A facet is on the boundary when one of its vertices is on the patch's edge.
-    const HeightField flat = HeightField::flat(s.geometry);
+    // A facet is on the boundary when one of its vertices is on the patch's
+    // edge: the facets of the edge's cells, whichever their diagonals (a facet
+    // misses one corner of its cell only).
     const int n = s.geometry.n_h;
-    for (int f = 0; f < flat.facet_count(); ++f) {
-      bool boundary = false;
-      for (const auto& [i, j] : flat.facet_vertex_indices(f))
-        boundary = boundary || i == 0 || j == 0 || i == n || j == n;
+    for (int f = 0; f < s.geometry.facet_count(); ++f) {
+      const int i = f / 2 % n, j = f / 2 / n;
+      const bool boundary = i == 0 || j == 0 || i == n - 1 || j == n - 1;
       for (int m = 0; m < s.terms; ++m) (boundary ? free_vars_ : fixed_vars_).push_back(f * s.terms + m);
     }
     std::mt19937_64 rng(options.brdf.seed);
@@ -341,7 +390,7 @@ class CrossHeightStep final : public ceres::FirstOrderFunction {
     for (const Patch& p : patches_) {
       std::vector<double> h = p.field->heights();
       for (const auto& [v, k] : p.free) h[k] = x[v];
-      const HeightField field(p.field->geometry(), std::move(h));
+      const HeightField field = p.field->with_heights(std::move(h));
       if (!gradient) {
         *cost += p.step->evaluate(field);
         continue;
@@ -379,7 +428,7 @@ void SurfaceMapping::sweep_block(int bx, int by, double beyond) {
     start_error += fit.error;
     start_limits[std::size_t(q)] = patch_limits(fit.field);
     CrossHeightStep::Patch patch{&fit.field,
-                                 std::make_unique<detail::HeightStep>(s_.geometry, Ramp{}, options_.brdf.limits,
+                                 std::make_unique<detail::HeightStep>(fit.field, Ramp{}, options_.brdf.limits,
                                                                       *fit.vis, step_, basis_, fit.weights, fit.target),
                                  {}};
     std::vector<std::size_t> moving;
@@ -628,6 +677,7 @@ SurfaceErrors map_whole_surface(Surface& s, const Svbrdf& svbrdf, const gamut::G
                                 const AngularDomain& domain, const WholeSurfaceOptions& options,
                                 const SurfaceProgress& progress) {
   options.validate();
+  s.validate();
   const auto& basis = gamut.data().basis;
   if (s.width != svbrdf.width || s.height != svbrdf.height)
     throw Error("whole-surface mapping: the surface is " + std::to_string(s.width) + " x " + std::to_string(s.height) +
@@ -679,6 +729,7 @@ PatchesFile surface_patches(const Surface& s, const SurfaceErrors& errors, const
 
 void write_surface(const std::filesystem::path& dir, const Surface& s, const PatchesFile& patches,
                    const nlohmann::json& summary) {
+  s.validate();
   if (patches.width != s.width || patches.height != s.height)
     throw Error("surface file: the patches are not the surface's");
   ImageF heights(s.columns(), s.rows(), 1);
@@ -740,6 +791,9 @@ Surface read_surface(const std::filesystem::path& dir) {
     if (!std::isfinite(h)) throw Error((dir / "heights.exr").string() + ": a height is not finite");
   s.heights.assign(heights.data.begin(), heights.data.end());
   const int n = s.geometry.n_h;
+  s.diagonals = surface_diagonals(s.width, s.height, n, [&](std::size_t p) -> const HeightField& {
+    return patches.patches[patches.patch_of[p]];
+  });
   for (std::size_t p = 0; p < patches.pixel_count(); ++p) {
     const int x = int(p % std::size_t(s.width)), y = int(p / std::size_t(s.width));
     const HeightField& f = patches.patches[patches.patch_of[p]];

@@ -39,7 +39,7 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   };
   std::vector<BrdfMappingResult> results(kMaterials), framed(kMaterials);
   std::vector<InkAssignment> printed(kMaterials);
-  std::vector<double> tilt(kMaterials);
+  std::vector<double> tilt(kMaterials), turn(kMaterials);
   // Seconds of each material's BRDF mapping and of its shading-frame mapping
   // (the calls share the threads): reported, so that each part's cost is seen.
   std::vector<double> mapping_s(kMaterials), framed_s(kMaterials);
@@ -61,6 +61,10 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
     const Vec3 normal(std::sin(t) * std::cos(azimuth), std::sin(t) * std::sin(azimuth), std::cos(t));
     const ShadingFrame frame =
         ShadingFrame::from_normal_tangent(normal, rotation_about(normal, spin) * facet_frame(normal).tangent());
+    // The turn about the normal from the least-turned frame: what the grid's
+    // cells must follow.
+    const ShadingFrame least = least_turned_frame(normal);
+    turn[std::size_t(k)] = std::atan2(least.bitangent().dot(frame.tangent()), least.tangent().dot(frame.tangent()));
     const MappingTarget rotated{patch_brdf(truth, basis(), in_frame(domains.init, frame), 16),
                                 patch_brdf(truth, basis(), in_frame(domains.error, frame), 16)};
     t0 = std::chrono::steady_clock::now();
@@ -80,11 +84,11 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
     const auto& p = printed[std::size_t(k)];
     const auto& f = framed[std::size_t(k)];
     std::printf(
-        "material %2d: error %.2f%% (fit %.2f%%, start %.2f%%, %d rounds, %s), printed %.2f%%; tilted %4.1f deg: "
-        "%.2f%% (%d rounds); %.1f s + %.1f s\n",
+        "material %2d: error %.2f%% (fit %.2f%%, start %.2f%%, %d rounds, %s), printed %.2f%%; tilted %4.1f deg, "
+        "turned %6.1f deg: %.2f%% (%d rounds); %.1f s + %.1f s\n",
         k, 100 * r.error, 100 * r.fit_error, 100 * r.initial_error, r.rounds, to_string(r.stop).c_str(),
-        100 * p.error_after, tilt[std::size_t(k)] * 180 / kPi, 100 * f.error, f.rounds, mapping_s[std::size_t(k)],
-        framed_s[std::size_t(k)]);
+        100 * p.error_after, tilt[std::size_t(k)] * 180 / kPi, turn[std::size_t(k)] * 180 / kPi, 100 * f.error,
+        f.rounds, mapping_s[std::size_t(k)], framed_s[std::size_t(k)]);
     mean += r.error / kMaterials;
     worst = std::max(worst, r.error);
     gap += (p.error_after - p.error_before) / kMaterials;
@@ -114,11 +118,13 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   // Issue 14 asks for printed within 0.5 points of mapped, on the mean over the set.
   EXPECT_LE(gap, 0.005);
   // Issue 15 asks for mean <= 3% and max <= 5% in local frames; neither is
-  // reached (the rotated starts are poor and some frames end in a local
-  // minimum, which also makes the worst frame differ most between machines).
-  // This guards what is reached.
-  EXPECT_LE(framed_mean, 0.045);
-  EXPECT_LE(framed_worst, 0.12);
+  // reached. A turned patch's cells take the nearer of the two diagonals, so
+  // quarter turns map exactly, but a turn between them leaves no grid
+  // counterpart of the truth (the paper's Sec. 7), and some frames end in a
+  // local minimum, which also makes the worst frame differ most between
+  // machines. This guards what is reached.
+  EXPECT_LE(framed_mean, 0.0425);
+  EXPECT_LE(framed_worst, 0.10);
 }
 
 TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {

@@ -19,17 +19,21 @@ TEST(HeightStep, AnalyticGradientMatchesDifferences) {
   const AngularDomain domain = AngularDomain::from_grid({5, 12});
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
+  // Cells split along both diagonals, as a turned patch's may be.
+  std::vector<Diagonal> diagonals;
+  for (int c = 0; c < geometry.n_h * geometry.n_h; ++c) diagonals.push_back(c % 3 == 0 ? Diagonal::falling : Diagonal::rising);
+  const HeightField cells(geometry, std::vector<double>(36, 0.0), diagonals);
   const auto random_patch = [&](double amplitude) {
     std::vector<double> free(std::size_t(geometry.n_h * geometry.n_h - 1));
     for (double& h : free) h = amplitude * u(rng);
-    const HeightField field = detail::field_from(geometry, free);
+    const HeightField field = detail::field_from(cells, free);
     Eigen::MatrixXd weights(field.facet_count(), Eigen::Index(basis.size()));
     for (int f = 0; f < field.facet_count(); ++f)
       weights.row(f) = g.lookup_weights().row(Eigen::Index(u(rng) * double(g.lookup_weights().rows() - 1)));
     return std::pair{free, weights};
   };
   const auto [target_free, target_weights] = random_patch(0.08);
-  const HeightField target_field = detail::field_from(geometry, target_free);
+  const HeightField target_field = detail::field_from(cells, target_free);
   const BrdfSamples target =
       effective_brdf(target_field, FacetVisibility(target_field, domain, {6}), domain, basis, target_weights);
 
@@ -40,11 +44,11 @@ TEST(HeightStep, AnalyticGradientMatchesDifferences) {
                                       std::pair{false, Ramp{0.25, -0.1}}, std::pair{true, Ramp{0.25, -0.1}}}) {
     const ManufacturingLimits limits = limited ? tight : loose;
     const auto [free, weights] = random_patch(0.1);
-    const HeightField field = detail::field_from(geometry, free, ramp);
+    const HeightField field = detail::field_from(cells, free, ramp);
     EXPECT_TRUE(field.is_periodic());
     EXPECT_NEAR(field.ramp().x_mm, ramp.x_mm, 1e-15);
     const FacetVisibility vis(field, domain, {6});
-    const detail::HeightStep step(geometry, ramp, limits, vis, domain, basis, weights, target);
+    const detail::HeightStep step(cells, ramp, limits, vis, domain, basis, weights, target);
     const int n = step.NumParameters();
     double cost = 0.0;
     Eigen::VectorXd analytic(n), differences(n);
@@ -75,7 +79,6 @@ TEST(HeightStep, AnalyticGradientMatchesDifferences) {
 TEST(HeightStep, ObjectiveAtItsOwnHeightsIsTheSquaredErrorOfEq2) {
   const gamut::Gamut& g = test::sample_gamut();
   const std::span<const CookTorrance> basis = g.data().basis;
-  const PatchGeometry geometry{5, 0.14};
   const AngularDomain domain = AngularDomain::from_grid({5, 12});
   BiscalePatch patch = test::random_material(4);
   const BiscalePatch target = test::random_material(9);
@@ -87,7 +90,7 @@ TEST(HeightStep, ObjectiveAtItsOwnHeightsIsTheSquaredErrorOfEq2) {
   const BrdfSamples want =
       effective_brdf(target.field, FacetVisibility(target.field, domain, {6}), domain, basis, target.weights);
   const FacetVisibility vis(patch.field, domain, {6});
-  const detail::HeightStep step(geometry, {}, {}, vis, domain, basis, patch.weights, want);
+  const detail::HeightStep step(patch.field, {}, {}, vis, domain, basis, patch.weights, want);
   const double error =
       relative_brdf_error(want, effective_brdf(patch.field, vis, domain, basis, patch.weights), domain);
   EXPECT_GT(error, 0.05);
@@ -100,20 +103,19 @@ TEST(HeightStep, ObjectiveAtItsOwnHeightsIsTheSquaredErrorOfEq2) {
 TEST(HeightStep, HeldFacetsGiveTheSameObjectiveAtTheMovingVertices) {
   const gamut::Gamut& g = test::sample_gamut();
   const std::span<const CookTorrance> basis = g.data().basis;
-  const PatchGeometry geometry{5, 0.14};
   const AngularDomain domain = AngularDomain::from_grid({4, 10});
   const BiscalePatch patch = test::random_material(4), target = test::random_material(9);
   const HeightField& field = patch.field;
   const BrdfSamples want =
       effective_brdf(target.field, FacetVisibility(target.field, domain, {6}), domain, basis, target.weights);
   const FacetVisibility vis(field, domain, {6});
-  const detail::HeightStep full(geometry, {}, {}, vis, domain, basis, patch.weights, want);
+  const detail::HeightStep full(field, {}, {}, vis, domain, basis, patch.weights, want);
   detail::HeightStep held = full;
   const std::vector<std::size_t> moving{5, 11, 17, 23, 29, 35, 33, 34};  // the far column and part of the far row
   held.hold_facets(field, moving);
   std::vector<double> moved = field.heights();
   for (std::size_t k = 0; k < moving.size(); ++k) moved[moving[k]] += 0.01 * double(k % 3) - 0.01;
-  const HeightField at(geometry, moved);
+  const HeightField at = field.with_heights(moved);
   std::vector<double> d_full(moved.size(), 0.0), d_held(moved.size(), 0.0);
   const double cost = full.evaluate(at, d_full);
   EXPECT_NEAR(held.evaluate(at, d_held), cost, 1e-12 * cost);

@@ -20,7 +20,8 @@ namespace {
 using namespace test;
 namespace fs = std::filesystem;
 
-// A 3 x 2 surface of random relief, its inks distinct per facet.
+// A 3 x 2 surface of random relief, its cells split along random
+// diagonals, its inks distinct per facet.
 Surface test_surface() {
   Surface s;
   s.width = 3;
@@ -31,6 +32,8 @@ Surface test_surface() {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0.0, 0.2);
   for (int v = 0; v < s.columns() * s.rows(); ++v) s.heights.push_back(double(float(u(rng))));
+  for (int c = 0; c < (s.columns() - 1) * (s.rows() - 1); ++c)
+    s.diagonals.push_back(u(rng) < 0.1 ? Diagonal::rising : Diagonal::falling);
   const int facets = 2 * 25 * 6;
   s.weights.assign(std::size_t(facets * 6), 0.1);
   for (int f = 0; f < facets; ++f)
@@ -96,11 +99,17 @@ TEST(PrintFiles, TheBlockIsWatertightWithOutwardNormalsAndItsVolume) {
     const int si = i - l.cells_left, sj = j - l.cells_below;
     return si >= 0 && sj >= 0 && si < s.columns() && sj < s.rows() ? s.height_at(si, sj) + l.z_lift : o.base_mm;
   };
+  // Each prism under a facet: its area times its corners' mean height.
   double block = 0.0;
   for (int j = 0; j + 1 < rows; ++j)
-    for (int i = 0; i + 1 < columns; ++i)
-      block +=
-          0.5 * p * p * ((z(i, j) + z(i + 1, j) + z(i + 1, j + 1)) / 3 + (z(i, j) + z(i + 1, j + 1) + z(i, j + 1)) / 3);
+    for (int i = 0; i + 1 < columns; ++i) {
+      const int si = i - l.cells_left, sj = j - l.cells_below;
+      const bool falling = si >= 0 && sj >= 0 && si + 1 < s.columns() && sj + 1 < s.rows() &&
+                           s.diagonal_at(si, sj) == Diagonal::falling;
+      const double z00 = z(i, j), z10 = z(i + 1, j), z11 = z(i + 1, j + 1), z01 = z(i, j + 1);
+      block += 0.5 * p * p *
+               (falling ? (z00 + z10 + z01) / 3 + (z10 + z11 + z01) / 3 : (z00 + z10 + z11) / 3 + (z00 + z11 + z01) / 3);
+    }
   double bars = 0.0;
   for (const charts::VernierMark& m : charts::vernier_marks(o.vernier, o.vernier.geometry_interval_px))
     bars += 2 * (o.vernier.bar_width_px * l.pixel_mm) * (m.length_px * l.pixel_mm) * o.vernier.ridge_height_mm;
@@ -124,13 +133,14 @@ TEST(PrintFiles, TheInkImageHoldsEachFacetsInkAndTheColourScale) {
   const PrintLayout l = print_layout(s, o);
   ASSERT_EQ(image.coverage.width, l.image_width);
   EXPECT_EQ(image.dpi, 1440.0);
-  // The centroid of every facet lands on a pixel holding its ink.
+  // The centroid of every facet (its cell split along its diagonal) lands on
+  // a pixel holding its ink.
   const int n = s.geometry.n_h;
-  const HeightField flat = HeightField::flat(s.geometry);
   std::size_t checked = 0;
   for (int y = 0; y < s.height; ++y)
     for (int x = 0; x < s.width; ++x)
-      for (int f = 0; f < flat.facet_count(); ++f) {
+      for (int f = 0; f < s.geometry.facet_count(); ++f) {
+        const HeightField flat = HeightField::flat(s.geometry, s.diagonal_at(x * n + f / 2 % n, y * n + f / 2 / n));
         Vec3 centroid = Vec3::Zero();
         for (const Vec3& v : flat.facet_vertices(f)) centroid += v / 3.0;
         const double mx = x * n * s.geometry.pitch_mm + centroid.x(), my = y * n * s.geometry.pitch_mm + centroid.y();

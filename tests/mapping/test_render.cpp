@@ -25,6 +25,8 @@ Surface uniform_surface(const HeightField& patch, const std::vector<gamut::InkVa
   const int n = patch.n();
   for (int j = 0; j < s.rows(); ++j)
     for (int i = 0; i < s.columns(); ++i) s.heights.push_back(patch.height(i % n, j % n));
+  for (int j = 0; j + 1 < s.rows(); ++j)
+    for (int i = 0; i + 1 < s.columns(); ++i) s.diagonals.push_back(patch.diagonal(i % n, j % n));
   s.terms = int(basis().size());
   s.channels = int(sample_gamut().data().channels.size());
   s.weights.assign(std::size_t(width * height * patch.facet_count() * s.terms), 0.0);

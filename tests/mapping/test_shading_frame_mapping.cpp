@@ -114,8 +114,10 @@ TEST(ShadingFrameMapping, APatchInOneFrameTurnsIntoAnother) {
 }
 
 // A quarter turn about the normal maps the grid onto itself: every vertex
-// takes the height of the vertex that turns onto it.
-TEST(ShadingFrameMapping, AQuarterTurnMovesVerticesOntoVertices) {
+// takes the height of the vertex that turns onto it, every cell is split
+// along the other diagonal, and so every facet is a turned facet of the
+// patch with its weights; a half turn keeps the diagonals.
+TEST(ShadingFrameMapping, AQuarterTurnMovesVerticesOntoVerticesAndFacetsOntoFacets) {
   const BiscalePatch known = random_material(9);
   const int n = known.field.n();
   const BiscalePatch turned = rotate_patch(known, ShadingFrame::from_normal_tangent(Vec3::UnitZ(), Vec3::UnitY()));
@@ -124,6 +126,18 @@ TEST(ShadingFrameMapping, AQuarterTurnMovesVerticesOntoVertices) {
   for (int b = 0; b <= n; ++b)
     for (int a = 0; a <= n; ++a)
       EXPECT_NEAR(turned.field.height(n - b, a) - offset, known.field.height(a, b), 1e-12) << a << ", " << b;
+  for (Diagonal d : turned.field.diagonals()) EXPECT_EQ(d, Diagonal::falling);
+  const Mat3 quarter = rotation_about(Vec3::UnitZ(), 0.5 * kPi);
+  for (int f = 0; f < turned.field.facet_count(); ++f) {
+    int matches = 0;
+    for (int g = 0; g < known.field.facet_count(); ++g)
+      if ((quarter * known.field.facet_normal(g) - turned.field.facet_normal(f)).norm() < 1e-9 &&
+          known.weights.row(g) == turned.weights.row(f))
+        ++matches;
+    EXPECT_GE(matches, 1) << "facet " << f << " is no turned facet";
+  }
+  const BiscalePatch half = rotate_patch(known, ShadingFrame::from_normal_tangent(Vec3::UnitZ(), -Vec3::UnitX()));
+  for (Diagonal d : half.field.diagonals()) EXPECT_EQ(d, Diagonal::rising);
 }
 
 }  // namespace

@@ -73,7 +73,9 @@ TEST(SvbrdfMapping, ClustersByLobeShapeNotColour) {
 bool same(const SvbrdfMappingResult& a, const SvbrdfMappingResult& b) {
   if (a.pixels.size() != b.pixels.size() || a.clusters.label != b.clusters.label) return false;
   for (std::size_t c = 0; c < a.cluster_heights.size(); ++c)
-    if (a.cluster_heights[c].heights() != b.cluster_heights[c].heights()) return false;
+    if (a.cluster_heights[c].heights() != b.cluster_heights[c].heights() ||
+        a.cluster_heights[c].diagonals() != b.cluster_heights[c].diagonals())
+      return false;
   for (std::size_t p = 0; p < a.pixels.size(); ++p) {
     const PixelMapping &x = a.pixels[p], &y = b.pixels[p];
     if (x.weights != y.weights || x.inks != y.inks || x.own_heights != y.own_heights ||
@@ -148,6 +150,27 @@ TEST(SvbrdfMapping, SameResultOnAnyThreadsAndAfterAResume) {
   write_text_atomically(path, bytes.substr(0, 40));
   EXPECT_THROW(read_patches(path), Error);
   fs::remove(path);
+}
+
+// A version 1 patches file (no diagonals: every cell split along the rising
+// one, the paper's) still reads, and writes back as version 2.
+TEST(SvbrdfMapping, AVersionOnePatchesFileReadsWithRisingDiagonals) {
+  const PatchesFile v1 = read_patches(fs::path(BISCALE_SAMPLES_DIR) / "../tests/fuzz/seeds/patches/patches.bin");
+  ASSERT_EQ(v1.patches.size(), 2u);
+  for (const HeightField& f : v1.patches)
+    EXPECT_EQ(f.diagonals(), std::vector<Diagonal>(std::size_t(f.n() * f.n()), Diagonal::rising));
+  const fs::path path = fs::temp_directory_path() / ("biscale_patches_v2_" + std::to_string(::getpid()) + ".bin");
+  write_patches(path, v1);
+  const std::string bytes = read_text_file(path);
+  EXPECT_NE(bytes.find("\"version\":2"), std::string::npos);
+  const PatchesFile v2 = read_patches(path);
+  fs::remove(path);
+  ASSERT_EQ(v2.patches.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(v2.patches[k].heights(), v1.patches[k].heights());
+    EXPECT_EQ(v2.patches[k].diagonals(), v1.patches[k].diagonals());
+  }
+  EXPECT_EQ(v2.weights, v1.weights);
 }
 
 // Two pixels share a tilted frame, one an anisotropic lobe turned about +Z,
@@ -226,6 +249,26 @@ TEST(SvbrdfMapping, ShadingFramesMapTheTurnedPixelsAndKeepTheRest) {
   EXPECT_TRUE(same(a, run(1, checkpointed)));
   EXPECT_TRUE(same(a, run(1, o)));
   fs::remove_all(dir);
+
+  // Pixel 6's anisotropic lobe is turned by 60 degrees about +Z: its cells
+  // take the falling diagonal. The others keep the rising one (the isotropic
+  // tilted pixels turn least, whatever their tangent), and the patches file
+  // keeps them.
+  const auto diagonals_of = [](const SvbrdfMappingResult& r, std::uint32_t p) {
+    return pixel_patch(r, p).field.diagonals();
+  };
+  const std::size_t cells = std::size_t(o.brdf.geometry.n_h * o.brdf.geometry.n_h);
+  for (std::uint32_t p = 0; p < 8; ++p)
+    EXPECT_EQ(diagonals_of(a, p),
+              std::vector<Diagonal>(cells, p == 6 ? Diagonal::falling : Diagonal::rising))
+        << "pixel " << p;
+  const PatchesFile file = patches_from(a, s.width, s.height, o, sample_gamut().data().channels,
+                                        int(basis().size()), {});
+  const fs::path path = fs::temp_directory_path() / ("biscale_frames_patches_" + std::to_string(::getpid()) + ".bin");
+  write_patches(path, file);
+  const SvbrdfMappingResult back = mapping_from(read_patches(path), s);
+  fs::remove(path);
+  for (std::uint32_t p = 0; p < 8; ++p) EXPECT_EQ(diagonals_of(back, p), diagonals_of(a, p)) << "pixel " << p;
 
   // A normal steeper than the printer's steepest facet names its pixel.
   Svbrdf steep = s;

@@ -4,11 +4,13 @@
 // per cell, N_f = 2 N_h^2 facets.
 //
 // Vertex (i, j), i along +x and j along +y, sits at (i p, j p, h(i, j)).
-// Cell (i, j) is split along its diagonal from vertex (i, j) to (i + 1, j + 1):
-// facet 2 (j N_h + i) is the triangle (i, j), (i + 1, j), (i + 1, j + 1)
-// (below the diagonal) and facet 2 (j N_h + i) + 1 is (i, j), (i + 1, j + 1),
-// (i, j + 1) (above it); both wind counter-clockwise seen from +z, so their
-// normals point up.
+// Cell (i, j) is split along one of its diagonals into facets 2 (j N_h + i)
+// and 2 (j N_h + i) + 1 (cell_facet_corners); both wind counter-clockwise
+// seen from +z, so their normals point up. The paper splits every cell along
+// its rising diagonal, from vertex (i, j) to (i + 1, j + 1). A patch turned by
+// a quarter turn has every cell split along the other, falling one: which
+// diagonal a rotated patch takes is the one that its resampling (Sec. 4.2)
+// changes least, so each cell records its own.
 //
 // Tiled periodically (an area of one BRDF), a patch must have equal heights
 // on opposite edges (h(0, j) = h(N_h, j), h(i, 0) = h(i, N_h)), or tiling
@@ -19,6 +21,7 @@
 // first. Its relief (heights above the mean plane) is what the printer's
 // height range limits.
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "biscale/core/geometry.hpp"
@@ -30,6 +33,20 @@ struct Ramp {
   double x_mm = 0.0, y_mm = 0.0;
 };
 
+/// How a cell is split into its two facets.
+enum class Diagonal : std::uint8_t {
+  rising = 0,   ///< from vertex (i, j) to (i + 1, j + 1): the paper's
+  falling = 1,  ///< from vertex (i + 1, j) to (i, j + 1)
+};
+/// The corners (di, dj), each 0 or 1, of facet `k` (0 or 1) of a cell split
+/// along `d`, counter-clockwise from +z. Rising: facet 0 is (0,0) (1,0) (1,1),
+/// below the diagonal, facet 1 (0,0) (1,1) (0,1). Falling: facet 0 is
+/// (0,0) (1,0) (0,1), facet 1 (1,0) (1,1) (0,1).
+std::array<std::array<int, 2>, 3> cell_facet_corners(Diagonal d, int k);
+/// The facet (0 or 1) of a cell split along `d` that holds the point (u, v)
+/// of the cell, in cells from its corner (0, 0).
+int cell_facet_at(Diagonal d, double u, double v);
+
 struct PatchGeometry {
   int n_h = 5;             ///< cells per side
   double pitch_mm = 0.14;  ///< grid spacing: a 0.7 mm patch by default
@@ -39,9 +56,15 @@ struct PatchGeometry {
 class HeightField {
  public:
   /// Throws biscale::Error for a bad geometry or a height count other than
-  /// (n_h + 1)^2 (row-major, index j (n_h + 1) + i).
-  HeightField(PatchGeometry geometry, std::vector<double> heights);
-  static HeightField flat(PatchGeometry geometry);
+  /// (n_h + 1)^2 (row-major, index j (n_h + 1) + i). Every cell is split
+  /// along `diagonal`.
+  HeightField(PatchGeometry geometry, std::vector<double> heights, Diagonal diagonal = Diagonal::rising);
+  /// Cell (i, j) split along diagonals[j n_h + i]; throws biscale::Error for a
+  /// count other than n_h^2.
+  HeightField(PatchGeometry geometry, std::vector<double> heights, std::vector<Diagonal> diagonals);
+  static HeightField flat(PatchGeometry geometry, Diagonal diagonal = Diagonal::rising);
+  /// The same cells and their diagonals with other heights (as heights()).
+  HeightField with_heights(std::vector<double> heights) const;
 
   const PatchGeometry& geometry() const { return geometry_; }
   int n() const { return geometry_.n_h; }
@@ -49,6 +72,9 @@ class HeightField {
   double size_mm() const { return geometry_.n_h * geometry_.pitch_mm; }
   const std::vector<double>& heights() const { return heights_; }
   double height(int i, int j) const { return heights_[std::size_t(j * (n() + 1) + i)]; }
+  /// Per cell, row-major (index j n_h + i).
+  const std::vector<Diagonal>& diagonals() const { return diagonals_; }
+  Diagonal diagonal(int i, int j) const { return diagonals_[std::size_t(j * n() + i)]; }
   double max_height() const;
   double min_height() const;
   /// h(N_h, 0) - h(0, 0) and h(0, N_h) - h(0, 0); zero within 1e-12 mm.
@@ -73,6 +99,7 @@ class HeightField {
  private:
   PatchGeometry geometry_;
   std::vector<double> heights_;
+  std::vector<Diagonal> diagonals_;
 };
 
 /// A frame whose normal is `n` (tangent: +x projected, or +y when n is

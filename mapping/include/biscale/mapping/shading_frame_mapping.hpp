@@ -28,8 +28,10 @@ ShadingFrame least_turned_frame(const Vec3& normal);
 /// `frame` (from's axes onto frame's) and resampled on the axis-aligned
 /// grid. Each vertex takes the height of the topmost rotated facet above or
 /// below it; outside the rotated patch's projection, that of the nearest
-/// point of it (the paper's rule). Each facet takes the weights of the
-/// rotated facet under its centroid, found the same way. The
+/// point of it (the paper's rule). Each cell is split along the diagonal
+/// (height_field.hpp) nearer in direction to the rotated diagonal above its
+/// centre, so that a quarter turn maps a patch exactly; each facet takes the
+/// weights of the rotated facet under its centroid, found the same way. The
 /// resampled relief is then made to tile: vertices that the tiling makes one
 /// (opposite edges, the four corners) take their mean relief, on the frame's
 /// ramp. Throws biscale::Error when the frame's normal is not above the

@@ -90,8 +90,9 @@ ShapeClusters cluster_by_shape(const Svbrdf& svbrdf, const SvbrdfMappingOptions&
 struct PixelMapping {
   std::uint32_t cluster = 0;
   bool height_rounds = false;  ///< whether it tried height rounds of its own
-  /// The pixel's own heights when its height rounds won, else empty: its
-  /// cluster's representative patch's heights.
+  /// The pixel's own heights when its height rounds won (on its cluster's
+  /// cells and their diagonals, from which they were refined), else empty:
+  /// its cluster's representative patch's heights.
   std::vector<double> own_heights;
   Eigen::VectorXd weights;         ///< mapped, facet f term m at f * terms + m
   std::vector<std::uint8_t> inks;  ///< facet f channel c at f * channels + c

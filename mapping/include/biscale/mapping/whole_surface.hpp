@@ -54,15 +54,24 @@ struct Surface {
   /// (width N_h + 1) x (height N_h + 1) vertex heights in mm, row-major
   /// (index j * columns() + i, vertex (i, j) at (i p, j p)).
   std::vector<double> heights;
+  /// How each cell is split (height_field.hpp): (width N_h) x (height N_h),
+  /// row-major (index j * (columns() - 1) + i for cell (i, j)), each pixel's
+  /// cells its patch's.
+  std::vector<Diagonal> diagonals;
   int terms = 0, channels = 0;
   /// Pixel-major (row-major pixels), then the patch's facet (height_field.hpp's
   /// numbering), then the basis term / ink channel.
   std::vector<double> weights;
   std::vector<std::uint8_t> inks;
 
+  /// Throws biscale::Error when an array's size is not the grid's.
+  void validate() const;
   int columns() const { return width * geometry.n_h + 1; }
   int rows() const { return height * geometry.n_h + 1; }
   double height_at(int i, int j) const { return heights[vertex_index(i, j)]; }
+  Diagonal diagonal_at(int i, int j) const {
+    return diagonals[std::size_t(j) * std::size_t(columns() - 1) + std::size_t(i)];
+  }
   /// Pixel (x, y)'s patch cut out of the surface (its own vertices).
   HeightField patch_field(int x, int y) const;
   /// The height given to vertices beyond the print: below all of its own, so
