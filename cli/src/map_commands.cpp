@@ -87,6 +87,8 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
         {"stop", to_string(r.stop)},
         {"round_errors", r.round_errors},
         {"step_phi", options.step_phi},
+        {"patience", unrotated ? options.frame_patience : options.patience},
+        {"max_rounds", unrotated ? options.frame_rounds : options.max_rounds},
         {"seed", options.seed}}},
       {"limits",
        {{"max_height_range_mm", options.limits.max_height_range_mm}, {"max_slope_rad", options.limits.max_slope_rad}}},
@@ -123,6 +125,12 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
                   "a round that lowers the error by less than this fraction stalls")
       ->check(CLI::Range(0.0, 0.99));
   cmd->add_option("--patience", a->options.patience, "stop after this many stalled rounds in a row")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--frame-patience", a->options.frame_patience,
+                  "with --normal or --tangent: the same, for the patch turned into the frame")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--frame-rounds", a->options.frame_rounds,
+                  "with --normal or --tangent: most rounds of the patch turned into the frame")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--weights-tolerance", a->options.weights_tolerance,
                   "a weights step stops when an iteration lowers its objective by less than this fraction")
@@ -254,6 +262,8 @@ json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::W
           {"min_reduction", b.min_reduction},
           {"rounds", b.max_rounds},
           {"patience", b.patience},
+          {"frame_patience", b.frame_patience},
+          {"frame_rounds", b.frame_rounds},
           {"height_iterations", b.height_iterations},
           {"weights_tolerance", b.weights_tolerance},
           {"shape_tolerance", options.shape_tolerance},
@@ -410,6 +420,14 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   map.add_option("--patience", o.brdf.patience, "a representative stops after this many stalled rounds in a row")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  map.add_option("--frame-patience", o.brdf.frame_patience,
+                 "stage 2: the same, for a representative that starts from its stage-1 patch turned into its frame")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  map.add_option("--frame-rounds", o.brdf.frame_rounds,
+                 "stage 2: most rounds of a representative that starts from its stage-1 patch turned into its frame")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   map.add_option("--shape-tolerance", o.shape_tolerance,

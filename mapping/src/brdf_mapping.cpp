@@ -148,9 +148,10 @@ void BrdfMappingOptions::validate() const {
     if (s < 1 || s > 64) throw Error("BRDF mapping: visibility subdivisions must be 1 to 64, not " + std::to_string(s));
   if (!(min_reduction >= 0.0 && min_reduction < 1.0))
     throw Error("BRDF mapping: the minimum error reduction must be in [0, 1)");
-  if (max_rounds < 1) throw Error("BRDF mapping: at least one round is needed");
-  if (patience < 1)
-    throw Error("BRDF mapping: the patience must be at least one stalled round, not " + std::to_string(patience));
+  if (max_rounds < 1 || frame_rounds < 1) throw Error("BRDF mapping: at least one round is needed");
+  if (patience < 1 || frame_patience < 1)
+    throw Error("BRDF mapping: the patience must be at least one stalled round, not " +
+                std::to_string(std::min(patience, frame_patience)));
   if (height_iterations < 1) throw Error("BRDF mapping: at least one height iteration is needed");
   if (!(weights_tolerance > 0.0 && weights_tolerance <= 1e-3))
     throw Error("BRDF mapping: the weights tolerance must be in (0, 1e-3], not " + std::to_string(weights_tolerance));

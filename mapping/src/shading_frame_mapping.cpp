@@ -169,10 +169,17 @@ BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame, 
   return out;
 }
 
+BrdfMappingOptions turned_start_options(const BrdfMappingOptions& options) {
+  BrdfMappingOptions o = options;
+  o.patience = options.frame_patience;
+  o.max_rounds = options.frame_rounds;
+  return o;
+}
+
 BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, const ShadingFrame& frame,
                                     const MappingTarget& rotated_target, std::span<const CookTorrance> basis,
                                     const BrdfMappingOptions& options, const MappingDomains& domains) {
-  return refine_patch(rotate_patch(unrotated, frame), rotated_target, basis, options, domains);
+  return refine_patch(rotate_patch(unrotated, frame), rotated_target, basis, turned_start_options(options), domains);
 }
 
 }  // namespace biscale::mapping

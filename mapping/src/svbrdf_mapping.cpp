@@ -587,14 +587,18 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
       framed.size(), [&](std::size_t k) { return target_of(framed[k]); }, [](std::size_t) { return false; }, options);
   t.clustering = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::vector<std::vector<std::size_t>> chains = frame_chains(svbrdf, framed, clusters, unrotated);
+  const BrdfMappingOptions turned = turned_start_options(options.brdf);
   map_tiers(
       framed, clusters, chains, target_of,
       [&](std::uint32_t p, const MappingTarget& target, const BiscalePatch* before, std::uint32_t before_pixel) {
         const ShadingFrame frame = target_of(p).frame();
-        return detail::alternate(before ? rotate_patch(*before, frame, target_of(before_pixel).frame())
-                                        : rotate_patch(pixel_patch(unrotated, p), frame),
-                                 target, basis, options.brdf, domains)
-            .patch;
+        // A chain's first starts from its stage-1 patch turned by the whole
+        // frame, the others from their neighbour's turned by a few degrees.
+        if (before)
+          return detail::alternate(rotate_patch(*before, frame, target_of(before_pixel).frame()), target, basis,
+                                   options.brdf, domains)
+              .patch;
+        return detail::alternate(rotate_patch(pixel_patch(unrotated, p), frame), target, basis, turned, domains).patch;
       },
       gamut, options, domains, progress, t, result);
   return result;

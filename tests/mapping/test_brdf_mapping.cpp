@@ -120,11 +120,12 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   // Issue 15 asks for mean <= 3% and max <= 5% in local frames; neither is
   // reached. A turned patch's cells take the nearer of the two diagonals, so
   // quarter turns map exactly, but a turn between them leaves no grid
-  // counterpart of the truth (the paper's Sec. 7), and some frames end in a
-  // local minimum, which also makes the worst frame differ most between
-  // machines. This guards what is reached.
-  EXPECT_LE(framed_mean, 0.0425);
-  EXPECT_LE(framed_worst, 0.10);
+  // counterpart of the truth (the paper's Sec. 7): the turned start lies far
+  // from its optimum, and some frames end in a local minimum, which also
+  // makes the worst frame differ most between machines. This guards what is
+  // reached.
+  EXPECT_LE(framed_mean, 0.035);
+  EXPECT_LE(framed_worst, 0.06);
 }
 
 TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {
@@ -222,6 +223,12 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   EXPECT_THROW(o.validate(), Error);
   o = {};
   o.patience = 0;
+  EXPECT_THROW(o.validate(), Error);
+  o = {};
+  o.frame_patience = 0;
+  EXPECT_THROW(o.validate(), Error);
+  o = {};
+  o.frame_rounds = 0;
   EXPECT_THROW(o.validate(), Error);
   for (double tolerance : {0.0, -1e-9, 0.01, std::nan("")}) {
     o = {};

@@ -70,6 +70,11 @@ struct BrdfMappingOptions {
   /// costs a full-grid Gram.
   int patience = 2;
   int max_rounds = 16;
+  /// The patience and most rounds of a stage-1 patch turned into its shading
+  /// frame (Sec. 4.2): the grid cannot follow the turn, so the start lies far
+  /// from its optimum and its rounds go on lowering the error by small steps.
+  int frame_patience = 6;
+  int frame_rounds = 24;
   int height_iterations = 15;  ///< L-BFGS iterations per height step
   /// A weights step of a patch's facets stops when an iteration lowers its
   /// objective by less than this fraction: the objective is flat along

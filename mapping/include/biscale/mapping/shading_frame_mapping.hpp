@@ -38,9 +38,13 @@ ShadingFrame least_turned_frame(const Vec3& normal);
 /// base plane (n_z >= 0.01).
 BiscalePatch rotate_patch(const BiscalePatch& patch, const ShadingFrame& frame, const ShadingFrame& from = {});
 
+/// `options` for the alternation from a stage-1 patch turned into a frame:
+/// their frame_patience and frame_rounds as the patience and most rounds.
+BrdfMappingOptions turned_start_options(const BrdfMappingOptions& options);
+
 /// Stage 2 for one pixel: rotate_patch of its unrotated patch, then
 /// refine_patch against `rotated_target`, the pixel's BRDF in its frame
-/// (RotatedBrdf) sampled on the mapping domains.
+/// (RotatedBrdf) sampled on the mapping domains, with turned_start_options.
 BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, const ShadingFrame& frame,
                                     const MappingTarget& rotated_target, std::span<const CookTorrance> basis,
                                     const BrdfMappingOptions& options, const MappingDomains& domains);
