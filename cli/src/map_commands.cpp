@@ -89,6 +89,7 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
         {"step_phi", options.step_phi},
         {"patience", unrotated ? options.frame_patience : options.patience},
         {"max_rounds", unrotated ? options.frame_rounds : options.max_rounds},
+        {"diagonal_passes", unrotated ? options.frame_diagonal_passes : options.diagonal_passes},
         {"seed", options.seed}}},
       {"limits",
        {{"max_height_range_mm", options.limits.max_height_range_mm}, {"max_slope_rad", options.limits.max_slope_rad}}},
@@ -132,6 +133,10 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
   cmd->add_option("--frame-rounds", a->options.frame_rounds,
                   "with --normal or --tangent: most rounds of the patch turned into the frame")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--frame-diagonal-passes", a->options.frame_diagonal_passes,
+                  "with --normal or --tangent: passes in which each cell of the turned patch tries its other "
+                  "diagonal when the rounds would stop (0: the paper's fixed split)")
+      ->check(CLI::Range(0, 100));
   cmd->add_option("--weights-tolerance", a->options.weights_tolerance,
                   "a weights step stops when an iteration lowers its objective by less than this fraction")
       ->check(CLI::Range(1e-15, 1e-3));
@@ -264,6 +269,7 @@ json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::W
           {"patience", b.patience},
           {"frame_patience", b.frame_patience},
           {"frame_rounds", b.frame_rounds},
+          {"frame_diagonal_passes", b.frame_diagonal_passes},
           {"height_iterations", b.height_iterations},
           {"weights_tolerance", b.weights_tolerance},
           {"shape_tolerance", options.shape_tolerance},
@@ -430,6 +436,11 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                  "stage 2: most rounds of a representative that starts from its stage-1 patch turned into its frame")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
+  map.add_option("--frame-diagonal-passes", o.brdf.frame_diagonal_passes,
+                 "stage 2: passes in which each cell of such a representative tries its other diagonal when its "
+                 "rounds would stop (0: the paper's fixed split)")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   map.add_option("--shape-tolerance", o.shape_tolerance,
                  "heights tier: the largest difference of two unit-norm lobe shapes that share heights")
       ->check(CLI::Range(1e-6, 2.0))
@@ -509,11 +520,15 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
           if (had->fingerprint != now->fingerprint)
             throw Error(run_file + ": inputs." + name + ": this run was made from another " + name + " (" + had->path +
                         ", " + had->fingerprint + "); use another --out");
-        for (const auto& [key, value] : settings.items())
-          if (!run.options.contains(key) || run.options[key] != value)
-            throw Error(run_file + ": options." + key + ": this run used " +
-                        (run.options.contains(key) ? run.options[key].dump() : "no value") + ", not " + value.dump() +
-                        "; resume with the run's options or use another --out");
+        for (const auto& [key, value] : settings.items()) {
+          if (!run.options.contains(key))
+            throw Error(run_file + ": options." + key + ": this run was made by " + run.software +
+                        ", which had no such option, so this version cannot resume it; use another --out, or "
+                        "--overwrite to start again");
+          if (run.options[key] != value)
+            throw Error(run_file + ": options." + key + ": this run used " + run.options[key].dump() + ", not " +
+                        value.dump() + "; resume with the run's options or use another --out");
+        }
         if (stage_done(run, out, a->stages)) {
           info(g, a->out + ": " +
                       (a->stages == 1 ? "stage 1 is" : "stages 1 to " + std::to_string(a->stages) + " are") +

@@ -152,6 +152,9 @@ void BrdfMappingOptions::validate() const {
   if (patience < 1 || frame_patience < 1)
     throw Error("BRDF mapping: the patience must be at least one stalled round, not " +
                 std::to_string(std::min(patience, frame_patience)));
+  if (diagonal_passes < 0 || frame_diagonal_passes < 0)
+    throw Error("BRDF mapping: the diagonal passes must be 0 or more, not " +
+                std::to_string(std::min(diagonal_passes, frame_diagonal_passes)));
   if (height_iterations < 1) throw Error("BRDF mapping: at least one height iteration is needed");
   if (!(weights_tolerance > 0.0 && weights_tolerance <= 1e-3))
     throw Error("BRDF mapping: the weights tolerance must be in (0, 1e-3], not " + std::to_string(weights_tolerance));
@@ -275,6 +278,42 @@ BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& tar
   };
   int stalled = 0;
   std::mt19937_64 rng(options.seed);
+  // One diagonal pass from the best patch: each cell in turn split along its
+  // other diagonal, and kept where the weights re-solved for it lower the
+  // error on the whole error grid. A split that does not lower the error on
+  // freshly drawn step directions, the weights re-solved there, is not tried
+  // on the whole grid.
+  const auto diagonal_pass = [&] {
+    field = result.patch.field;
+    weights = result.patch.weights;
+    equations = equations_for(field);
+    const detail::StepDomain step =
+        detail::draw_step_domain(options.error_grid, domains.error, target.error, options.step_phi, rng);
+    const auto step_error = [&](const HeightField& f) {
+      return weights_step(weight_normal_equations(f, FacetVisibility(f, step.domain, vis_options), step.domain,
+                                                  basis, step.target))
+          .error;
+    };
+    double field_step_error = step_error(field);
+    for (std::size_t c = 0; c < field.diagonals().size(); ++c) {
+      std::vector<Diagonal> diagonals = field.diagonals();
+      diagonals[c] = diagonals[c] == Diagonal::rising ? Diagonal::falling : Diagonal::rising;
+      HeightField flipped(field.geometry(), field.heights(), std::move(diagonals));
+      if (!detail::cells_within_slope_limit(flipped, std::span(&c, 1), options.limits)) continue;
+      const double flipped_step_error = step_error(flipped);
+      if (!(flipped_step_error < field_step_error)) continue;
+      WeightNormalEquations flipped_equations = equations_for(flipped);
+      const FacetWeights fw = weights_step(flipped_equations);
+      if (fw.error < best) {
+        field = std::move(flipped);
+        field_step_error = flipped_step_error;
+        equations = std::move(flipped_equations);
+        weights = weights_matrix(fw.weights, terms);
+        keep_if_best(fw.error);
+      }
+    }
+  };
+  int passes_left = options.diagonal_passes;
   result.stop = MappingStop::max_rounds;
   for (int round = 1; round <= options.max_rounds; ++round) {
     result.rounds = round;
@@ -312,8 +351,19 @@ BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& tar
     result.round_errors.push_back(e);
     if (options.on_round) options.on_round(round, options.max_rounds);
     stalled = best < before * (1.0 - options.min_reduction) ? 0 : stalled + 1;
-    if (stalled == options.patience) {
-      result.stop = best < result.initial_error ? MappingStop::converged : MappingStop::no_progress;
+    if (stalled == options.patience || round == options.max_rounds) {
+      // A pass that gains as a round must lets the rounds go on.
+      if (passes_left > 0) {
+        --passes_left;
+        const double before_pass = best;
+        diagonal_pass();
+        if (best < before_pass * (1.0 - options.min_reduction)) {
+          stalled = 0;
+          continue;
+        }
+      }
+      if (stalled == options.patience)
+        result.stop = best < result.initial_error ? MappingStop::converged : MappingStop::no_progress;
       break;
     }
   }

@@ -106,6 +106,15 @@ HeightField within_limits(const HeightField& field, const ManufacturingLimits& l
   return field.with_heights(std::move(out));
 }
 
+bool cells_within_slope_limit(const HeightField& field, std::span<const std::size_t> cells,
+                              const ManufacturingLimits& limits) {
+  const double max_tan = std::tan(limits.max_slope_rad);
+  for (const std::size_t c : cells)
+    for (const int f : {int(2 * c), int(2 * c + 1)})
+      if (facet_slope_tan(field, f) > max_tan) return false;
+  return true;
+}
+
 double limit_penalty(const HeightField& field, const ManufacturingLimits& limits, std::span<double> d_heights) {
   constexpr double kStiffness = 10.0;
   double p = 0.0;

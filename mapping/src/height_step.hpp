@@ -28,6 +28,11 @@ std::vector<double> free_heights_of(const HeightField& field);
 /// (the ramp kept).
 HeightField within_limits(const HeightField& field, const ManufacturingLimits& limits);
 
+/// Whether every facet of `cells` (row-major cells, each with its two
+/// facets) is within the slope limit.
+bool cells_within_slope_limit(const HeightField& field, std::span<const std::size_t> cells,
+                              const ManufacturingLimits& limits);
+
 /// A smooth penalty on limit violations, which keeps L-BFGS near the
 /// feasible set (within_limits then enforces the limits exactly). With
 /// `d_heights` (one per vertex height, as HeightField::heights(); the ramp

@@ -173,6 +173,7 @@ BrdfMappingOptions turned_start_options(const BrdfMappingOptions& options) {
   BrdfMappingOptions o = options;
   o.patience = options.frame_patience;
   o.max_rounds = options.frame_rounds;
+  o.diagonal_passes = options.frame_diagonal_passes;
   return o;
 }
 

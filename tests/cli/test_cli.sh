@@ -362,11 +362,11 @@ check "no half-written patch folder" test ! -e "$WORK/patch2"
 expect 2 "map patch: bad slope" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --max-slope 95
 expect 2 "map patch: no rounds" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --rounds 0
 # The same BRDF in a tilted shading frame: stage 1 unrotated, then stage 2.
-expect 0 "map patch in a frame" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_frame" --nh 2 --rounds 1 --frame-rounds 1 --slice-size 32 --normal 20,45 --tangent 90,120
+expect 0 "map patch in a frame" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_frame" --nh 2 --rounds 1 --frame-rounds 1 --frame-diagonal-passes 2 --slice-size 32 --normal 20,45 --tangent 90,120
 check "map patch in a frame reports both stages" stdout_has "unrotated BRDF (stage 1)"
 ramp_ok() { python3 -c 'import json,math,sys; d=json.load(open(sys.argv[1])); n=d["frame"]["normal"]; r=d["geometry"]["ramp_mm"]; L=2*d["geometry"]["pitch_mm"]; sys.exit(not (abs(r[0]+n[0]/n[2]*L)<1e-9 and abs(r[1]+n[1]/n[2]*L)<1e-9 and abs(n[2]-math.cos(math.radians(20)))<1e-9 and "unrotated" in d["error"]))' "$1"; }
 check "patch in a frame: its ramp is the frame's" ramp_ok "$WORK/patch_frame/patch.json"
-cells_ok() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); g=d["geometry"]; o=d["optimization"]; sys.exit(not (len(g["diagonals"])==g["n_h"]**2 and set(g["diagonals"])<={0,1} and o["max_rounds"]==1 and o["patience"]==6))' "$1"; }
+cells_ok() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); g=d["geometry"]; o=d["optimization"]; sys.exit(not (len(g["diagonals"])==g["n_h"]**2 and set(g["diagonals"])<={0,1} and o["max_rounds"]==1 and o["patience"]==6 and o["diagonal_passes"]==2))' "$1"; }
 check "patch in a frame: each cell's diagonal, the turned start's rounds" cells_ok "$WORK/patch_frame/patch.json"
 expect 2 "map patch: normal steeper than the slope limit" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --normal 75,0
 check "steep normal: explained" stderr_has "tilted more than --max-slope"
@@ -431,6 +431,12 @@ expect 1 "resume with another gamut" -- "$BISCALE" "${MAP[@]/$G/$WORK/inks.gamut
 check "another gamut: explained" stderr_has "made from another gamut"
 expect 1 "resume with other options" -- "$BISCALE" map --svbrdf "$WORK/sv8" --gamut "$G" --nh 4 --rounds 2 --block-pixels 8 --out "$WORK/run_a" --resume
 check "other options: explained" stderr_has "options.n_h"
+cp "$WORK/run_a/run.json" "$WORK/run.json.keep"
+sed -i '/"frame_patience"/d' "$WORK/run_a/run.json"
+expect 1 "resume a run made before an option existed" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_a" --resume
+check "older run: explained" stderr_has "options.frame_patience: this run was made by biscale"
+check "older run: what to do" stderr_has "--overwrite to start again"
+cp "$WORK/run.json.keep" "$WORK/run_a/run.json"
 check "the refused runs left the good one" cmp -s "$WORK/patches.keep" "$WORK/run_a/stage1/patches.bin"
 expect 1 "map: memory estimate above the limit" -- "$BISCALE" "${MAP[@]}" --out "$WORK/run_m" --memory-limit 0.001
 check "memory: the estimate is given" stderr_has "needs about"

@@ -117,15 +117,16 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   EXPECT_LE(worst, 0.05);
   // Issue 14 asks for printed within 0.5 points of mapped, on the mean over the set.
   EXPECT_LE(gap, 0.005);
-  // Issue 15 asks for mean <= 3% and max <= 5% in local frames; neither is
-  // reached. A turned patch's cells take the nearer of the two diagonals, so
-  // quarter turns map exactly, but a turn between them leaves no grid
-  // counterpart of the truth (the paper's Sec. 7): the turned start lies far
-  // from its optimum, and some frames end in a local minimum, which also
-  // makes the worst frame differ most between machines. This guards what is
-  // reached.
-  EXPECT_LE(framed_mean, 0.035);
-  EXPECT_LE(framed_worst, 0.06);
+  // Issue 15 asks for mean <= 3% and max <= 5% in local frames; the mean is
+  // reached by a thin margin and the max is not. A turned patch's cells take
+  // the nearer of the two diagonals, so quarter turns map exactly, and a
+  // diagonal pass splits cells the other way where that lowers the error, but
+  // a turn between quarter turns leaves no grid counterpart of the truth (the
+  // paper's Sec. 7): the turned start lies far from its optimum, and some
+  // frames end in a local minimum, which also makes the worst frame differ
+  // most between machines. This guards what is reached.
+  EXPECT_LE(framed_mean, 0.0325);
+  EXPECT_LE(framed_worst, 0.055);
 }
 
 TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {
@@ -153,21 +154,73 @@ TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {
               1e-12);
 }
 
+// With and without diagonal passes, which must not split a cell into
+// facets steeper than the limit.
 TEST(BrdfMapping, RespectsManufacturingLimits) {
   BrdfMappingOptions options = quick_options();
   options.limits = {0.02, 10 * kPi / 180};
   const MappingDomains domains(options);
-  const BrdfMappingResult r = map_brdf(target_of(random_material(7), domains), basis(), options, domains);
-  const HeightField& h = r.patch.field;
-  EXPECT_LE(h.max_height() - h.min_height(), 0.02 + 1e-12);
-  for (int f = 0; f < h.facet_count(); ++f) {
-    const Vec3 nf = h.facet_normal(f);
-    EXPECT_LE(std::hypot(nf.x(), nf.y()) / nf.z(), std::tan(10 * kPi / 180) + 1e-9) << "facet " << f;
+  for (int passes : {0, 2}) {
+    options.diagonal_passes = passes;
+    const BrdfMappingResult r = map_brdf(target_of(random_material(7), domains), basis(), options, domains);
+    const HeightField& h = r.patch.field;
+    EXPECT_LE(h.max_height() - h.min_height(), 0.02 + 1e-12);
+    for (int f = 0; f < h.facet_count(); ++f) {
+      const Vec3 nf = h.facet_normal(f);
+      EXPECT_LE(std::hypot(nf.x(), nf.y()) / nf.z(), std::tan(10 * kPi / 180) + 1e-9) << "facet " << f;
+    }
+    for (int f = 0; f < h.facet_count(); ++f) {
+      EXPECT_GE(r.patch.weights.row(f).minCoeff(), 0.0);
+      EXPECT_LE(r.patch.weights.row(f).sum(), 1.0 + 1e-9);
+    }
   }
-  for (int f = 0; f < h.facet_count(); ++f) {
-    EXPECT_GE(r.patch.weights.row(f).minCoeff(), 0.0);
-    EXPECT_LE(r.patch.weights.row(f).sum(), 1.0 + 1e-9);
-  }
+}
+
+// A known material whose cells are split both ways, started from its own
+// heights and weights with every cell rising: diagonal passes split the
+// cells as the material does (but for some of the least bent, on a grid fine
+// enough to tell them apart).
+TEST(BrdfMapping, ADiagonalPassSplitsEachCellAsTheMaterialDoes) {
+  BrdfMappingOptions o = quick_options();
+  o.max_rounds = 4;
+  o.patience = 1;
+  o.min_reduction = 0.0;  // a round or pass stalls only where it gains nothing
+  o.error_grid = {6, 16};
+  o.step_phi = 8;
+  o.fit_subdivisions = 10;
+  const MappingDomains domains(o);
+  BiscalePatch truth = random_material(21);
+  std::vector<Diagonal> diagonals;
+  std::mt19937_64 rng(3);
+  for (int c = 0; c < truth.field.n() * truth.field.n(); ++c)
+    diagonals.push_back(rng() % 2 ? Diagonal::falling : Diagonal::rising);
+  truth.field = HeightField(truth.field.geometry(), truth.field.heights(), diagonals);
+  const MappingTarget target = target_of(truth, domains);
+  const BiscalePatch start{HeightField(truth.field.geometry(), truth.field.heights()), truth.weights};
+  // The share of the cells split as the material's, each counted by how far
+  // its two splits differ: a nearly planar cell may go either way.
+  const auto matching = [&](const HeightField& f) {
+    double matched = 0.0, all = 0.0;
+    for (int j = 0; j < f.n(); ++j)
+      for (int i = 0; i < f.n(); ++i) {
+        const double bend =
+            std::abs(f.height(i, j) + f.height(i + 1, j + 1) - f.height(i + 1, j) - f.height(i, j + 1));
+        const std::size_t c = std::size_t(j * f.n() + i);
+        all += bend;
+        if (f.diagonals()[c] == diagonals[c]) matched += bend;
+      }
+    return matched / all;
+  };
+  const BrdfMappingResult fixed = refine_patch(start, target, basis(), o, domains);
+  o.diagonal_passes = 3;
+  const BrdfMappingResult passed = refine_patch(start, target, basis(), o, domains);
+  std::printf("cells split as the material's, by their bend: %.0f%% without a pass, %.0f%% with three; error "
+              "%.2f%% -> %.2f%%\n",
+              100 * matching(fixed.patch.field), 100 * matching(passed.patch.field), 100 * fixed.error,
+              100 * passed.error);
+  EXPECT_EQ(fixed.patch.field.diagonals(), start.field.diagonals());
+  EXPECT_GE(matching(passed.patch.field), 0.9);
+  EXPECT_LT(passed.error, 0.5 * fixed.error);
 }
 
 TEST(BrdfMapping, SameResultWithAnyThreadCount) {
@@ -229,6 +282,9 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   EXPECT_THROW(o.validate(), Error);
   o = {};
   o.frame_rounds = 0;
+  EXPECT_THROW(o.validate(), Error);
+  o = {};
+  o.frame_diagonal_passes = -1;
   EXPECT_THROW(o.validate(), Error);
   for (double tolerance : {0.0, -1e-9, 0.01, std::nan("")}) {
     o = {};

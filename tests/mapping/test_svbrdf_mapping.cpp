@@ -252,16 +252,30 @@ TEST(SvbrdfMapping, ShadingFramesMapTheTurnedPixelsAndKeepTheRest) {
 
   // Pixel 6's anisotropic lobe is turned by 60 degrees about +Z: its cells
   // take the falling diagonal. The others keep the rising one (the isotropic
-  // tilted pixels turn least, whatever their tangent), and the patches file
+  // tilted pixels turn least, whatever their tangent). Without diagonal
+  // passes the mapped patches keep those splits; with them (the default) the
+  // turned pixels' passes split some cells the other way. The patches file
   // keeps them.
   const auto diagonals_of = [](const SvbrdfMappingResult& r, std::uint32_t p) {
     return pixel_patch(r, p).field.diagonals();
   };
   const std::size_t cells = std::size_t(o.brdf.geometry.n_h * o.brdf.geometry.n_h);
-  for (std::uint32_t p = 0; p < 8; ++p)
-    EXPECT_EQ(diagonals_of(a, p),
-              std::vector<Diagonal>(cells, p == 6 ? Diagonal::falling : Diagonal::rising))
-        << "pixel " << p;
+  SvbrdfMappingOptions fixed_splits = o;
+  fixed_splits.brdf.frame_diagonal_passes = 0;
+  const SvbrdfMappingResult fixed = run(2, fixed_splits);
+  std::size_t resplit = 0;
+  for (std::uint32_t p = 0; p < 8; ++p) {
+    const std::vector<Diagonal> start(cells, p == 6 ? Diagonal::falling : Diagonal::rising);
+    EXPECT_EQ(diagonals_of(fixed, p), start) << "pixel " << p;
+    const std::vector<Diagonal> mapped = diagonals_of(a, p);
+    for (std::size_t c = 0; c < cells; ++c) resplit += mapped[c] != start[c];
+    if (std::find(turned.begin(), turned.end(), p) == turned.end()) {
+      EXPECT_EQ(mapped, start) << "pixel " << p;
+    }
+  }
+  std::printf("cells of the turned pixels that their diagonal passes split the other way: %zu of %zu\n", resplit,
+              turned.size() * cells);
+  EXPECT_GT(resplit, 0u);
   const PatchesFile file = patches_from(a, s.width, s.height, o, sample_gamut().data().channels,
                                         int(basis().size()), {});
   const fs::path path = fs::temp_directory_path() / ("biscale_frames_patches_" + std::to_string(::getpid()) + ".bin");

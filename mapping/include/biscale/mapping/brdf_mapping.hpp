@@ -75,6 +75,14 @@ struct BrdfMappingOptions {
   /// from its optimum and its rounds go on lowering the error by small steps.
   int frame_patience = 6;
   int frame_rounds = 24;
+  /// Diagonal passes when the rounds would stop: from the best patch, each
+  /// cell in turn tries its other diagonal (the two facets a cell splits
+  /// into), kept where the weights re-solved for it lower the error; a pass
+  /// that gains `min_reduction` lets the rounds go on. The paper's fixed
+  /// diagonal is 0 passes; a turned patch (`frame_diagonal_passes`) has cells
+  /// whose better split the turn left open.
+  int diagonal_passes = 0;
+  int frame_diagonal_passes = 1;
   int height_iterations = 15;  ///< L-BFGS iterations per height step
   /// A weights step of a patch's facets stops when an iteration lowers its
   /// objective by less than this fraction: the objective is flat along
