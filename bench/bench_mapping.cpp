@@ -189,8 +189,9 @@ int main(int argc, char** argv) {
         t0 = std::chrono::steady_clock::now();
         tbb::parallel_for(std::size_t(0), picked.size(), [&](std::size_t k) {
           const RotatedBrdf target = mapping::shading_frame_target(svbrdf, picked[k]);
-          own2[k] = mapping::map_shading_frame(mapping::pixel_patch(r, picked[k]), target.frame(),
-                                               mapping::sample_target(target, domains), basis, options.brdf, domains)
+          own2[k] = mapping::map_shading_frame(mapping::pixel_patch(r, picked[k]), r.pixels[picked[k]].mapped_error,
+                                               target.frame(), mapping::sample_target(target, domains), basis,
+                                               options.brdf, domains)
                         .error;
         });
         double mean2 = 0.0, worst2 = -1.0;

@@ -90,7 +90,8 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
         {"patience", unrotated ? options.frame_patience : options.patience},
         {"max_rounds", unrotated ? options.frame_rounds : options.max_rounds},
         {"diagonal_passes", unrotated ? options.frame_diagonal_passes : options.diagonal_passes},
-        {"seed", options.seed}}},
+        {"starts", r.starts},
+        {"seed", r.seed}}},
       {"limits",
        {{"max_height_range_mm", options.limits.max_height_range_mm}, {"max_slope_rad", options.limits.max_slope_rad}}},
       {"provenance",
@@ -137,6 +138,13 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
                   "with --normal or --tangent: passes in which each cell of the turned patch tries its other "
                   "diagonal when the rounds would stop (0: the paper's fixed split)")
       ->check(CLI::Range(0, 100));
+  cmd->add_option("--frame-starts", a->options.frame_starts,
+                  "with --normal or --tangent: most alternations from the turned patch, each with the next seed")
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--frame-restart-ratio", a->options.frame_restart_ratio,
+                  "with --normal or --tangent: another alternation while the best error exceeds this multiple of "
+                  "the unrotated patch's")
+      ->check(CLI::Range(1.0, 1e6));
   cmd->add_option("--weights-tolerance", a->options.weights_tolerance,
                   "a weights step stops when an iteration lowers its objective by less than this fraction")
       ->check(CLI::Range(1e-15, 1e-3));
@@ -184,7 +192,8 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
     std::optional<mapping::BrdfMappingResult> in_frame;
     if (framed) {
       bar.emplace(g, "shading-frame mapping");
-      in_frame = mapping::map_shading_frame(unrotated.patch, frame, rotated_target, basis, a->options, domains);
+      in_frame = mapping::map_shading_frame(unrotated.patch, unrotated.error, frame, rotated_target, basis, a->options,
+                                            domains);
       bar->finish();
     }
     const mapping::BrdfMappingResult& r = framed ? *in_frame : unrotated;
@@ -270,6 +279,8 @@ json options_json(const mapping::SvbrdfMappingOptions& options, const mapping::W
           {"frame_patience", b.frame_patience},
           {"frame_rounds", b.frame_rounds},
           {"frame_diagonal_passes", b.frame_diagonal_passes},
+          {"frame_starts", b.frame_starts},
+          {"frame_restart_ratio", b.frame_restart_ratio},
           {"height_iterations", b.height_iterations},
           {"weights_tolerance", b.weights_tolerance},
           {"shape_tolerance", options.shape_tolerance},
@@ -440,6 +451,15 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                  "stage 2: passes in which each cell of such a representative tries its other diagonal when its "
                  "rounds would stop (0: the paper's fixed split)")
       ->check(CLI::Range(0, 100))
+      ->capture_default_str();
+  map.add_option("--frame-starts", o.brdf.frame_starts,
+                 "stage 2: most alternations of such a representative from its turned patch, each with the next seed")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  map.add_option("--frame-restart-ratio", o.brdf.frame_restart_ratio,
+                 "stage 2: such a representative runs another alternation while its best error exceeds this "
+                 "multiple of its stage-1 error")
+      ->check(CLI::Range(1.0, 1e6))
       ->capture_default_str();
   map.add_option("--shape-tolerance", o.shape_tolerance,
                  "heights tier: the largest difference of two unit-norm lobe shapes that share heights")

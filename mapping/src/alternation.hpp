@@ -1,7 +1,8 @@
 #pragma once
-// refine_patch without its last step, for callers that measure the patch
-// themselves: the SVBRDF pipeline measures every representative on its
-// cluster's shared design, whose visibility is the one that step would cast.
+// refine_patch and map_shading_frame without their last step, for callers
+// that measure the patch themselves: the SVBRDF pipeline measures every
+// representative on its cluster's shared design, whose visibility is the one
+// that step would cast.
 #include <span>
 
 #include "biscale/core/brdf_models.hpp"
@@ -13,5 +14,14 @@ namespace biscale::mapping::detail {
 /// `error`: not measured, left NaN.
 BrdfMappingResult alternate(BiscalePatch start, const MappingTarget& target, std::span<const CookTorrance> basis,
                             const BrdfMappingOptions& options, const MappingDomains& domains);
+
+/// The same from a stage-1 patch turned into its shading frame, with
+/// turned_start_options: restarted from `turned` with the next seeds
+/// (options.seed + 1, ...) while the best fit error exceeds
+/// frame_restart_ratio times `unrotated_error`, the unrotated patch's error,
+/// up to frame_starts alternations; the best of them (the first on ties).
+BrdfMappingResult alternate_turned(const BiscalePatch& turned, double unrotated_error, const MappingTarget& target,
+                                   std::span<const CookTorrance> basis, const BrdfMappingOptions& options,
+                                   const MappingDomains& domains);
 
 }  // namespace biscale::mapping::detail

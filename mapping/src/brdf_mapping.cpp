@@ -155,6 +155,13 @@ void BrdfMappingOptions::validate() const {
   if (diagonal_passes < 0 || frame_diagonal_passes < 0)
     throw Error("BRDF mapping: the diagonal passes must be 0 or more, not " +
                 std::to_string(std::min(diagonal_passes, frame_diagonal_passes)));
+  if (frame_starts < 1)
+    throw Error("BRDF mapping: a turned start needs at least one alternation, not " + std::to_string(frame_starts));
+  if (!(frame_restart_ratio >= 1.0))
+    throw Error(
+        "BRDF mapping: the restart ratio of a turned start must be at least 1 (its error against the "
+        "unrotated patch's), not " +
+        std::to_string(frame_restart_ratio));
   if (height_iterations < 1) throw Error("BRDF mapping: at least one height iteration is needed");
   if (!(weights_tolerance > 0.0 && weights_tolerance <= 1e-3))
     throw Error("BRDF mapping: the weights tolerance must be in (0, 1e-3], not " + std::to_string(weights_tolerance));
@@ -267,6 +274,7 @@ BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& tar
   };
   WeightNormalEquations equations = equations_for(field);
   BrdfMappingResult result;
+  result.seed = options.seed;
   result.patch = {field, weights};
   result.initial_error = error_of(equations, weights);
   double best = result.initial_error;

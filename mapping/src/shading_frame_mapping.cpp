@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include "alternation.hpp"
 #include "biscale/core/error.hpp"
 
 namespace biscale::mapping {
@@ -177,10 +178,37 @@ BrdfMappingOptions turned_start_options(const BrdfMappingOptions& options) {
   return o;
 }
 
-BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, const ShadingFrame& frame,
+BrdfMappingResult detail::alternate_turned(const BiscalePatch& turned, double unrotated_error,
+                                           const MappingTarget& target, std::span<const CookTorrance> basis,
+                                           const BrdfMappingOptions& options, const MappingDomains& domains) {
+  options.validate();
+  if (!(unrotated_error >= 0.0))
+    throw Error("shading-frame mapping: the unrotated patch's error must be 0 or more, not " +
+                std::to_string(unrotated_error));
+  BrdfMappingOptions o = turned_start_options(options);
+  BrdfMappingResult best;
+  for (int k = 0; k < options.frame_starts; ++k) {
+    o.seed = options.seed + std::uint64_t(k);
+    // Progress runs over every alternation the restarts may take.
+    if (options.on_round)
+      o.on_round = [&, k](int round, int) {
+        options.on_round(k * options.frame_rounds + round, options.frame_starts * options.frame_rounds);
+      };
+    BrdfMappingResult r = alternate(turned, target, basis, o, domains);
+    if (k == 0 || r.fit_error < best.fit_error) best = std::move(r);
+    best.starts = k + 1;
+    if (!(best.fit_error > options.frame_restart_ratio * unrotated_error)) break;
+  }
+  return best;
+}
+
+BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, double unrotated_error, const ShadingFrame& frame,
                                     const MappingTarget& rotated_target, std::span<const CookTorrance> basis,
                                     const BrdfMappingOptions& options, const MappingDomains& domains) {
-  return refine_patch(rotate_patch(unrotated, frame), rotated_target, basis, turned_start_options(options), domains);
+  BrdfMappingResult result = detail::alternate_turned(rotate_patch(unrotated, frame), unrotated_error, rotated_target,
+                                                      basis, options, domains);
+  result.error = patch_error(result.patch, basis, rotated_target.error, domains.error, options.error_subdivisions);
+  return result;
 }
 
 }  // namespace biscale::mapping

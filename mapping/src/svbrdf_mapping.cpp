@@ -587,7 +587,6 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
       framed.size(), [&](std::size_t k) { return target_of(framed[k]); }, [](std::size_t) { return false; }, options);
   t.clustering = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::vector<std::vector<std::size_t>> chains = frame_chains(svbrdf, framed, clusters, unrotated);
-  const BrdfMappingOptions turned = turned_start_options(options.brdf);
   map_tiers(
       framed, clusters, chains, target_of,
       [&](std::uint32_t p, const MappingTarget& target, const BiscalePatch* before, std::uint32_t before_pixel) {
@@ -598,7 +597,9 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
           return detail::alternate(rotate_patch(*before, frame, target_of(before_pixel).frame()), target, basis,
                                    options.brdf, domains)
               .patch;
-        return detail::alternate(rotate_patch(pixel_patch(unrotated, p), frame), target, basis, turned, domains).patch;
+        return detail::alternate_turned(rotate_patch(pixel_patch(unrotated, p), frame),
+                                        unrotated.pixels[p].mapped_error, target, basis, options.brdf, domains)
+            .patch;
       },
       gamut, options, domains, progress, t, result);
   return result;

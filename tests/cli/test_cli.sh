@@ -362,12 +362,14 @@ check "no half-written patch folder" test ! -e "$WORK/patch2"
 expect 2 "map patch: bad slope" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --max-slope 95
 expect 2 "map patch: no rounds" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --rounds 0
 # The same BRDF in a tilted shading frame: stage 1 unrotated, then stage 2.
-expect 0 "map patch in a frame" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_frame" --nh 2 --rounds 1 --frame-rounds 1 --frame-diagonal-passes 2 --slice-size 32 --normal 20,45 --tangent 90,120
+expect 0 "map patch in a frame" -- "$BISCALE" --quiet map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch_frame" --nh 2 --rounds 1 --frame-rounds 1 --frame-diagonal-passes 2 --frame-starts 2 --frame-restart-ratio 1 --slice-size 32 --normal 20,45 --tangent 90,120
 check "map patch in a frame reports both stages" stdout_has "unrotated BRDF (stage 1)"
 ramp_ok() { python3 -c 'import json,math,sys; d=json.load(open(sys.argv[1])); n=d["frame"]["normal"]; r=d["geometry"]["ramp_mm"]; L=2*d["geometry"]["pitch_mm"]; sys.exit(not (abs(r[0]+n[0]/n[2]*L)<1e-9 and abs(r[1]+n[1]/n[2]*L)<1e-9 and abs(n[2]-math.cos(math.radians(20)))<1e-9 and "unrotated" in d["error"]))' "$1"; }
 check "patch in a frame: its ramp is the frame's" ramp_ok "$WORK/patch_frame/patch.json"
-cells_ok() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); g=d["geometry"]; o=d["optimization"]; sys.exit(not (len(g["diagonals"])==g["n_h"]**2 and set(g["diagonals"])<={0,1} and o["max_rounds"]==1 and o["patience"]==6 and o["diagonal_passes"]==2))' "$1"; }
-check "patch in a frame: each cell's diagonal, the turned start's rounds" cells_ok "$WORK/patch_frame/patch.json"
+cells_ok() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); g=d["geometry"]; o=d["optimization"]; sys.exit(not (len(g["diagonals"])==g["n_h"]**2 and set(g["diagonals"])<={0,1} and o["max_rounds"]==1 and o["patience"]==6 and o["diagonal_passes"]==2 and o["starts"] in (1, 2) and o["seed"] in (1, 2)))' "$1"; }
+check "patch in a frame: each cell's diagonal, the turned start's rounds and restarts" cells_ok "$WORK/patch_frame/patch.json"
+expect 2 "map patch: no turned start" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --frame-starts 0
+expect 2 "map patch: restart ratio below 1" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --frame-restart-ratio 0.5
 expect 2 "map patch: normal steeper than the slope limit" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --normal 75,0
 check "steep normal: explained" stderr_has "tilted more than --max-slope"
 expect 2 "map patch: tangent along the normal" -- "$BISCALE" map patch --brdf "$CT" --gamut "$WORK/inks.gamut" --out "$WORK/patch3" --normal 30,0 --tangent 30,0

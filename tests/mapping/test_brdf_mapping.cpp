@@ -68,8 +68,8 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
     const MappingTarget rotated{patch_brdf(truth, basis(), in_frame(domains.init, frame), 16),
                                 patch_brdf(truth, basis(), in_frame(domains.error, frame), 16)};
     t0 = std::chrono::steady_clock::now();
-    framed[std::size_t(k)] =
-        map_shading_frame(results[std::size_t(k)].patch, frame, rotated, basis(), options, domains);
+    framed[std::size_t(k)] = map_shading_frame(results[std::size_t(k)].patch, results[std::size_t(k)].error, frame,
+                                               rotated, basis(), options, domains);
     framed_s[std::size_t(k)] = since(t0);
     const HeightField& h = framed[std::size_t(k)].patch.field;
     EXPECT_TRUE(h.is_periodic());
@@ -85,10 +85,10 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
     const auto& f = framed[std::size_t(k)];
     std::printf(
         "material %2d: error %.2f%% (fit %.2f%%, start %.2f%%, %d rounds, %s), printed %.2f%%; tilted %4.1f deg, "
-        "turned %6.1f deg: %.2f%% (%d rounds); %.1f s + %.1f s\n",
+        "turned %6.1f deg: %.2f%% (%d rounds, %d start%s); %.1f s + %.1f s\n",
         k, 100 * r.error, 100 * r.fit_error, 100 * r.initial_error, r.rounds, to_string(r.stop).c_str(),
         100 * p.error_after, tilt[std::size_t(k)] * 180 / kPi, turn[std::size_t(k)] * 180 / kPi, 100 * f.error,
-        f.rounds, mapping_s[std::size_t(k)], framed_s[std::size_t(k)]);
+        f.rounds, f.starts, f.starts == 1 ? "" : "s", mapping_s[std::size_t(k)], framed_s[std::size_t(k)]);
     mean += r.error / kMaterials;
     worst = std::max(worst, r.error);
     gap += (p.error_after - p.error_before) / kMaterials;
@@ -117,16 +117,13 @@ TEST(BrdfMapping, KnownBiscaleMaterialsAreMappedBack) {
   EXPECT_LE(worst, 0.05);
   // Issue 14 asks for printed within 0.5 points of mapped, on the mean over the set.
   EXPECT_LE(gap, 0.005);
-  // Issue 15 asks for mean <= 3% and max <= 5% in local frames; the mean is
-  // reached by a thin margin and the max is not. A turned patch's cells take
-  // the nearer of the two diagonals, so quarter turns map exactly, and a
-  // diagonal pass splits cells the other way where that lowers the error, but
-  // a turn between quarter turns leaves no grid counterpart of the truth (the
-  // paper's Sec. 7): the turned start lies far from its optimum, and some
-  // frames end in a local minimum, which also makes the worst frame differ
-  // most between machines. This guards what is reached.
-  EXPECT_LE(framed_mean, 0.0325);
-  EXPECT_LE(framed_worst, 0.055);
+  // Issue 15 asks for mean <= 3% and max <= 5% in local frames. A turn
+  // between quarter turns leaves no grid counterpart of the truth (the
+  // paper's Sec. 7), so the turned start lies far from its optimum and its
+  // rounds wander among local minima; the restarts with the next seeds
+  // (frame_starts) are what keep the worst frame out of a poor one.
+  EXPECT_LE(framed_mean, 0.03);
+  EXPECT_LE(framed_worst, 0.05);
 }
 
 TEST(BrdfMapping, InitializationFindsAPyramidsSlopes) {
@@ -286,6 +283,14 @@ TEST(BrdfMapping, RefusesBadOptionsAndStarts) {
   o = {};
   o.frame_diagonal_passes = -1;
   EXPECT_THROW(o.validate(), Error);
+  o = {};
+  o.frame_starts = 0;
+  EXPECT_THROW(o.validate(), Error);
+  for (double ratio : {0.99, -1.0, std::nan("")}) {
+    o = {};
+    o.frame_restart_ratio = ratio;
+    EXPECT_THROW(o.validate(), Error) << ratio;
+  }
   for (double tolerance : {0.0, -1e-9, 0.01, std::nan("")}) {
     o = {};
     o.weights_tolerance = tolerance;

@@ -1,9 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "../common/mapping_fixtures.hpp"
+#include "biscale/core/brdf.hpp"
 #include "biscale/core/error.hpp"
+#include "biscale/core/rotated_brdf.hpp"
 #include "biscale/mapping/effective_brdf.hpp"
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/visibility.hpp"
@@ -138,6 +142,75 @@ TEST(ShadingFrameMapping, AQuarterTurnMovesVerticesOntoVerticesAndFacetsOntoFace
   }
   const BiscalePatch half = rotate_patch(known, ShadingFrame::from_normal_tangent(Vec3::UnitZ(), -Vec3::UnitX()));
   for (Diagonal d : half.field.diagonals()) EXPECT_EQ(d, Diagonal::rising);
+}
+
+// From a turned start the alternation runs again with the next seeds while
+// its best error stays above frame_restart_ratio times the unrotated
+// patch's, up to frame_starts in all, and keeps the best; an error it
+// reaches ends the restarts.
+TEST(ShadingFrameMapping, ATurnedStartRunsAgainWithTheNextSeedsWhileItsErrorIsFarAboveTheUnrotated) {
+  BrdfMappingOptions o = quick_options();
+  o.frame_rounds = 3;
+  o.frame_starts = 3;
+  const MappingDomains domains(o);
+  GgxMicrofacet ggx;
+  ggx.kd = Rgb(0.3, 0.15, 0.05);
+  ggx.f0 = Rgb::Constant(0.6);
+  ggx.alpha_x = 0.15;
+  ggx.alpha_y = 0.4;
+  const Brdf brdf = ggx;
+  const BrdfMappingResult unrotated = map_brdf(sample_target(brdf, domains), basis(), o, domains);
+  const Vec3 normal = Vec3(0.2, -0.1, 1.0).normalized();
+  const ShadingFrame frame =
+      ShadingFrame::from_normal_tangent(normal, rotation_about(normal, 0.6) * facet_frame(normal).tangent());
+  const MappingTarget rotated = sample_target(RotatedBrdf(brdf, frame), domains);
+  // Each seed's alternation alone.
+  std::vector<BrdfMappingResult> single;
+  std::size_t best = 0;
+  for (int k = 0; k < o.frame_starts; ++k) {
+    BrdfMappingOptions s = turned_start_options(o);
+    s.seed = o.seed + std::uint64_t(k);
+    single.push_back(refine_patch(rotate_patch(unrotated.patch, frame), rotated, basis(), s, domains));
+    if (single.back().fit_error < single[best].fit_error) best = single.size() - 1;
+  }
+  ASSERT_NE(single[0].fit_error, single[1].fit_error) << "the seeds' walks must differ for this test to show anything";
+
+  // An unrotated error of 0 is out of reach: every start runs, the best is
+  // kept, and progress climbs through all of them.
+  std::vector<int> reported;
+  BrdfMappingOptions watched = o;
+  watched.on_round = [&](int round, int rounds) {
+    EXPECT_EQ(rounds, o.frame_starts * o.frame_rounds);
+    reported.push_back(round);
+  };
+  const BrdfMappingResult all = map_shading_frame(unrotated.patch, 0.0, frame, rotated, basis(), watched, domains);
+  EXPECT_EQ(all.starts, o.frame_starts);
+  EXPECT_EQ(all.seed, o.seed + best);
+  EXPECT_EQ(all.fit_error, single[best].fit_error);
+  EXPECT_EQ(all.error, single[best].error);
+  EXPECT_EQ(all.patch.field.heights(), single[best].patch.field.heights());
+  ASSERT_FALSE(reported.empty());
+  EXPECT_TRUE(std::is_sorted(reported.begin(), reported.end()) &&
+              std::adjacent_find(reported.begin(), reported.end()) == reported.end());
+  EXPECT_GT(reported.back(), (o.frame_starts - 1) * o.frame_rounds);
+
+  // Reached by the first start: it alone runs.
+  const BrdfMappingResult first =
+      map_shading_frame(unrotated.patch, single[0].fit_error, frame, rotated, basis(), o, domains);
+  EXPECT_EQ(first.starts, 1);
+  EXPECT_EQ(first.seed, o.seed);
+  EXPECT_EQ(first.fit_error, single[0].fit_error);
+
+  // With a ratio of 1 and the better of the first two as the bound, the
+  // restarts stop as soon as it is reached.
+  BrdfMappingOptions exact = o;
+  exact.frame_restart_ratio = 1.0;
+  const double bound = std::min(single[0].fit_error, single[1].fit_error);
+  const BrdfMappingResult two = map_shading_frame(unrotated.patch, bound, frame, rotated, basis(), exact, domains);
+  EXPECT_EQ(two.starts, single[1].fit_error < single[0].fit_error ? 2 : 1);
+  EXPECT_EQ(two.fit_error, bound);
+
+  EXPECT_THROW(map_shading_frame(unrotated.patch, -0.1, frame, rotated, basis(), o, domains), Error);
 }
 
 }  // namespace

@@ -313,8 +313,8 @@ TEST(SvbrdfMapping, ShadingFrameRepresentativesStartFromTheirNeighbour) {
   ASSERT_EQ(framed.cluster_heights.size(), 2u);
   ASSERT_NE(framed.clusters.label[0], framed.clusters.label[1]);
   const RotatedBrdf first = shading_frame_target(s, 0), second = shading_frame_target(s, 1);
-  const BiscalePatch start = map_shading_frame(pixel_patch(unrotated, 0), first.frame(), sample_target(first, domains),
-                                               basis(), o.brdf, domains)
+  const BiscalePatch start = map_shading_frame(pixel_patch(unrotated, 0), unrotated.pixels[0].mapped_error,
+                                               first.frame(), sample_target(first, domains), basis(), o.brdf, domains)
                                  .patch;
   EXPECT_EQ(framed.cluster_heights[framed.clusters.label[0]].heights(), start.field.heights());
   const BrdfMappingResult chained = refine_patch(rotate_patch(start, second.frame(), first.frame()),

@@ -83,6 +83,13 @@ struct BrdfMappingOptions {
   /// whose better split the turn left open.
   int diagonal_passes = 0;
   int frame_diagonal_passes = 1;
+  /// Alternations from a turned start: its rounds are a random walk (each
+  /// draws its own step directions) among local minima, so where the best
+  /// patch of one ends above `frame_restart_ratio` times the unrotated
+  /// patch's error, the alternation runs again from the same start with the
+  /// next seed, up to `frame_starts` in all, and the best is kept.
+  int frame_starts = 3;
+  double frame_restart_ratio = 1.25;
   int height_iterations = 15;  ///< L-BFGS iterations per height step
   /// A weights step of a patch's facets stops when an iteration lowers its
   /// objective by less than this fraction: the objective is flat along
@@ -136,6 +143,9 @@ struct BrdfMappingResult {
   int rounds = 0;
   MappingStop stop = MappingStop::converged;
   std::vector<double> round_errors;  ///< error of each round's patch, as fit_error
+  /// Alternations run from the start (frame_starts), and the seed of the one returned.
+  int starts = 1;
+  std::uint64_t seed = 1;
 };
 
 /// Step 1 above. `basis`: the ink basis BRDFs.

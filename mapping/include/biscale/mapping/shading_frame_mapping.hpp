@@ -44,8 +44,12 @@ BrdfMappingOptions turned_start_options(const BrdfMappingOptions& options);
 
 /// Stage 2 for one pixel: rotate_patch of its unrotated patch, then
 /// refine_patch against `rotated_target`, the pixel's BRDF in its frame
-/// (RotatedBrdf) sampled on the mapping domains, with turned_start_options.
-BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, const ShadingFrame& frame,
+/// (RotatedBrdf) sampled on the mapping domains, with turned_start_options;
+/// restarted with the next seeds, up to frame_starts alternations, while its
+/// best error exceeds frame_restart_ratio times `unrotated_error` (the
+/// unrotated patch's error against the unrotated BRDF). The result's
+/// `starts` and `seed` say how many ran and which was kept.
+BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, double unrotated_error, const ShadingFrame& frame,
                                     const MappingTarget& rotated_target, std::span<const CookTorrance> basis,
                                     const BrdfMappingOptions& options, const MappingDomains& domains);
 
