@@ -292,9 +292,12 @@ BrdfMappingResult detail::alternate(BiscalePatch start, const MappingTarget& tar
   // freshly drawn step directions, the weights re-solved there, is not tried
   // on the whole grid.
   const auto diagonal_pass = [&] {
-    field = result.patch.field;
+    // `equations` are always those of `field`: rebuilt only when the best patch is another.
+    if (field.heights() != result.patch.field.heights() || field.diagonals() != result.patch.field.diagonals()) {
+      field = result.patch.field;
+      equations = equations_for(field);
+    }
     weights = result.patch.weights;
-    equations = equations_for(field);
     const detail::StepDomain step =
         detail::draw_step_domain(options.error_grid, domains.error, target.error, options.step_phi, rng);
     const auto step_error = [&](const HeightField& f) {
