@@ -100,6 +100,32 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
   return doc;
 }
 
+// The options of the alternation from a stage-1 patch turned into its
+// frame, for `map patch` and `map` alike; `turned` says which patch that is.
+void add_turned_start_options(CLI::App& cmd, mapping::BrdfMappingOptions& o, const std::string& turned) {
+  cmd.add_option("--frame-patience", o.frame_patience, turned + ": stalled rounds in a row that stop it")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd.add_option("--frame-rounds", o.frame_rounds, turned + ": most rounds")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd.add_option("--frame-diagonal-passes", o.frame_diagonal_passes,
+                 turned +
+                     ": passes in which each cell tries its other diagonal when the rounds would stop (0: the "
+                     "paper's fixed split)")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
+  cmd.add_option("--frame-starts", o.frame_starts, turned + ": most alternations, each with the next seed")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  cmd.add_option("--frame-restart-ratio", o.frame_restart_ratio,
+                 turned +
+                     ": another alternation while the best error exceeds this multiple of the unrotated "
+                     "(stage-1) error")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+}
+
 void add_patch(CLI::App& parent, const GlobalOptions& g) {
   struct Args {
     std::string brdf, gamut, out, view = "0,0", normal = "0,0", tangent = "90,0";
@@ -128,23 +154,7 @@ void add_patch(CLI::App& parent, const GlobalOptions& g) {
       ->check(CLI::Range(0.0, 0.99));
   cmd->add_option("--patience", a->options.patience, "stop after this many stalled rounds in a row")
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--frame-patience", a->options.frame_patience,
-                  "with --normal or --tangent: the same, for the patch turned into the frame")
-      ->check(CLI::Range(1, 1000));
-  cmd->add_option("--frame-rounds", a->options.frame_rounds,
-                  "with --normal or --tangent: most rounds of the patch turned into the frame")
-      ->check(CLI::Range(1, 1000));
-  cmd->add_option("--frame-diagonal-passes", a->options.frame_diagonal_passes,
-                  "with --normal or --tangent: passes in which each cell of the turned patch tries its other "
-                  "diagonal when the rounds would stop (0: the paper's fixed split)")
-      ->check(CLI::Range(0, 100));
-  cmd->add_option("--frame-starts", a->options.frame_starts,
-                  "with --normal or --tangent: most alternations from the turned patch, each with the next seed")
-      ->check(CLI::Range(1, 100));
-  cmd->add_option("--frame-restart-ratio", a->options.frame_restart_ratio,
-                  "with --normal or --tangent: another alternation while the best error exceeds this multiple of "
-                  "the unrotated patch's")
-      ->check(CLI::Range(1.0, 1e6));
+  add_turned_start_options(*cmd, a->options, "the patch turned into the frame (with --normal or --tangent)");
   cmd->add_option("--weights-tolerance", a->options.weights_tolerance,
                   "a weights step stops when an iteration lowers its objective by less than this fraction")
       ->check(CLI::Range(1e-15, 1e-3));
@@ -439,28 +449,8 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
   map.add_option("--patience", o.brdf.patience, "a representative stops after this many stalled rounds in a row")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
-  map.add_option("--frame-patience", o.brdf.frame_patience,
-                 "stage 2: the same, for a representative that starts from its stage-1 patch turned into its frame")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-  map.add_option("--frame-rounds", o.brdf.frame_rounds,
-                 "stage 2: most rounds of a representative that starts from its stage-1 patch turned into its frame")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-  map.add_option("--frame-diagonal-passes", o.brdf.frame_diagonal_passes,
-                 "stage 2: passes in which each cell of such a representative tries its other diagonal when its "
-                 "rounds would stop (0: the paper's fixed split)")
-      ->check(CLI::Range(0, 100))
-      ->capture_default_str();
-  map.add_option("--frame-starts", o.brdf.frame_starts,
-                 "stage 2: most alternations of such a representative from its turned patch, each with the next seed")
-      ->check(CLI::Range(1, 100))
-      ->capture_default_str();
-  map.add_option("--frame-restart-ratio", o.brdf.frame_restart_ratio,
-                 "stage 2: such a representative runs another alternation while its best error exceeds this "
-                 "multiple of its stage-1 error")
-      ->check(CLI::Range(1.0, 1e6))
-      ->capture_default_str();
+  add_turned_start_options(map, o.brdf,
+                           "stage 2, a representative started from its stage-1 patch turned into its frame");
   map.add_option("--shape-tolerance", o.shape_tolerance,
                  "heights tier: the largest difference of two unit-norm lobe shapes that share heights")
       ->check(CLI::Range(1e-6, 2.0))
