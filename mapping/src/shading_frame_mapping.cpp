@@ -180,14 +180,21 @@ BrdfMappingOptions turned_start_options(const BrdfMappingOptions& options) {
 
 BrdfMappingResult detail::alternate_turned(const BiscalePatch& turned, double unrotated_error,
                                            const MappingTarget& target, std::span<const CookTorrance> basis,
-                                           const BrdfMappingOptions& options, const MappingDomains& domains) {
+                                           const BrdfMappingOptions& options, const MappingDomains& domains,
+                                           TurnedStarts resume,
+                                           const std::function<void(const TurnedStarts&)>& after_each) {
   options.validate();
   if (!(unrotated_error >= 0.0))
     throw Error("shading-frame mapping: the unrotated patch's error must be 0 or more, not " +
                 std::to_string(unrotated_error));
+  if (resume.done < 0 || resume.done > options.frame_starts)
+    throw Error("shading-frame mapping: a turned start resumed after " + std::to_string(resume.done) +
+                " alternations, but it runs at most frame_starts = " + std::to_string(options.frame_starts));
   BrdfMappingOptions o = turned_start_options(options);
-  BrdfMappingResult best;
-  for (int k = 0; k < options.frame_starts; ++k) {
+  TurnedStarts s = std::move(resume);
+  while (s.done < options.frame_starts &&
+         (s.done == 0 || s.best.fit_error > options.frame_restart_ratio * unrotated_error)) {
+    const int k = s.done;
     o.seed = options.seed + std::uint64_t(k);
     // Progress runs over every alternation the restarts may take.
     if (options.on_round)
@@ -195,11 +202,12 @@ BrdfMappingResult detail::alternate_turned(const BiscalePatch& turned, double un
         options.on_round(k * options.frame_rounds + round, options.frame_starts * options.frame_rounds);
       };
     BrdfMappingResult r = alternate(turned, target, basis, o, domains);
-    if (k == 0 || r.fit_error < best.fit_error) best = std::move(r);
-    best.starts = k + 1;
-    if (!(best.fit_error > options.frame_restart_ratio * unrotated_error)) break;
+    if (k == 0 || r.fit_error < s.best.fit_error) s.best = std::move(r);
+    s.done = k + 1;
+    s.best.starts = s.done;
+    if (after_each) after_each(s);
   }
-  return best;
+  return std::move(s.best);
 }
 
 BrdfMappingResult map_shading_frame(const BiscalePatch& unrotated, double unrotated_error, const ShadingFrame& frame,

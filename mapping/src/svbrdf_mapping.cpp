@@ -48,13 +48,14 @@ constexpr std::uint32_t kCheckpointVersion = 2;
 std::filesystem::path rep_file(const std::filesystem::path& dir, std::size_t c) {
   return dir / ("rep-" + std::to_string(c) + ".bin");
 }
+std::filesystem::path starts_file(const std::filesystem::path& dir, std::size_t c) {
+  return dir / ("rep-" + std::to_string(c) + "-starts.bin");
+}
 std::filesystem::path block_file(const std::filesystem::path& dir, std::size_t c, std::size_t b) {
   return dir / ("block-" + std::to_string(c) + "-" + std::to_string(b) + ".bin");
 }
 
-void save_rep(const std::filesystem::path& path, const BiscalePatch& patch) {
-  detail::ByteWriter w;
-  w.put<std::uint32_t>(kCheckpointVersion);
+void put_patch(detail::ByteWriter& w, const BiscalePatch& patch) {
   w.put<std::int32_t>(patch.field.n());
   w.put<double>(patch.field.pitch());
   w.put_vector(patch.field.heights());
@@ -62,12 +63,9 @@ void save_rep(const std::filesystem::path& path, const BiscalePatch& patch) {
   w.put<std::int64_t>(patch.weights.rows());
   w.put<std::int64_t>(patch.weights.cols());
   w.put_span(std::span<const double>(patch.weights.data(), std::size_t(patch.weights.size())));
-  write_text_atomically(path, w.bytes());
 }
 
-BiscalePatch load_rep(const std::filesystem::path& path, const BrdfMappingOptions& options, int terms) {
-  detail::ByteReader r(read_text_file(path), path.string());
-  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+BiscalePatch get_patch(detail::ByteReader& r, const BrdfMappingOptions& options, int terms) {
   const int n = r.get<std::int32_t>();
   const double pitch = r.get<double>();
   if (n != options.geometry.n_h || pitch != options.geometry.pitch_mm) r.fail("patch geometry (another run's options)");
@@ -77,8 +75,52 @@ BiscalePatch load_rep(const std::filesystem::path& path, const BrdfMappingOption
   if (rows != field.facet_count() || cols != terms) r.fail("weights' shape");
   Eigen::MatrixXd weights(rows, cols);
   r.get_into(std::span<double>(weights.data(), std::size_t(weights.size())));
-  r.finish();
   return {std::move(field), std::move(weights)};
+}
+
+void save_rep(const std::filesystem::path& path, const BiscalePatch& patch) {
+  detail::ByteWriter w;
+  w.put<std::uint32_t>(kCheckpointVersion);
+  put_patch(w, patch);
+  write_text_atomically(path, w.bytes());
+}
+
+BiscalePatch load_rep(const std::filesystem::path& path, const BrdfMappingOptions& options, int terms) {
+  detail::ByteReader r(read_text_file(path), path.string());
+  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+  BiscalePatch patch = get_patch(r, options, terms);
+  r.finish();
+  return patch;
+}
+
+// A turned representative's finished alternations: what the next one needs
+// to give the uninterrupted run's result (the best's fit error decides on
+// restarts and ties).
+void save_starts(const std::filesystem::path& path, const detail::TurnedStarts& s) {
+  detail::ByteWriter w;
+  w.put<std::uint32_t>(kCheckpointVersion);
+  w.put<std::int32_t>(s.done);
+  w.put<std::uint64_t>(s.best.seed);
+  w.put<double>(s.best.fit_error);
+  put_patch(w, s.best.patch);
+  write_text_atomically(path, w.bytes());
+}
+
+detail::TurnedStarts load_starts(const std::filesystem::path& path, const BrdfMappingOptions& options, int terms) {
+  detail::ByteReader r(read_text_file(path), path.string());
+  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+  detail::TurnedStarts s;
+  s.done = r.get<std::int32_t>();
+  if (s.done < 1 || s.done > options.frame_starts)
+    r.fail(std::to_string(s.done) + " alternations done, not 1 to frame_starts (" +
+           std::to_string(options.frame_starts) + ")");
+  s.best.starts = s.done;
+  s.best.seed = r.get<std::uint64_t>();
+  s.best.fit_error = r.get<double>();
+  if (!(s.best.fit_error >= 0.0)) r.fail("the best alternation's fit error");
+  s.best.patch = get_patch(r, options, terms);
+  r.finish();
+  return s;
 }
 
 void save_block(const std::filesystem::path& path, std::span<const PixelMapping> pixels) {
@@ -248,9 +290,10 @@ namespace {
 // One stage's two tiers (steps 1 and 2 above) over the pixels `mapped`,
 // clustered by `clusters` (labels and representatives index `mapped`):
 // `target_of(pixel)` is the BRDF a pixel's patch must reproduce, and
-// `rep_start(pixel, target, before, before_pixel)` a representative's patch,
-// `before` the finished patch of the representative before it in its chain
-// (null for a chain's first). `chains` lists every cluster once; chains run
+// `rep_start(pixel, target, before, before_pixel, starts)` a representative's
+// patch, `before` the finished patch of the representative before it in its
+// chain (null for a chain's first), `starts` a checkpoint file for its work
+// so far (empty without checkpoints). `chains` lists every cluster once; chains run
 // in parallel, each in its order. Appends the clusters to `result` (their
 // labels offset by the clusters it holds) and fills its pixels of `mapped`.
 template <typename TargetOf, typename RepStart>
@@ -295,7 +338,8 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
       if (!file.empty() && std::filesystem::exists(file)) {
         reps[c] = load_rep(file, options.brdf, terms);
       } else {
-        reps[c] = rep_start(pixel, sample_target(target_of(pixel), domains), before, before_pixel);
+        reps[c] = rep_start(pixel, sample_target(target_of(pixel), domains), before, before_pixel,
+                            dir.empty() ? std::filesystem::path() : starts_file(dir, c));
         if (!file.empty()) save_rep(file, reps[c]);
       }
       before = &reps[c];
@@ -512,7 +556,8 @@ SvbrdfMappingResult map_svbrdf(const Svbrdf& svbrdf, const gamut::Gamut& gamut, 
   for (std::size_t c = 0; c < chains.size(); ++c) chains[c] = {c};
   map_tiers(
       all, clusters, chains, [&](std::uint32_t p) { return pixel_brdf(svbrdf, p); },
-      [&](std::uint32_t, const MappingTarget& target, const BiscalePatch*, std::uint32_t) {
+      [&](std::uint32_t, const MappingTarget& target, const BiscalePatch*, std::uint32_t,
+          const std::filesystem::path&) {
         return detail::alternate(initial_patch(target, basis, options.brdf, domains), target, basis, options.brdf,
                                  domains)
             .patch;
@@ -589,7 +634,8 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
   const std::vector<std::vector<std::size_t>> chains = frame_chains(svbrdf, framed, clusters, unrotated);
   map_tiers(
       framed, clusters, chains, target_of,
-      [&](std::uint32_t p, const MappingTarget& target, const BiscalePatch* before, std::uint32_t before_pixel) {
+      [&](std::uint32_t p, const MappingTarget& target, const BiscalePatch* before, std::uint32_t before_pixel,
+          const std::filesystem::path& starts) {
         const ShadingFrame frame = target_of(p).frame();
         // A chain's first starts from its stage-1 patch turned by the whole
         // frame, the others from their neighbour's turned by a few degrees.
@@ -597,8 +643,16 @@ SvbrdfMappingResult map_shading_frames(const Svbrdf& svbrdf, const gamut::Gamut&
           return detail::alternate(rotate_patch(*before, frame, target_of(before_pixel).frame()), target, basis,
                                    options.brdf, domains)
               .patch;
+        // Its restarts are checkpointed one by one.
+        detail::TurnedStarts resume;
+        if (!starts.empty() && std::filesystem::exists(starts))
+          resume = load_starts(starts, options.brdf, int(basis.size()));
         return detail::alternate_turned(rotate_patch(pixel_patch(unrotated, p), frame),
-                                        unrotated.pixels[p].mapped_error, target, basis, options.brdf, domains)
+                                        unrotated.pixels[p].mapped_error, target, basis, options.brdf, domains,
+                                        std::move(resume),
+                                        [&](const detail::TurnedStarts& s) {
+                                          if (!starts.empty()) save_starts(starts, s);
+                                        })
             .patch;
       },
       gamut, options, domains, progress, t, result);

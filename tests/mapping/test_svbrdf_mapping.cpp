@@ -296,6 +296,70 @@ TEST(SvbrdfMapping, ShadingFramesMapTheTurnedPixelsAndKeepTheRest) {
   }
 }
 
+// A turned representative that restarts saves each finished alternation: a
+// run killed during its second goes on from there after a resume, with the
+// uninterrupted run's result, and a damaged file of its starts names itself.
+TEST(SvbrdfMapping, AKilledTurnedRepresentativeResumesAfterItsLastFinishedAlternation) {
+  const Svbrdf s = framed_svbrdf();
+  SvbrdfMappingOptions o = small_options();
+  o.brdf.frame_rounds = 3;
+  o.brdf.frame_starts = 3;
+  o.brdf.frame_restart_ratio = 1.0;  // a turned start restarts until it reaches its stage-1 error
+  const SvbrdfMappingResult unrotated = map_svbrdf(s, sample_gamut(), o);
+  const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+  const SvbrdfMappingResult a = map_shading_frames(s, sample_gamut(), unrotated, o);
+
+  const fs::path dir = fs::temp_directory_path() / ("biscale_frame_starts_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  SvbrdfMappingOptions checkpointed = o;
+  checkpointed.checkpoint_dir = dir;
+  // A turned start reports its rounds out of all its alternations' (the
+  // others out of max_rounds): a round past the first alternation's is the
+  // second's.
+  const int all_rounds = o.brdf.frame_starts * o.brdf.frame_rounds;
+  struct Killed {};
+  SvbrdfMappingOptions killed = checkpointed;
+  killed.brdf.on_round = [&](int round, int rounds) {
+    if (rounds == all_rounds && round > o.brdf.frame_rounds) throw Killed{};
+  };
+  ASSERT_THROW(map_shading_frames(s, sample_gamut(), unrotated, killed), Killed)
+      << "no turned representative restarted: this test shows nothing";
+  // Of the turned representatives' starts files, one has no representative yet.
+  std::vector<fs::path> starts;
+  fs::path rep;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string(), suffix = "-starts.bin";
+    if (!name.ends_with(suffix)) continue;
+    const fs::path its_rep = dir / (name.substr(0, name.size() - suffix.size()) + ".bin");
+    if (fs::exists(its_rep)) continue;
+    starts.push_back(entry.path());
+    rep = its_rep;
+  }
+  ASSERT_EQ(starts.size(), 1u);
+
+  // The resumed representative's first round is its second alternation's.
+  std::vector<int> turned_rounds;
+  SvbrdfMappingOptions watched = checkpointed;
+  watched.brdf.on_round = [&](int round, int rounds) {
+    if (rounds == all_rounds) turned_rounds.push_back(round);
+  };
+  const std::string damaged = read_text_file(starts[0]);
+  EXPECT_TRUE(same(a, map_shading_frames(s, sample_gamut(), unrotated, watched)));
+  ASSERT_FALSE(turned_rounds.empty());
+  EXPECT_GT(turned_rounds.front(), o.brdf.frame_rounds);
+
+  // Its starts file cut short, with the representative to redo.
+  fs::remove(rep);
+  write_text_atomically(starts[0], damaged.substr(0, damaged.size() / 2));
+  try {
+    map_shading_frames(s, sample_gamut(), unrotated, checkpointed);
+    ADD_FAILURE() << "a truncated starts file was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(starts[0].filename().string()), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 // Two neighbours of one lobe in frames a few degrees apart, each its own
 // cluster: the first representative is its stage-1 patch rotated and
 // refined, the second starts from the first's refined patch turned into its
