@@ -493,8 +493,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
                  "stage 3: a sweep that lowers the mean error by less than this (0.001 = 0.1 points) is the last")
       ->check(CLI::Range(0.0, 0.999))
       ->capture_default_str();
-  map.add_option("--block-pixels", o.block_pixels,
-                 "members (stage 3: pixels; its sweeps: a quarter as many 2 x 2 blocks) per checkpointed block")
+  map.add_option("--block-pixels", o.block_pixels, "members (stage 3: pixels) per checkpointed block")
       ->check(CLI::Range(1, 1 << 20))
       ->capture_default_str();
   map.add_option("--memory-limit", a->memory_limit_gib,

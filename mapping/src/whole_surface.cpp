@@ -1,12 +1,15 @@
 #include "biscale/mapping/whole_surface.hpp"
 
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -236,6 +239,9 @@ void WholeSurfaceOptions::validate() const {
     throw Error("whole-surface mapping: the sweep threshold must be at least 0 and below 1, not " +
                 number_text(sweep_threshold));
   if (block_pixels < 1) throw Error("whole-surface mapping: blocks must hold at least one pixel");
+  if (!(checkpoint_seconds >= 0.0))
+    throw Error("whole-surface mapping: the seconds between checkpoints must be 0 or more, not " +
+                number_text(checkpoint_seconds));
   brdf.validate();
   printable.validate();
 }
@@ -312,11 +318,24 @@ class SurfaceMapping {
   void sweep_block(int bx, int by, double beyond);
   void refit_pass(SurfaceErrors& errors);
   // Runs `compute(p)` for every pixel, in parallel, in blocks of
-  // block_pixels; each finished block is kept as `name`-K.bin by `save`, and
-  // one found there is read by `load` instead.
+  // block_pixels; each block is kept as `name`-K.bin by `save`, whole when
+  // finished and its finished pixels every checkpoint_seconds before, and
+  // what is found there is read by `load` instead.
   void per_pixel(const std::string& name, SurfacePhase phase, const std::function<void(std::size_t)>& compute,
                  const std::function<void(std::size_t, std::size_t, detail::ByteWriter&)>& save,
                  const std::function<void(std::size_t, std::size_t, detail::ByteReader&)>& load);
+  using Clock = std::chrono::steady_clock;
+  // Whether checkpoint_seconds have passed since `saved`.
+  bool due(Clock::time_point saved) const {
+    return std::chrono::duration<double>(Clock::now() - saved).count() >= options_.checkpoint_seconds;
+  }
+  // Pixels, or 2 x 2 blocks, run in parallel between two looks at the clock.
+  static std::size_t save_chunk() {
+    const std::size_t threads =
+        std::min(std::size_t(std::max(1, tbb::this_task_arena::max_concurrency())),
+                 tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+    return 8 * std::max<std::size_t>(1, threads);
+  }
   void report(SurfacePhase phase, int sweep, std::size_t done, std::size_t total) const {
     if (!progress_) return;
     const std::lock_guard lock(report_);
@@ -487,8 +506,8 @@ double SurfaceMapping::measure(int sweep, double beyond) {
   return mean / double(n_pixels_);
 }
 
-// The sweeps' state, saved after every block_pixels / 4 blocks and at the
-// end of each class: the sweep, class and block reached, the mean errors so
+// The sweeps' state, saved at the end of each class and within it every
+// checkpoint_seconds: the sweep, class and block reached, the mean errors so
 // far, the heights, and the heights before the sweep.
 void SurfaceMapping::sweeps(SurfaceErrors& errors) {
   if (options_.max_sweeps == 0 || s_.width < 2 || s_.height < 2) return;
@@ -541,22 +560,28 @@ void SurfaceMapping::sweeps(SurfaceErrors& errors) {
     w.put_span(std::span<const double>(before_sweep));
     write_text_atomically(file, w.bytes());
   };
-  const std::size_t blocks = std::size_t(bw) * std::size_t(bh),
-                    per_save = std::max<std::size_t>(1, std::size_t(options_.block_pixels) / 4);
+  const std::size_t blocks = std::size_t(bw) * std::size_t(bh);
+  // The blocks of a class are independent, so how many run between saves
+  // changes nothing but what a kill loses.
+  auto saved = Clock::now();
   for (; sweep <= options_.max_sweeps; ++sweep) {
     std::atomic<std::size_t> done{0};
     for (int c = next_class; c < classes; ++c) {
       const std::vector<std::pair<int, int>> origins = class_origins(c);
-      for (std::size_t k0 = c == next_class ? next_block : 0; k0 < origins.size(); k0 += per_save) {
-        const std::size_t k1 = std::min(origins.size(), k0 + per_save);
+      for (std::size_t k0 = c == next_class ? next_block : 0; k0 < origins.size(); k0 += save_chunk()) {
+        const std::size_t k1 = std::min(origins.size(), k0 + save_chunk());
         tbb::parallel_for(k0, k1, [&](std::size_t k) {
           sweep_block(origins[k].first, origins[k].second, beyond);
           report(SurfacePhase::sweep, sweep, ++done, blocks);
         });
-        if (k1 < origins.size())
+        if (k1 == origins.size()) {
+          if (c + 1 < classes) save(sweep, c + 1, 0);
+        } else if (due(saved)) {
           save(sweep, c, k1);
-        else if (c + 1 < classes)
-          save(sweep, c + 1, 0);
+        } else {
+          continue;
+        }
+        saved = Clock::now();
       }
     }
     next_class = 0;
@@ -581,30 +606,41 @@ void SurfaceMapping::per_pixel(const std::string& name, SurfacePhase phase,
   const auto& dir = options_.checkpoint_dir;
   const std::size_t block = std::size_t(options_.block_pixels);
   std::atomic<std::size_t> done{0};
+  auto saved = Clock::now();
   for (std::size_t b0 = 0; b0 < n_pixels_; b0 += block) {
     const std::size_t b1 = std::min(n_pixels_, b0 + block);
     const std::filesystem::path file =
         dir.empty() ? std::filesystem::path() : dir / (name + "-" + std::to_string(b0 / block) + ".bin");
+    // A block's file holds its pixels b0 to `from`: all, or those finished
+    // when it was last saved.
+    std::size_t from = b0;
     if (!file.empty() && std::filesystem::exists(file)) {
       detail::ByteReader r(read_text_file(file), file.string());
       if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
-      if (r.get<std::uint64_t>() != b0 || r.get<std::uint64_t>() != b1) r.fail("block's pixels");
-      load(b0, b1, r);
+      from = r.get<std::uint64_t>() == b0 ? std::size_t(r.get<std::uint64_t>()) : 0;
+      if (from <= b0 || from > b1) r.fail("block's pixels");
+      load(b0, from, r);
       r.finish();
-      report(phase, 0, done += b1 - b0, n_pixels_);
-      continue;
+      report(phase, 0, done += from - b0, n_pixels_);
     }
-    tbb::parallel_for(b0, b1, [&](std::size_t p) {
-      compute(p);
-      report(phase, 0, ++done, n_pixels_);
-    });
-    if (file.empty()) continue;
-    detail::ByteWriter w;
-    w.put<std::uint32_t>(kCheckpointVersion);
-    w.put<std::uint64_t>(b0);
-    w.put<std::uint64_t>(b1);
-    save(b0, b1, w);
-    write_text_atomically(file, w.bytes());
+    const auto keep = [&](std::size_t upto) {
+      detail::ByteWriter w;
+      w.put<std::uint32_t>(kCheckpointVersion);
+      w.put<std::uint64_t>(b0);
+      w.put<std::uint64_t>(upto);
+      save(b0, upto, w);
+      write_text_atomically(file, w.bytes());
+      saved = Clock::now();
+    };
+    while (from < b1) {
+      const std::size_t to = std::min(b1, from + save_chunk());
+      tbb::parallel_for(from, to, [&](std::size_t p) {
+        compute(p);
+        report(phase, 0, ++done, n_pixels_);
+      });
+      from = to;
+      if (!file.empty() && (from == b1 || due(saved))) keep(from);
+    }
   }
 }
 

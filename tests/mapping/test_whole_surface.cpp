@@ -261,6 +261,79 @@ TEST(WholeSurface, SameResultOnAnyThreadsAndAfterAResume) {
   bad = quick_surface();
   bad.brdf.error_grid = {5, 8};  // not the domain's
   EXPECT_THROW(map_whole_surface(other, f.svbrdf, sample_gamut(), domains.error, bad), Error);
+  bad = quick_surface();
+  bad.checkpoint_seconds = -1.0;
+  EXPECT_THROW(map_whole_surface(other, f.svbrdf, sample_gamut(), domains.error, bad), Error);
+}
+
+// Within a block of pixels and within a class of 2 x 2 blocks, what is done
+// is saved every checkpoint_seconds (here: as often as the work is looked
+// at): a kill during either loses only the work since, and the resumed run
+// ends as the uninterrupted one.
+TEST(WholeSurface, AKillWithinABlockOrAClassLosesOnlyTheWorkSinceTheLastSave) {
+  constexpr int side = 10;
+  std::vector<HeightField> fields;
+  for (int p = 0; p < side * side; ++p) fields.push_back(random_material(100 + std::uint64_t(p)).field);
+  const SvbrdfMappingResult mapping = mapping_of(fields);
+  const Svbrdf svbrdf = uniform_svbrdf(side);
+  const MappingDomains domains(quick_options());
+  const fs::path dir = fs::temp_directory_path() / ("biscale_surface_saves_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  // One thread: pixels and blocks run 8 at a time between saves.
+  const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+  WholeSurfaceOptions w = quick_surface();
+  w.neighbours = 0;  // 4 classes of 2 x 2 blocks, 25 in the first
+  w.max_sweeps = 1;
+  w.block_pixels = 64;
+  w.checkpoint_seconds = 0.0;
+  struct Killed {};
+  struct Seen {
+    std::vector<std::size_t> tiled, refit;
+    std::size_t sweep_blocks = 0;
+  };
+  // Killed at the `kill_at`th report of `kill_phase` (none: runs through).
+  const auto run = [&](const fs::path& checkpoints, Seen* seen, SurfacePhase kill_phase, std::size_t kill_at) {
+    Surface s = tile_patches(mapping, side, side, int(sample_gamut().data().channels.size()));
+    WholeSurfaceOptions o = w;
+    o.checkpoint_dir = checkpoints;
+    std::size_t reports = 0;
+    const SurfaceErrors e = map_whole_surface(s, svbrdf, sample_gamut(), domains.error, o,
+                                              [&](SurfacePhase phase, int, std::size_t done, std::size_t) {
+                                                if (seen && phase == SurfacePhase::tiled) seen->tiled.push_back(done);
+                                                if (seen && phase == SurfacePhase::refit) seen->refit.push_back(done);
+                                                if (seen && phase == SurfacePhase::sweep) ++seen->sweep_blocks;
+                                                if (phase == kill_phase && ++reports == kill_at) throw Killed{};
+                                              });
+    return std::tuple(s.heights, s.weights, s.inks, e.before, e.mapped, e.printed, e.sweeps);
+  };
+  const auto a = run({}, nullptr, SurfacePhase::tiled, 0);
+  ASSERT_EQ(std::get<6>(a).size(), 2u) << "the sweep must be kept for this test to show anything";
+
+  // Killed at the 20th pixel: the block's file holds its first 16.
+  EXPECT_THROW(run(dir, nullptr, SurfacePhase::tiled, 20), Killed);
+  ASSERT_TRUE(fs::exists(dir / "tiled-0.bin"));
+  // Resumed, and killed at the 12th 2 x 2 block of the first class: the
+  // sweeps' checkpoint holds the first 8.
+  Seen second;
+  EXPECT_THROW(run(dir, &second, SurfacePhase::sweep, 12), Killed);
+  ASSERT_FALSE(second.tiled.empty());
+  EXPECT_EQ(second.tiled.front(), 16u);  // the 16 loaded, then pixel 17 on
+  EXPECT_EQ(second.tiled.back(), std::size_t(side * side));
+  // Resumed, and killed at the 75th pixel of the boundary refit: block 0's
+  // 64 pixels saved whole, block 1's first 8.
+  Seen third;
+  EXPECT_THROW(run(dir, &third, SurfacePhase::refit, 75), Killed);
+  EXPECT_EQ(third.tiled, (std::vector<std::size_t>{64, std::size_t(side * side)}));  // both blocks loaded
+  const std::size_t blocks = std::size_t((side - 1) * (side - 1));
+  EXPECT_EQ(third.sweep_blocks, blocks - 8);
+  Seen last;
+  EXPECT_TRUE(a == run(dir, &last, SurfacePhase::tiled, 0));
+  ASSERT_GE(last.refit.size(), 2u);
+  EXPECT_EQ(last.refit[0], 64u);       // block 0, loaded
+  EXPECT_EQ(last.refit[1], 64u + 8u);  // block 1's first 8, loaded
+  EXPECT_EQ(last.refit.size(), 2u + std::size_t(side * side) - 72u);
+  EXPECT_EQ(last.sweep_blocks, 0u);
+  fs::remove_all(dir);
 }
 
 TEST(WholeSurface, SurfaceFilesRoundTripAndRefuseDisagreement) {

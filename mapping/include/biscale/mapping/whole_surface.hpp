@@ -108,12 +108,16 @@ struct WholeSurfaceOptions {
   PrintableOptions printable;
   int max_sweeps = 8;              ///< sweeps over the 2 x 2 blocks at most (0: none)
   double sweep_threshold = 0.001;  ///< a sweep lowering the mean error by less is the last
-  /// Pixels per checkpointed block of the per-pixel passes; the sweeps save
-  /// their state every block_pixels / 4 of their 2 x 2 blocks.
+  /// Pixels per checkpointed block of the per-pixel passes.
   int block_pixels = 256;
+  /// Within a block and within a class of the sweeps' 2 x 2 blocks, the work
+  /// finished so far is saved once this many seconds have passed since the
+  /// last save, so that a kill loses about that much (the results do not
+  /// depend on it).
+  double checkpoint_seconds = 30.0;
   /// Where finished work is kept (empty: nowhere): per-pixel blocks, and the
-  /// sweeps after each class of 2 x 2 blocks. Work found there is loaded
-  /// instead of redone.
+  /// sweeps after each class of 2 x 2 blocks (and within it, as above). Work
+  /// found there is loaded instead of redone.
   std::filesystem::path checkpoint_dir;
 
   /// Throws biscale::Error naming the option that is out of range.
