@@ -99,6 +99,12 @@ target_link_libraries(mapping_tests PRIVATE biscale_mapping biscale_capture GTes
 # The height step's gradient test reaches the mapping module's private header.
 target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/mapping/src)
 target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+# Kill-and-resume protocols within a stage's work: what they check (a resume
+# repeats the run) does not depend on the basis, and the 12-term run below,
+# whose members' refits take far longer, leaves them out.
+set(mapping_kills SvbrdfMapping.AKilledTurnedRepresentativeResumesAfterItsLastFinishedAlternation
+  SvbrdfMapping.AKillDuringABlocksHeightRoundsLosesOnlyTheRoundsSinceTheLastSave
+  WholeSurface.AKillWithinABlockOrAClassLosesOnlyTheWorkSinceTheLastSave)
 set(mapping_accuracy BrdfMapping.KnownBiscaleMaterialsAreMappedBack BrdfMapping.BundledMeasuredBrdfs
   BrdfMapping.AnInksOwnBrdfIsPrintedAsWellAsMapped EffectiveBrdf.MatchesAnIndependentMonteCarloRayTracer)
 biscale_gtests(mapping_tests ACCURACY ${mapping_accuracy}
@@ -108,12 +114,15 @@ biscale_gtests(mapping_tests ACCURACY ${mapping_accuracy}
   HeightStep.AnalyticGradientMatchesDifferences BrdfClusters.MembersStartFromTheirRepresentative
   PrintingGamut.AreasCountTheTargetsBelowTheBoundOnAnyThreads PrintingGamut.TargetsInTheBaseCoatsColourAreWithinTheInksReach
   BrdfMapping.SameResultWithAnyThreadCount
-  Render.TheSameOnAnyThreadsAndBadOptionsAreRefused BrdfMapping.InitializationFindsAPyramidsSlopes)
+  Render.TheSameOnAnyThreadsAndBadOptionsAreRefused BrdfMapping.InitializationFindsAPyramidsSlopes
+  ${mapping_kills})
 # The mapping tests again on a 12-term gamut (no code path may assume the
 # paper's N_m = 6): all but the accuracy protocols, whose figures are the
-# bundled 6-term gamut's; in the Release configuration only (label heavy).
+# bundled 6-term gamut's, and the kill protocols above; in the Release
+# configuration only (label heavy).
 list(JOIN mapping_accuracy ":" mapping_accuracy_filter)
-gtest_discover_tests(mapping_tests TEST_FILTER "-${mapping_accuracy_filter}" TEST_PREFIX "terms12." DISCOVERY_TIMEOUT 60
+list(JOIN mapping_kills ":" mapping_kills_filter)
+gtest_discover_tests(mapping_tests TEST_FILTER "-${mapping_accuracy_filter}:${mapping_kills_filter}" TEST_PREFIX "terms12." DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS heavy ENVIRONMENT "BISCALE_TEST_GAMUT=${PROJECT_SOURCE_DIR}/samples/gamut/virtual_inks_12.gamut")
 
 add_test(NAME capture.gige_loopback

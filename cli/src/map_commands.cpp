@@ -623,6 +623,7 @@ void add_map_svbrdf(CLI::App& map, const GlobalOptions& g) {
       wo.brdf = options.brdf;
       wo.printable = options.printable;
       wo.block_pixels = options.block_pixels;
+      wo.checkpoint_seconds = options.checkpoint_seconds;
       wo.checkpoint_dir = out / "checkpoint" / "stage3";
       const auto t0 = std::chrono::steady_clock::now();
       const mapping::SvbrdfMappingResult framed = mapping::mapping_from(*previous, svbrdf);

@@ -23,6 +23,7 @@
 #include "biscale/mapping/shading_frame_mapping.hpp"
 #include "biscale/mapping/shared_weights.hpp"
 #include "byte_io.hpp"
+#include "checkpoint_timer.hpp"
 
 namespace biscale::mapping {
 namespace {
@@ -53,6 +54,9 @@ std::filesystem::path starts_file(const std::filesystem::path& dir, std::size_t 
 }
 std::filesystem::path block_file(const std::filesystem::path& dir, std::size_t c, std::size_t b) {
   return dir / ("block-" + std::to_string(c) + "-" + std::to_string(b) + ".bin");
+}
+std::filesystem::path part_file(const std::filesystem::path& dir, std::size_t c, std::size_t b) {
+  return dir / ("block-" + std::to_string(c) + "-" + std::to_string(b) + "-heights.bin");
 }
 
 void put_patch(detail::ByteWriter& w, const BiscalePatch& patch) {
@@ -123,9 +127,7 @@ detail::TurnedStarts load_starts(const std::filesystem::path& path, const BrdfMa
   return s;
 }
 
-void save_block(const std::filesystem::path& path, std::span<const PixelMapping> pixels) {
-  detail::ByteWriter w;
-  w.put<std::uint32_t>(kCheckpointVersion);
+void put_pixels(detail::ByteWriter& w, std::span<const PixelMapping> pixels) {
   w.put<std::uint64_t>(pixels.size());
   for (const PixelMapping& p : pixels) {
     w.put<std::uint32_t>(p.cluster);
@@ -137,13 +139,10 @@ void save_block(const std::filesystem::path& path, std::span<const PixelMapping>
     w.put<double>(p.mapped_error);
     w.put<double>(p.printed_error);
   }
-  write_text_atomically(path, w.bytes());
 }
 
-std::vector<PixelMapping> load_block(const std::filesystem::path& path, std::uint32_t cluster, std::size_t count,
+std::vector<PixelMapping> get_pixels(detail::ByteReader& r, std::uint32_t cluster, std::size_t count,
                                      std::size_t weights, std::size_t inks, std::size_t heights) {
-  detail::ByteReader r(read_text_file(path), path.string());
-  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
   if (r.get<std::uint64_t>() != count) r.fail("pixel count");
   std::vector<PixelMapping> out(count);
   for (PixelMapping& p : out) {
@@ -160,8 +159,59 @@ std::vector<PixelMapping> load_block(const std::filesystem::path& path, std::uin
     p.mapped_error = r.get<double>();
     p.printed_error = r.get<double>();
   }
+  return out;
+}
+
+void save_block(const std::filesystem::path& path, std::span<const PixelMapping> pixels) {
+  detail::ByteWriter w;
+  w.put<std::uint32_t>(kCheckpointVersion);
+  put_pixels(w, pixels);
+  write_text_atomically(path, w.bytes());
+}
+
+std::vector<PixelMapping> load_block(const std::filesystem::path& path, std::uint32_t cluster, std::size_t count,
+                                     std::size_t weights, std::size_t inks, std::size_t heights) {
+  detail::ByteReader r(read_text_file(path), path.string());
+  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+  std::vector<PixelMapping> out = get_pixels(r, cluster, count, weights, inks, heights);
   r.finish();
   return out;
+}
+
+// A block of members during its height rounds: its pixels, the members
+// (indices into the cluster's list) past the margin, and how many of those
+// are done.
+struct BlockInProgress {
+  std::vector<PixelMapping> pixels;
+  std::vector<std::size_t> candidates;
+  std::size_t next = 0;
+};
+
+void save_part(const std::filesystem::path& path, const BlockInProgress& part) {
+  detail::ByteWriter w;
+  w.put<std::uint32_t>(kCheckpointVersion);
+  put_pixels(w, part.pixels);
+  std::vector<std::uint64_t> candidates(part.candidates.begin(), part.candidates.end());
+  w.put_vector(candidates);
+  w.put<std::uint64_t>(part.next);
+  write_text_atomically(path, w.bytes());
+}
+
+BlockInProgress load_part(const std::filesystem::path& path, std::uint32_t cluster, std::size_t b0, std::size_t b1,
+                          std::size_t weights, std::size_t inks, std::size_t heights) {
+  detail::ByteReader r(read_text_file(path), path.string());
+  if (r.get<std::uint32_t>() != kCheckpointVersion) r.fail("checkpoint version");
+  BlockInProgress part;
+  part.pixels = get_pixels(r, cluster, b1 - b0, weights, inks, heights);
+  for (const std::uint64_t i : r.get_sized_vector<std::uint64_t>(b1 - b0)) {
+    if (i < b0 || i >= b1 || (!part.candidates.empty() && i <= part.candidates.back()))
+      r.fail("members past the margin (" + std::to_string(b0) + " to " + std::to_string(b1 - 1) + ", increasing)");
+    part.candidates.push_back(std::size_t(i));
+  }
+  part.next = std::size_t(r.get<std::uint64_t>());
+  if (part.next > part.candidates.size()) r.fail("members past the margin done");
+  r.finish();
+  return part;
 }
 
 }  // namespace
@@ -184,6 +234,9 @@ void SvbrdfMappingOptions::validate() const {
   printable.validate();
   if (block_pixels < 1 || block_pixels > (1 << 20))
     throw Error("SVBRDF mapping: block pixels must be 1 to 1048576, not " + std::to_string(block_pixels));
+  if (!(checkpoint_seconds >= 0.0))
+    throw Error("SVBRDF mapping: the seconds between checkpoints must be 0 or more, not " +
+                std::to_string(checkpoint_seconds));
 }
 
 namespace {
@@ -363,6 +416,7 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
   done = 0;
   // One design's memory for every cluster (SharedWeightDesign::rebuild).
   std::optional<SharedWeightDesign> design;
+  detail::CheckpointTimer timer(options.checkpoint_seconds);
   for (std::size_t c = 0; c < k; ++c) {
     const auto& list = members[c];
     const std::uint32_t label = offset + std::uint32_t(c);
@@ -417,43 +471,62 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
         }
         return entries;
       };
-      // Chains of consecutive members (neighbours in the image, most alike),
-      // each refit and ink descent started at the one before; the chains in
-      // parallel.
-      const std::size_t chains = (b1 - b0 + kChain - 1) / kChain;
-      tbb::parallel_for(std::size_t(0), chains, [&](std::size_t chain) {
-        Eigen::VectorXd warm = start;
-        std::vector<int> warm_inks;
-        for (std::size_t i = b0 + chain * kChain; i < std::min(b1, b0 + (chain + 1) * kChain); ++i) {
-          auto [eq, refit] = refit_of(target_of(list[i]), warm);
-          warm = refit.weights;
-          PixelMapping& out = result.pixels[list[i]];
-          out = {};
-          out.cluster = label;
-          out.weights = std::move(refit.weights);
-          out.mapped_error = refit.error;
-          warm_inks = finish(eq, out, warm_inks);
-        }
-      });
+      // A block killed during its height rounds goes on from its last save.
+      const std::filesystem::path part_path = dir.empty() ? std::filesystem::path() : part_file(dir, c, b);
+      std::vector<std::size_t> candidates;
+      std::size_t next = 0;
+      if (!part_path.empty() && std::filesystem::exists(part_path)) {
+        BlockInProgress part = load_part(part_path, label, b0, b1, weight_count, ink_count, height_count);
+        for (std::size_t i = b0; i < b1; ++i) result.pixels[list[i]] = std::move(part.pixels[i - b0]);
+        candidates = std::move(part.candidates);
+        next = part.next;
+      } else {
+        // Chains of consecutive members (neighbours in the image, most
+        // alike), each refit and ink descent started at the one before; the
+        // chains in parallel.
+        const std::size_t chains = (b1 - b0 + kChain - 1) / kChain;
+        tbb::parallel_for(std::size_t(0), chains, [&](std::size_t chain) {
+          Eigen::VectorXd warm = start;
+          std::vector<int> warm_inks;
+          for (std::size_t i = b0 + chain * kChain; i < std::min(b1, b0 + (chain + 1) * kChain); ++i) {
+            auto [eq, refit] = refit_of(target_of(list[i]), warm);
+            warm = refit.weights;
+            PixelMapping& out = result.pixels[list[i]];
+            out = {};
+            out.cluster = label;
+            out.weights = std::move(refit.weights);
+            out.mapped_error = refit.error;
+            warm_inks = finish(eq, out, warm_inks);
+          }
+        });
+        for (std::size_t i = b0; i < b1; ++i)
+          if (list[i] != rep_pixel && result.pixels[list[i]].mapped_error > rep_error + options.height_margin)
+            candidates.push_back(i);
+      }
+      const auto block_pixels = [&] {
+        std::vector<PixelMapping> block;
+        for (std::size_t i = b0; i < b1; ++i) block.push_back(result.pixels[list[i]]);
+        return block;
+      };
       // Height rounds for members past the margin, in pixel order: the first
       // `height_probes` of a cluster try; the rest only if one of those kept
       // its own heights (where colour, not shape, limits a cluster, its
       // members' own heights gain nothing). The tally is that of the
-      // cluster's earlier blocks, whatever the threads or resumes.
+      // cluster's earlier blocks and this one's done, whatever the threads
+      // or resumes; the rounds run a chunk at a time between saves, which
+      // changes which of them run in no case (the tally only grows).
       std::size_t tried = 0, kept = 0;
-      for (std::size_t i = 0; i < b0; ++i) {
+      const auto count = [&](std::size_t i) {
         tried += result.pixels[list[i]].height_rounds ? 1 : 0;
         kept += result.pixels[list[i]].own_heights.empty() ? 0 : 1;
-      }
+      };
+      for (std::size_t i = 0; i < b0; ++i) count(i);
+      for (std::size_t k = 0; k < next; ++k) count(candidates[k]);
       const std::size_t probes = std::size_t(options.height_probes);
-      std::vector<std::size_t> candidates;
-      for (std::size_t i = b0; i < b1; ++i)
-        if (list[i] != rep_pixel && result.pixels[list[i]].mapped_error > rep_error + options.height_margin)
-          candidates.push_back(i);
-      for (std::size_t next = 0; next < candidates.size();) {
+      while (next < candidates.size()) {
         const std::size_t budget = kept > 0 ? candidates.size() : probes - std::min(tried, probes);
         if (budget == 0) break;
-        const std::size_t end = std::min(candidates.size(), next + budget);
+        const std::size_t end = std::min({candidates.size(), next + budget, next + timer.chunk()});
         tbb::parallel_for(next, end, [&](std::size_t k) {
           const std::size_t i = candidates[k];
           PixelMapping& out = result.pixels[list[i]];
@@ -470,16 +543,17 @@ void map_tiers(std::span<const std::uint32_t> mapped, const ShapeClusters& clust
           out.mapped_error = weights_error(eq, out.weights);
           finish(eq, out, {});
         });
-        for (std::size_t k = next; k < end; ++k) {
-          ++tried;
-          kept += result.pixels[list[candidates[k]]].own_heights.empty() ? 0 : 1;
-        }
+        for (std::size_t k = next; k < end; ++k) count(candidates[k]);
         next = end;
+        if (!part_path.empty() && next < candidates.size() && timer.due()) {
+          save_part(part_path, {block_pixels(), candidates, next});
+          timer.saved();
+        }
       }
       if (!dir.empty()) {
-        std::vector<PixelMapping> block;
-        for (std::size_t i = b0; i < b1; ++i) block.push_back(result.pixels[list[i]]);
-        save_block(block_file(dir, c, b), block);
+        save_block(block_file(dir, c, b), block_pixels());
+        std::filesystem::remove(part_path);
+        timer.saved();
       }
       tick(1, n, b1 - b0);
     }

@@ -1,15 +1,12 @@
 #include "biscale/mapping/whole_surface.hpp"
 
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -25,6 +22,7 @@
 #include "biscale/mapping/facet_weights.hpp"
 #include "biscale/mapping/visibility.hpp"
 #include "byte_io.hpp"
+#include "checkpoint_timer.hpp"
 #include "height_step.hpp"
 
 namespace biscale::mapping {
@@ -324,18 +322,6 @@ class SurfaceMapping {
   void per_pixel(const std::string& name, SurfacePhase phase, const std::function<void(std::size_t)>& compute,
                  const std::function<void(std::size_t, std::size_t, detail::ByteWriter&)>& save,
                  const std::function<void(std::size_t, std::size_t, detail::ByteReader&)>& load);
-  using Clock = std::chrono::steady_clock;
-  // Whether checkpoint_seconds have passed since `saved`.
-  bool due(Clock::time_point saved) const {
-    return std::chrono::duration<double>(Clock::now() - saved).count() >= options_.checkpoint_seconds;
-  }
-  // Pixels, or 2 x 2 blocks, run in parallel between two looks at the clock.
-  static std::size_t save_chunk() {
-    const std::size_t threads =
-        std::min(std::size_t(std::max(1, tbb::this_task_arena::max_concurrency())),
-                 tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
-    return 8 * std::max<std::size_t>(1, threads);
-  }
   void report(SurfacePhase phase, int sweep, std::size_t done, std::size_t total) const {
     if (!progress_) return;
     const std::lock_guard lock(report_);
@@ -563,25 +549,25 @@ void SurfaceMapping::sweeps(SurfaceErrors& errors) {
   const std::size_t blocks = std::size_t(bw) * std::size_t(bh);
   // The blocks of a class are independent, so how many run between saves
   // changes nothing but what a kill loses.
-  auto saved = Clock::now();
+  detail::CheckpointTimer timer(options_.checkpoint_seconds);
   for (; sweep <= options_.max_sweeps; ++sweep) {
     std::atomic<std::size_t> done{0};
     for (int c = next_class; c < classes; ++c) {
       const std::vector<std::pair<int, int>> origins = class_origins(c);
-      for (std::size_t k0 = c == next_class ? next_block : 0; k0 < origins.size(); k0 += save_chunk()) {
-        const std::size_t k1 = std::min(origins.size(), k0 + save_chunk());
+      for (std::size_t k0 = c == next_class ? next_block : 0; k0 < origins.size(); k0 += timer.chunk()) {
+        const std::size_t k1 = std::min(origins.size(), k0 + timer.chunk());
         tbb::parallel_for(k0, k1, [&](std::size_t k) {
           sweep_block(origins[k].first, origins[k].second, beyond);
           report(SurfacePhase::sweep, sweep, ++done, blocks);
         });
         if (k1 == origins.size()) {
           if (c + 1 < classes) save(sweep, c + 1, 0);
-        } else if (due(saved)) {
+        } else if (timer.due()) {
           save(sweep, c, k1);
         } else {
           continue;
         }
-        saved = Clock::now();
+        timer.saved();
       }
     }
     next_class = 0;
@@ -606,7 +592,7 @@ void SurfaceMapping::per_pixel(const std::string& name, SurfacePhase phase,
   const auto& dir = options_.checkpoint_dir;
   const std::size_t block = std::size_t(options_.block_pixels);
   std::atomic<std::size_t> done{0};
-  auto saved = Clock::now();
+  detail::CheckpointTimer timer(options_.checkpoint_seconds);
   for (std::size_t b0 = 0; b0 < n_pixels_; b0 += block) {
     const std::size_t b1 = std::min(n_pixels_, b0 + block);
     const std::filesystem::path file =
@@ -630,16 +616,16 @@ void SurfaceMapping::per_pixel(const std::string& name, SurfacePhase phase,
       w.put<std::uint64_t>(upto);
       save(b0, upto, w);
       write_text_atomically(file, w.bytes());
-      saved = Clock::now();
+      timer.saved();
     };
     while (from < b1) {
-      const std::size_t to = std::min(b1, from + save_chunk());
+      const std::size_t to = std::min(b1, from + timer.chunk());
       tbb::parallel_for(from, to, [&](std::size_t p) {
         compute(p);
         report(phase, 0, ++done, n_pixels_);
       });
       from = to;
-      if (!file.empty() && (from == b1 || due(saved))) keep(from);
+      if (!file.empty() && (from == b1 || timer.due())) keep(from);
     }
   }
 }

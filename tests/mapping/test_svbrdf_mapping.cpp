@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <random>
 
 #include "../common/mapping_fixtures.hpp"
 #include "../common/test_util.hpp"
@@ -150,6 +151,66 @@ TEST(SvbrdfMapping, SameResultOnAnyThreadsAndAfterAResume) {
   write_text_atomically(path, bytes.substr(0, 40));
   EXPECT_THROW(read_patches(path), Error);
   fs::remove(path);
+}
+
+// A block's height rounds save the members done every checkpoint_seconds
+// (here: after every chunk of them): a kill during them loses only the
+// rounds since, and the resumed run ends as the uninterrupted one.
+TEST(SvbrdfMapping, AKillDuringABlocksHeightRoundsLosesOnlyTheRoundsSinceTheLastSave) {
+  std::vector<GgxPixel> pixels;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.02, 0.3);
+  for (int p = 0; p < 28; ++p) pixels.push_back({Rgb(u(rng), u(rng), u(rng)), 0.3, 0.3});
+  const Svbrdf s = svbrdf_of(7, pixels);
+  SvbrdfMappingOptions o = small_options();
+  o.shape_tolerance = 2.0;  // one cluster
+  o.height_margin = 0.0;    // every member whose refit is worse than the representative's tries
+  o.height_probes = 1000;
+  o.member_rounds = 1;  // a member's height round reports (1, 1), a representative's (r, max_rounds)
+  o.block_pixels = 64;
+  o.checkpoint_seconds = 0.0;
+  // What is checked is that a resume repeats the run, not its accuracy: the
+  // weights solves may stop early.
+  o.brdf.weights_tolerance = o.refit_tolerance = 1e-6;
+  const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);  // 8 rounds per chunk
+  struct Killed {};
+  const auto run = [&](const fs::path& checkpoints, std::size_t kill_at, std::size_t& rounds) {
+    SvbrdfMappingOptions r = o;
+    r.checkpoint_dir = checkpoints;
+    rounds = 0;
+    r.brdf.on_round = [&](int, int of) {
+      if (of == 1 && ++rounds == kill_at) throw Killed{};
+    };
+    return map_svbrdf(s, sample_gamut(), r);
+  };
+  std::size_t all = 0, resumed = 0, ignored = 0;
+  const SvbrdfMappingResult a = run({}, 0, all);
+  ASSERT_EQ(a.cluster_heights.size(), 1u);
+  ASSERT_GE(all, 9u) << "the test needs more members past the margin than one chunk holds";
+  std::printf("%zu of the 28 members tried height rounds\n", all);
+  EXPECT_EQ(a.height_refits, all);
+
+  const fs::path dir = fs::temp_directory_path() / ("biscale_height_rounds_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const fs::path part = dir / "block-0-0-heights.bin";
+  EXPECT_THROW(run(dir, 9, ignored), Killed);  // during the second chunk's first
+  ASSERT_TRUE(fs::exists(part));
+  EXPECT_FALSE(fs::exists(dir / "block-0-0.bin"));
+  const std::string saved = read_text_file(part);
+  EXPECT_TRUE(same(a, run(dir, 0, resumed)));
+  EXPECT_EQ(resumed, all - 8);  // the first chunk's were saved
+  EXPECT_FALSE(fs::exists(part));
+
+  // Its file cut short, with the block to redo, names itself.
+  fs::remove(dir / "block-0-0.bin");
+  write_text_atomically(part, saved.substr(0, saved.size() - 5));
+  try {
+    run(dir, 0, ignored);
+    ADD_FAILURE() << "a truncated block in progress was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(part.filename().string()), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 // A version 1 patches file (no diagonals: every cell split along the rising
@@ -305,6 +366,9 @@ TEST(SvbrdfMapping, AKilledTurnedRepresentativeResumesAfterItsLastFinishedAltern
   o.brdf.frame_rounds = 3;
   o.brdf.frame_starts = 3;
   o.brdf.frame_restart_ratio = 1.0;  // a turned start restarts until it reaches its stage-1 error
+  // What is checked is that a resume repeats the run, not its accuracy: the
+  // weights solves may stop early.
+  o.brdf.weights_tolerance = o.refit_tolerance = 1e-6;
   const SvbrdfMappingResult unrotated = map_svbrdf(s, sample_gamut(), o);
   const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
   const SvbrdfMappingResult a = map_shading_frames(s, sample_gamut(), unrotated, o);

@@ -271,20 +271,25 @@ TEST(WholeSurface, SameResultOnAnyThreadsAndAfterAResume) {
 // at): a kill during either loses only the work since, and the resumed run
 // ends as the uninterrupted one.
 TEST(WholeSurface, AKillWithinABlockOrAClassLosesOnlyTheWorkSinceTheLastSave) {
-  constexpr int side = 10;
+  constexpr int side = 6;
   std::vector<HeightField> fields;
   for (int p = 0; p < side * side; ++p) fields.push_back(random_material(100 + std::uint64_t(p)).field);
   const SvbrdfMappingResult mapping = mapping_of(fields);
   const Svbrdf svbrdf = uniform_svbrdf(side);
-  const MappingDomains domains(quick_options());
+  BrdfMappingOptions quick = quick_options();
+  // What is checked is that a resume repeats the run, not its accuracy: the
+  // weights solves may stop early.
+  quick.weights_tolerance = 1e-6;
+  const MappingDomains domains(quick);
   const fs::path dir = fs::temp_directory_path() / ("biscale_surface_saves_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   // One thread: pixels and blocks run 8 at a time between saves.
   const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
-  WholeSurfaceOptions w = quick_surface();
-  w.neighbours = 0;  // 4 classes of 2 x 2 blocks, 25 in the first
+  WholeSurfaceOptions w;
+  w.brdf = quick;
+  w.neighbours = 0;  // 4 classes of 2 x 2 blocks, 9 in the first
   w.max_sweeps = 1;
-  w.block_pixels = 64;
+  w.block_pixels = 16;
   w.checkpoint_seconds = 0.0;
   struct Killed {};
   struct Seen {
@@ -309,29 +314,29 @@ TEST(WholeSurface, AKillWithinABlockOrAClassLosesOnlyTheWorkSinceTheLastSave) {
   const auto a = run({}, nullptr, SurfacePhase::tiled, 0);
   ASSERT_EQ(std::get<6>(a).size(), 2u) << "the sweep must be kept for this test to show anything";
 
-  // Killed at the 20th pixel: the block's file holds its first 16.
-  EXPECT_THROW(run(dir, nullptr, SurfacePhase::tiled, 20), Killed);
+  // Killed at the 12th pixel: block 0's file holds its first 8.
+  EXPECT_THROW(run(dir, nullptr, SurfacePhase::tiled, 12), Killed);
   ASSERT_TRUE(fs::exists(dir / "tiled-0.bin"));
-  // Resumed, and killed at the 12th 2 x 2 block of the first class: the
+  // Resumed, and killed at the 9th 2 x 2 block of the first class: the
   // sweeps' checkpoint holds the first 8.
   Seen second;
-  EXPECT_THROW(run(dir, &second, SurfacePhase::sweep, 12), Killed);
+  EXPECT_THROW(run(dir, &second, SurfacePhase::sweep, 9), Killed);
   ASSERT_FALSE(second.tiled.empty());
-  EXPECT_EQ(second.tiled.front(), 16u);  // the 16 loaded, then pixel 17 on
+  EXPECT_EQ(second.tiled.front(), 8u);  // the 8 loaded, then pixel 9 on
   EXPECT_EQ(second.tiled.back(), std::size_t(side * side));
-  // Resumed, and killed at the 75th pixel of the boundary refit: block 0's
-  // 64 pixels saved whole, block 1's first 8.
+  // Resumed, and killed at the 28th pixel of the boundary refit: block 0's
+  // 16 pixels saved whole, block 1's first 8.
   Seen third;
-  EXPECT_THROW(run(dir, &third, SurfacePhase::refit, 75), Killed);
-  EXPECT_EQ(third.tiled, (std::vector<std::size_t>{64, std::size_t(side * side)}));  // both blocks loaded
+  EXPECT_THROW(run(dir, &third, SurfacePhase::refit, 28), Killed);
+  EXPECT_EQ(third.tiled, (std::vector<std::size_t>{16, 32, std::size_t(side * side)}));  // every block loaded
   const std::size_t blocks = std::size_t((side - 1) * (side - 1));
   EXPECT_EQ(third.sweep_blocks, blocks - 8);
   Seen last;
   EXPECT_TRUE(a == run(dir, &last, SurfacePhase::tiled, 0));
   ASSERT_GE(last.refit.size(), 2u);
-  EXPECT_EQ(last.refit[0], 64u);       // block 0, loaded
-  EXPECT_EQ(last.refit[1], 64u + 8u);  // block 1's first 8, loaded
-  EXPECT_EQ(last.refit.size(), 2u + std::size_t(side * side) - 72u);
+  EXPECT_EQ(last.refit[0], 16u);       // block 0, loaded
+  EXPECT_EQ(last.refit[1], 16u + 8u);  // block 1's first 8, loaded
+  EXPECT_EQ(last.refit.size(), 2u + std::size_t(side * side) - 24u);
   EXPECT_EQ(last.sweep_blocks, 0u);
   fs::remove_all(dir);
 }

@@ -70,6 +70,10 @@ struct SvbrdfMappingOptions {
   int refit_admm_iterations = kAdmmIterations;
   PrintableOptions printable;
   int block_pixels = 1024;  ///< pixels per checkpointed block of a cluster's members
+  /// During a block's height rounds, the members done so far are saved once
+  /// this many seconds have passed since the last save, so that a kill loses
+  /// about that much (the results do not depend on it).
+  double checkpoint_seconds = 30.0;
   /// Where finished representatives and blocks are kept (empty: nowhere);
   /// work found there is loaded instead of redone.
   std::filesystem::path checkpoint_dir;
