@@ -101,7 +101,8 @@ target_include_directories(mapping_tests PRIVATE ${PROJECT_SOURCE_DIR}/mapping/s
 target_compile_definitions(mapping_tests PRIVATE BISCALE_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 # Kill-and-resume protocols within a stage's work: what they check (a resume
 # repeats the run) does not depend on the basis, and the 12-term run below,
-# whose members' refits take far longer, leaves them out.
+# whose weights solves on the tests' small grids take ten times longer,
+# leaves them out.
 set(mapping_kills SvbrdfMapping.AKilledTurnedRepresentativeResumesAfterItsLastFinishedAlternation
   SvbrdfMapping.AKillDuringABlocksHeightRoundsLosesOnlyTheRoundsSinceTheLastSave
   WholeSurface.AKillWithinABlockOrAClassLosesOnlyTheWorkSinceTheLastSave)
