@@ -103,27 +103,17 @@ json patch_json(const mapping::BrdfMappingResult& r, const mapping::InkAssignmen
 // The options of the alternation from a stage-1 patch turned into its
 // frame, for `map patch` and `map` alike; `turned` says which patch that is.
 void add_turned_start_options(CLI::App& cmd, mapping::BrdfMappingOptions& o, const std::string& turned) {
-  cmd.add_option("--frame-patience", o.frame_patience, turned + ": stalled rounds in a row that stop it")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-  cmd.add_option("--frame-rounds", o.frame_rounds, turned + ": most rounds")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-  cmd.add_option("--frame-diagonal-passes", o.frame_diagonal_passes,
-                 turned +
-                     ": passes in which each cell tries its other diagonal when the rounds would stop (0: the "
-                     "paper's fixed split)")
-      ->check(CLI::Range(0, 100))
-      ->capture_default_str();
-  cmd.add_option("--frame-starts", o.frame_starts, turned + ": most alternations, each with the next seed")
-      ->check(CLI::Range(1, 100))
-      ->capture_default_str();
-  cmd.add_option("--frame-restart-ratio", o.frame_restart_ratio,
-                 turned +
-                     ": another alternation while the best error exceeds this multiple of the unrotated "
-                     "(stage-1) error")
-      ->check(CLI::Range(1.0, 1e6))
-      ->capture_default_str();
+  const auto option = [&](const char* name, auto& value, const std::string& help, auto lowest, auto highest) {
+    cmd.add_option(name, value, turned + ": " + help)->check(CLI::Range(lowest, highest))->capture_default_str();
+  };
+  option("--frame-patience", o.frame_patience, "stalled rounds in a row that stop it", 1, 1000);
+  option("--frame-rounds", o.frame_rounds, "most rounds", 1, 1000);
+  option("--frame-diagonal-passes", o.frame_diagonal_passes,
+         "passes in which each cell tries its other diagonal when the rounds would stop (0: the paper's fixed split)",
+         0, 100);
+  option("--frame-starts", o.frame_starts, "most alternations, each with the next seed", 1, 100);
+  option("--frame-restart-ratio", o.frame_restart_ratio,
+         "another alternation while the best error exceeds this multiple of the unrotated (stage-1) error", 1.0, 1e6);
 }
 
 void add_patch(CLI::App& parent, const GlobalOptions& g) {
