@@ -12,9 +12,10 @@
 namespace biscale::mapping {
 namespace {
 
-// Moller-Trumbore: the ray parameter of the hit, or +infinity.
-double intersect(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 e1 = b - a, e2 = c - a, pv = d.cross(e2);
+// Moller-Trumbore on the triangle (a, a + e1, a + e2): the ray parameter of
+// the hit, or +infinity.
+double intersect(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& e1, const Vec3& e2) {
+  const Vec3 pv = d.cross(e2);
   const double det = e1.dot(pv);
   if (std::abs(det) < 1e-300) return std::numeric_limits<double>::infinity();
   const double inv = 1.0 / det;
@@ -94,11 +95,14 @@ RayCaster::RayCaster(const HeightField& field, Boundary boundary)
   } else {
     top_ = field.max_height();
   }
-  for (int f = 0; f < field.facet_count(); ++f) triangles_.push_back(field.facet_vertices(f));
+  for (int f = 0; f < field.facet_count(); ++f) {
+    const auto v = field.facet_vertices(f);
+    triangles_.push_back({v, v[1] - v[0], v[2] - v[0]});
+  }
   for (int c = 0; c < n_ * n_; ++c) {
     double top = -std::numeric_limits<double>::infinity();
     for (int k = 0; k < 2; ++k)
-      for (const Vec3& v : triangles_[std::size_t(2 * c + k)]) top = std::max(top, v.z());
+      for (const Vec3& v : triangles_[std::size_t(2 * c + k)].v) top = std::max(top, v.z());
     cell_top_.push_back(top);
   }
 }
@@ -123,27 +127,46 @@ bool RayCaster::visible(const Vec3& p, const Vec3& w) const {
   const double dy = std::abs(w.y()) > 1e-15 ? pitch / std::abs(w.y()) : inf;
   double tx = std::abs(w.x()) > 1e-15 ? ((ci + (si > 0)) * pitch - p.x()) / w.x() : inf;
   double ty = std::abs(w.y()) > 1e-15 ? ((cj + (sj > 0)) * pitch - p.y()) / w.y() : inf;
+  // The cell (i, j) of the grid's copy (kx, ky) periods away; open, the
+  // grid's own copy only.
+  int i = wrap(ci, n), j = wrap(cj, n), kx = (ci - i) / n, ky = (cj - j) / n;
   for (double t_cell = 0.0; t_cell <= t_exit;) {
-    if (boundary_ == Boundary::open && (ci < 0 || cj < 0 || ci >= n || cj >= n)) return true;
-    const int i = wrap(ci, n), j = wrap(cj, n);
-    // The copy (ci - i, cj - j) / n periods away, raised by as many ramps.
-    const Vec3 shift((ci - i) * pitch, (cj - j) * pitch, ((ci - i) * ramp_.x_mm + (cj - j) * ramp_.y_mm) / n);
+    const bool home = kx == 0 && ky == 0;
+    if (boundary_ == Boundary::open && !home) return true;
+    // The copy is raised by as many ramps as it is periods away.
+    const Vec3 shift(kx * n * pitch, ky * n * pitch, home ? 0.0 : (kx * n * ramp_.x_mm + ky * n * ramp_.y_mm) / n);
     // The ray rises, so it cannot hit a cell it enters above the cell's top.
     if (p.z() + t_cell * w.z() <= cell_top_[std::size_t(j * n + i)] + shift.z()) {
       for (int k = 0; k < 2; ++k) {
-        const auto& v = triangles_[std::size_t(2 * (j * n + i) + k)];
-        const double t = intersect(p, w, v[0] + shift, v[1] + shift, v[2] + shift);
+        // The grid's own copy (always, when open) uses the cached edges;
+        // another is moved vertex by vertex, as the tiling defines it.
+        const Triangle& tri = triangles_[std::size_t(2 * (j * n + i) + k)];
+        double t;
+        if (home) {
+          t = intersect(p, w, tri.v[0], tri.e1, tri.e2);
+        } else {
+          const Vec3 a = tri.v[0] + shift;
+          t = intersect(p, w, a, tri.v[1] + shift - a, tri.v[2] + shift - a);
+        }
         if (t > t_min && t <= t_exit) return false;
       }
     }
+    // The next cell, into the next copy past the grid's edge.
+    const auto step = [n](int& cell, int& copy, int s) {
+      cell += s;
+      if (cell == n || cell < 0) {
+        cell -= s * n;
+        copy += s;
+      }
+    };
     if (tx < ty) {
       t_cell = tx;
       tx += dx;
-      ci += si;
+      step(i, kx, si);
     } else {
       t_cell = ty;
       ty += dy;
-      cj += sj;
+      step(j, ky, sj);
     }
   }
   return true;

@@ -66,6 +66,83 @@ TEST(Visibility, ExplicitNeighboursCastShadows) {
   EXPECT_THROW(FacetVisibility(flat, Surroundings{HeightField({big, 0.2}, heights), n, n}, domain), Error);
 }
 
+// RayCaster walks only the cells under a ray, copy by copy when tiled. Here
+// every ray is also tested against every facet that could block it: all
+// facets of the 9 x 9 nearest copies of a ramped tiling (each raised by its
+// ramps), or all of the open surroundings, by a plane hit and edge signs
+// rather than Moller-Trumbore. Points lie on the field's facets, rays leave
+// them in front and at least 12 degrees above the horizon, so none travels
+// past the copies before it clears the relief.
+TEST(Visibility, RaysSeeWhatATestOfEveryFacetShows) {
+  const int n = 5;
+  const double pitch = 0.14;
+  const HeightField level = random_periodic(n, pitch, 0.15, 11);
+  std::vector<double> raised;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) raised.push_back(level.height(i % n, j % n) + (i * 0.05 - j * 0.03) / n);
+  const HeightField ramped({n, pitch}, raised);
+  ASSERT_TRUE(ramped.is_periodic());
+  std::vector<double> around;
+  for (int j = 0; j <= 3 * n; ++j)
+    for (int i = 0; i <= 3 * n; ++i) around.push_back(0.2 * std::abs(std::sin(1.3 * i + 0.7 * j * j)));
+  const HeightField open({3 * n, pitch}, around);
+
+  const auto blocked_by = [](const Vec3& o, const Vec3& d, const std::array<Vec3, 3>& v, double t_min) {
+    const Vec3 m = (v[1] - v[0]).cross(v[2] - v[0]);
+    const double along = m.dot(d);
+    if (along == 0.0) return false;
+    const double t = m.dot(v[0] - o) / along;
+    const Vec3 q = o + t * d;
+    for (int e = 0; e < 3; ++e)
+      if ((v[(e + 1) % 3] - v[e]).cross(q - v[e]).dot(m) < 0.0) return false;
+    return t > t_min;
+  };
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int rays = 0, hidden = 0, wrong = 0;
+  const auto check = [&](const HeightField& field, Boundary boundary, int copies) {
+    const RayCaster caster(field, boundary);
+    const Ramp ramp = boundary == Boundary::periodic ? field.ramp() : Ramp{};
+    // Open, the points lie on the middle n x n cells.
+    const int offset = boundary == Boundary::open ? n : 0;
+    for (int r = 0; r < 4000; ++r, ++rays) {
+      // A point on a facet (cell (i, j), facets 2 (j N + i) and one more), a direction in front of it.
+      const int i = offset + int(u(rng) * n), j = offset + int(u(rng) * n);
+      const int facet = 2 * (j * field.n() + i) + int(u(rng) * 2);
+      const auto v = field.facet_vertices(facet);
+      double a = u(rng), b = u(rng);
+      if (a + b > 1.0) {
+        a = 1.0 - a;
+        b = 1.0 - b;
+      }
+      const Vec3 p = v[0] + a * (v[1] - v[0]) + b * (v[2] - v[0]);
+      Vec3 w;
+      do {
+        const double z = 0.2 + 0.8 * u(rng), phi = 2 * kPi * u(rng), s = std::sqrt(1.0 - z * z);
+        w = Vec3(s * std::cos(phi), s * std::sin(phi), z);
+      } while (field.facet_normal(facet).dot(w) < 0.05);
+      bool clear = true;
+      for (int ky = -copies; ky <= copies && clear; ++ky)
+        for (int kx = -copies; kx <= copies && clear; ++kx) {
+          const Vec3 shift(kx * field.size_mm(), ky * field.size_mm(), kx * ramp.x_mm + ky * ramp.y_mm);
+          for (int f = 0; f < field.facet_count() && clear; ++f) {
+            auto t = field.facet_vertices(f);
+            for (Vec3& x : t) x += shift;
+            clear = !blocked_by(p, w, t, 1e-9 * field.size_mm());
+          }
+        }
+      hidden += !clear;
+      wrong += caster.visible(p, w) != clear;
+    }
+  };
+  check(level, Boundary::periodic, 4);
+  check(ramped, Boundary::periodic, 4);
+  check(open, Boundary::open, 0);
+  std::printf("rays against a test of every facet: %d of %d differ, %d hidden\n", wrong, rays, hidden);
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(hidden, rays / 20);  // enough of them blocked for the check to mean something
+}
+
 // FacetVisibility finds each sample point's horizon along an azimuth by a
 // search over that azimuth's elevations, started from the previous point's.
 // Each facet's visible fraction must be the share of its sample points (the

@@ -36,8 +36,14 @@ class RayCaster {
   Ramp ramp_;  // zero when open
   int n_;
   double pitch_, size_, top_;
-  std::vector<std::array<Vec3, 3>> triangles_;  // facet_vertices, cached for the inner loop
-  std::vector<double> cell_top_;                // highest vertex of each cell
+  // Each facet's vertices (facet_vertices) and its two edges from the
+  // first, cached for the inner loop.
+  struct Triangle {
+    std::array<Vec3, 3> v;
+    Vec3 e1, e2;
+  };
+  std::vector<Triangle> triangles_;
+  std::vector<double> cell_top_;  // highest vertex of each cell
 };
 
 struct VisibilityOptions {
