@@ -15,6 +15,16 @@ namespace {
 using test::directions;
 using test::random_periodic;
 
+// A periodic field raised by `ramp` across each period, so that it tiles
+// with its copies raised by as many ramps.
+HeightField with_ramp(const HeightField& level, const Ramp& ramp) {
+  const int n = level.n();
+  std::vector<double> h;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) h.push_back(level.height(i % n, j % n) + (i * ramp.x_mm + j * ramp.y_mm) / n);
+  return {level.geometry(), h};
+}
+
 // A patch among explicit copies of itself sees what the periodic tiling
 // shows, as long as no ray can rise past the copies before clearing the
 // surface: heights under 0.05 mm reach at most 0.05 tan(82.5 deg) = 0.38 mm,
@@ -76,11 +86,7 @@ TEST(Visibility, ExplicitNeighboursCastShadows) {
 TEST(Visibility, RaysSeeWhatATestOfEveryFacetShows) {
   const int n = 5;
   const double pitch = 0.14;
-  const HeightField level = random_periodic(n, pitch, 0.15, 11);
-  std::vector<double> raised;
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) raised.push_back(level.height(i % n, j % n) + (i * 0.05 - j * 0.03) / n);
-  const HeightField ramped({n, pitch}, raised);
+  const HeightField level = random_periodic(n, pitch, 0.15, 11), ramped = with_ramp(level, {0.05, -0.03});
   ASSERT_TRUE(ramped.is_periodic());
   std::vector<double> around;
   for (int j = 0; j <= 3 * n; ++j)
@@ -153,11 +159,7 @@ TEST(Visibility, RaysSeeWhatATestOfEveryFacetShows) {
 TEST(Visibility, EachSamplePointSeesWhatItsOwnRayShows) {
   const int n = 5;
   const double pitch = 0.14;
-  const HeightField level = random_periodic(n, pitch, 0.15, 3);
-  std::vector<double> raised;
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) raised.push_back(level.height(i % n, j % n) + (i * 0.06 - j * 0.04) / n);
-  const HeightField ramped({n, pitch}, raised);
+  const HeightField level = random_periodic(n, pitch, 0.15, 3), ramped = with_ramp(level, {0.06, -0.04});
   ASSERT_TRUE(ramped.is_periodic());
   const int big = 3 * n;
   std::vector<double> around;
